@@ -1,0 +1,53 @@
+// A plain float image (interleaved channels) and its file I/O through OpenImageIO.
+// Used by the film, the preprocessor and the tests; colour management lives in
+// shading/color.h, not here.
+#pragma once
+
+#include "math.h"
+
+#include <string>
+#include <vector>
+
+namespace dermis {
+
+struct Image {
+    int width = 0;
+    int height = 0;
+    int channels = 0;
+    std::vector<float> pixels; // row-major, top row first, interleaved
+
+    Image() = default;
+    Image(int w, int h, int c, float fill = 0.0f)
+        : width(w), height(h), channels(c), pixels(size_t(w) * size_t(h) * size_t(c), fill) {}
+
+    bool empty() const { return width <= 0 || height <= 0 || channels <= 0; }
+    size_t index(int x, int y) const { return (size_t(y) * size_t(width) + size_t(x)) * channels; }
+    float* at(int x, int y) { return &pixels[index(x, y)]; }
+    const float* at(int x, int y) const { return &pixels[index(x, y)]; }
+    Vec3 rgb(int x, int y) const {
+        const float* p = at(x, y);
+        return channels >= 3 ? Vec3(p[0], p[1], p[2]) : Vec3(p[0]);
+    }
+    void setRgb(int x, int y, const Vec3& v) {
+        float* p = at(x, y);
+        for (int c = 0; c < std::min(channels, 3); ++c) p[c] = v[c];
+    }
+};
+
+struct ImageReadResult {
+    bool ok = false;
+    std::string error;     // one line naming the file and what is wrong
+    int bitsPerChannel = 0; // of the file's pixel data (8, 16, 32...)
+    bool isFloat = false;
+    std::string fileColorSpace; // what the file says of itself ("sRGB", "linear", or "")
+};
+
+// Reads any format OIIO knows into float pixels, as stored (no colour conversion).
+ImageReadResult readImage(const std::string& path, Image& out);
+
+// Writes atomically: to a temporary file beside `path`, then renamed over it.
+// Extension picks the format; `bits` 8, 16 or 32 (float; EXR uses half for 16).
+// Returns an empty string on success, else a one-line error.
+std::string writeImageAtomic(const std::string& path, const Image& image, int bits = 32);
+
+} // namespace dermis

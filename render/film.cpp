@@ -1,0 +1,64 @@
+#include "film.h"
+
+namespace dermis {
+
+bool parseAov(const std::string& s, Aov* out) {
+    for (int i = 0; i < kAovCount; ++i)
+        if (s == aovName(Aov(i))) {
+            *out = Aov(i);
+            return true;
+        }
+    return false;
+}
+
+const char* aovName(Aov a) {
+    switch (a) {
+    case Aov::Color: return "color";
+    case Aov::Albedo: return "albedo";
+    case Aov::Normal: return "normal";
+    case Aov::Depth: return "depth";
+    case Aov::PrimId: return "primId";
+    case Aov::InstanceId: return "instanceId";
+    case Aov::ElementId: return "elementId";
+    }
+    return "?";
+}
+
+void Film::resize(int width, int height) {
+    width_ = std::max(width, 0);
+    height_ = std::max(height, 0);
+    color_.assign(pixelCount(), RGB(0));
+    albedo_.assign(pixelCount(), RGB(0));
+    first_.assign(pixelCount(), PixelFirstHit());
+    samples_ = 0;
+}
+
+void Film::clear() { resize(width_, height_); }
+
+Image Film::resolve(Aov aov) const {
+    const bool three = aov == Aov::Color || aov == Aov::Albedo || aov == Aov::Normal;
+    Image img(width_, height_, three ? 3 : 1);
+    const float inv = samples_ > 0 ? 1.0f / samples_ : 0.0f;
+    for (size_t i = 0; i < pixelCount(); ++i) {
+        float* px = &img.pixels[i * img.channels];
+        const PixelFirstHit& f = first_[i];
+        switch (aov) {
+        case Aov::Color:
+        case Aov::Albedo: {
+            const RGB v = (aov == Aov::Color ? color_[i] : albedo_[i]) * inv;
+            for (int c = 0; c < 3; ++c) px[c] = v[c];
+            break;
+        }
+        case Aov::Normal:
+            for (int c = 0; c < 3; ++c) px[c] = f.normal[c];
+            break;
+        case Aov::Depth: px[0] = f.depth; break;
+        case Aov::PrimId: px[0] = float(f.primId); break;
+        case Aov::InstanceId: px[0] = float(f.instanceId); break;
+        case Aov::ElementId: px[0] = float(f.elementId); break;
+        }
+    }
+    return img;
+}
+
+} // namespace dermis

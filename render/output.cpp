@@ -1,0 +1,65 @@
+#include "output.h"
+
+#include "shading/color.h"
+
+#include <algorithm>
+#include <filesystem>
+
+namespace dermis {
+
+bool isDisplayFormat(const std::string& path) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+    return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".tif" || ext == ".tiff" ||
+           ext == ".bmp";
+}
+
+Image toDisplayImage(const Image& linear) {
+    Image out;
+    const std::string err = ColorManager::instance().toDisplay(linear, out);
+    (void)err; // toDisplay falls back to the sRGB curve itself
+    return out;
+}
+
+std::string writeAov(const Film& film, Aov aov, const std::string& path) {
+    Image img = film.resolve(aov);
+    if (!isDisplayFormat(path)) {
+        if (aov == Aov::Depth)
+            for (float& v : img.pixels)
+                if (!std::isfinite(v)) v = 0; // EXR readers choke less on 0 than on inf
+        return writeImageAtomic(path, img, 32);
+    }
+    Image disp;
+    switch (aov) {
+    case Aov::Color:
+    case Aov::Albedo: disp = toDisplayImage(img); break;
+    case Aov::Normal:
+        disp = img;
+        for (float& v : disp.pixels) v = clamp01(0.5f * v + 0.5f);
+        break;
+    case Aov::Depth: {
+        float lo = kInfinity, hi = 0;
+        for (float v : img.pixels)
+            if (std::isfinite(v)) {
+                lo = std::min(lo, v);
+                hi = std::max(hi, v);
+            }
+        disp = img;
+        for (float& v : disp.pixels)
+            v = std::isfinite(v) && hi > lo ? 1 - (v - lo) / (hi - lo) : 0;
+        break;
+    }
+    default: {
+        // Ids: a stable pseudo-colour per id.
+        disp = Image(img.width, img.height, 3);
+        for (size_t i = 0; i < size_t(img.width) * img.height; ++i) {
+            const int id = int(img.pixels[i]);
+            uint32_t h = uint32_t(id + 1) * 2654435761u;
+            for (int c = 0; c < 3; ++c) disp.pixels[i * 3 + c] = id < 0 ? 0 : ((h >> (8 * c)) & 255) / 255.0f;
+        }
+    }
+    }
+    return writeImageAtomic(path, disp, 8);
+}
+
+} // namespace dermis

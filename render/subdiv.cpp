@@ -1,0 +1,414 @@
+#include "scene.h"
+#include "trimesh.h"
+
+#include "core/log.h"
+
+#include <opensubdiv/far/primvarRefiner.h>
+#include <opensubdiv/far/topologyDescriptor.h>
+#include <opensubdiv/far/topologyRefinerFactory.h>
+
+#include <chrono>
+#include <unordered_map>
+
+namespace dermis {
+
+namespace Far = OpenSubdiv::Far;
+namespace Sdc = OpenSubdiv::Sdc;
+
+namespace {
+
+template <int N> struct OsdPrimvar {
+    float v[N];
+    void Clear(void* = nullptr) {
+        for (float& x : v) x = 0;
+    }
+    void AddWithWeight(const OsdPrimvar& s, float w) {
+        for (int i = 0; i < N; ++i) v[i] += w * s.v[i];
+    }
+};
+
+// The cleaned-up polygon soup that refinement and triangulation work from.
+struct Polygons {
+    std::vector<Vec3> positions;
+    std::vector<int> counts, indices;
+    std::vector<int> sourceFace;
+    std::vector<Vec2> uvs;      // face-varying (per corner) or empty
+    std::vector<Vec3> normals;  // face-varying or empty
+    std::vector<Vec4> tangents; // face-varying or empty
+    std::vector<RGB> colors;    // face-varying or empty
+    std::vector<int> creaseIndices, cornerIndices;
+    std::vector<float> creaseSharpness, cornerSharpness;
+    std::vector<int> holes;
+};
+
+template <class T>
+std::vector<T> toCorners(const std::vector<T>& attr, size_t numVerts, const std::vector<int>& srcIdx,
+                         const std::vector<int>& keptCorners) {
+    // attr is per vertex or face-varying over the *input* corners; output per kept corner.
+    std::vector<T> out;
+    if (attr.empty()) return out;
+    if (attr.size() == 1) return std::vector<T>(keptCorners.size(), attr[0]);
+    const bool perVertex = attr.size() == numVerts && attr.size() != srcIdx.size();
+    const bool faceVarying = attr.size() == srcIdx.size();
+    if (!perVertex && !faceVarying) return out;
+    out.reserve(keptCorners.size());
+    for (int c : keptCorners) out.push_back(faceVarying ? attr[c] : attr[srcIdx[c]]);
+    return out;
+}
+
+Polygons validate(const MeshDesc& d) {
+    Polygons p;
+    const std::string name = d.name.empty() ? std::string("<unnamed mesh>") : d.name;
+    const size_t nv = d.positions.size();
+    std::vector<bool> finite(nv);
+    for (size_t i = 0; i < nv; ++i) finite[i] = isFinite(d.positions[i]);
+    std::vector<int> keptCorners;
+    int dropped = 0;
+    size_t offset = 0;
+    std::vector<bool> holeSet;
+    if (!d.holeFaces.empty()) {
+        holeSet.assign(d.faceVertexCounts.size(), false);
+        for (int h : d.holeFaces)
+            if (h >= 0 && size_t(h) < holeSet.size()) holeSet[h] = true;
+    }
+    for (size_t f = 0; f < d.faceVertexCounts.size(); ++f) {
+        const int n = d.faceVertexCounts[f];
+        if (n < 0 || offset + size_t(n) > d.faceVertexIndices.size()) {
+            logWarning("mesh '" + name + "': face vertex counts exceed the index array at face " +
+                       std::to_string(f) + "; remaining faces dropped");
+            break;
+        }
+        bool ok = n >= 3;
+        for (int k = 0; k < n && ok; ++k) {
+            const int vi = d.faceVertexIndices[offset + k];
+            ok = vi >= 0 && size_t(vi) < nv && finite[vi];
+        }
+        if (ok) {
+            if (!holeSet.empty() && holeSet[f]) p.holes.push_back(int(p.counts.size()));
+            p.counts.push_back(n);
+            p.sourceFace.push_back(int(f));
+            for (int k = 0; k < n; ++k) {
+                p.indices.push_back(d.faceVertexIndices[offset + k]);
+                keptCorners.push_back(int(offset + k));
+            }
+        } else {
+            ++dropped;
+        }
+        offset += size_t(std::max(n, 0));
+    }
+    if (dropped)
+        logWarning("mesh '" + name + "': dropped " + std::to_string(dropped) +
+                   " face(s) with fewer than 3 vertices, out-of-range indices or NaN/Inf positions");
+    p.positions = d.positions;
+    p.uvs = toCorners(d.uvs, nv, d.faceVertexIndices, keptCorners);
+    p.normals = toCorners(d.normals, nv, d.faceVertexIndices, keptCorners);
+    p.tangents = toCorners(d.tangents, nv, d.faceVertexIndices, keptCorners);
+    p.colors = toCorners(d.displayColor, nv, d.faceVertexIndices, keptCorners);
+    for (const Vec2& uv : p.uvs)
+        if (!isFinite(uv)) {
+            logWarning("mesh '" + name + "': NaN/Inf texture coordinates; UVs ignored");
+            p.uvs.clear();
+            break;
+        }
+    for (Vec3& n : p.normals) n = safeNormalize(n, Vec3(0));
+    if (!d.uvs.empty() && p.uvs.empty())
+        logOnce(LogLevel::Warning, "uvsize:" + name,
+                "mesh '" + name + "': uv array size matches neither vertices nor corners; ignored");
+    for (size_t i = 0; i + 1 < d.creaseIndices.size(); i += 2) {
+        const int a = d.creaseIndices[i], b = d.creaseIndices[i + 1];
+        if (a < 0 || b < 0 || size_t(a) >= nv || size_t(b) >= nv) continue;
+        p.creaseIndices.push_back(a);
+        p.creaseIndices.push_back(b);
+        p.creaseSharpness.push_back(i / 2 < d.creaseSharpness.size() ? d.creaseSharpness[i / 2] : 10.f);
+    }
+    for (size_t i = 0; i < d.cornerIndices.size(); ++i) {
+        const int a = d.cornerIndices[i];
+        if (a < 0 || size_t(a) >= nv) continue;
+        p.cornerIndices.push_back(a);
+        p.cornerSharpness.push_back(i < d.cornerSharpness.size() ? d.cornerSharpness[i] : 10.f);
+    }
+    return p;
+}
+
+// Merges vertices with bit-identical positions (glTF splits them at UV seams),
+// so that subdivision does not tear the surface along seams.
+void weldByPosition(Polygons& p) {
+    struct Key {
+        uint32_t x, y, z;
+        bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
+    };
+    struct KeyHash {
+        size_t operator()(const Key& k) const {
+            return (size_t(k.x) * 73856093u) ^ (size_t(k.y) * 19349663u) ^ (size_t(k.z) * 83492791u);
+        }
+    };
+    std::unordered_map<Key, int, KeyHash> first;
+    std::vector<int> remap(p.positions.size());
+    std::vector<Vec3> welded;
+    for (size_t i = 0; i < p.positions.size(); ++i) {
+        const Vec3& v = p.positions[i];
+        const Key k{floatToBits(v.x + 0.0f), floatToBits(v.y + 0.0f), floatToBits(v.z + 0.0f)};
+        auto [it, inserted] = first.emplace(k, int(welded.size()));
+        if (inserted) welded.push_back(v);
+        remap[i] = it->second;
+    }
+    if (welded.size() == p.positions.size()) return;
+    for (int& i : p.indices) i = remap[i];
+    for (int& i : p.creaseIndices) i = remap[i];
+    for (int& i : p.cornerIndices) i = remap[i];
+    p.positions = std::move(welded);
+}
+
+void triangulate(const Polygons& p, TriMesh& out) {
+    out.positions = p.positions;
+    size_t corner = 0;
+    std::vector<bool> hole(p.counts.size(), false);
+    for (int h : p.holes) hole[h] = true;
+    for (size_t f = 0; f < p.counts.size(); ++f) {
+        const int n = p.counts[f];
+        if (!hole[f]) {
+            for (int k = 1; k + 1 < n; ++k) {
+                const size_t c[3] = {corner, corner + k, corner + k + 1};
+                for (size_t ci : c) {
+                    out.indices.push_back(uint32_t(p.indices[ci]));
+                    if (!p.uvs.empty()) out.uvs.push_back(p.uvs[ci]);
+                    if (!p.normals.empty()) out.normals.push_back(p.normals[ci]);
+                    if (!p.tangents.empty()) out.tangents.push_back(p.tangents[ci]);
+                    if (!p.colors.empty()) out.colors.push_back(p.colors[ci]);
+                }
+                out.sourceFace.push_back(uint32_t(p.sourceFace[f]));
+            }
+        }
+        corner += size_t(n);
+    }
+}
+
+// Face normals averaged per vertex by angle, for meshes that carry none and
+// as a fallback where limit tangents degenerate.
+void fillMissingNormals(TriMesh& m) {
+    const size_t nt = m.triangleCount();
+    const bool have = m.normals.size() == nt * 3;
+    std::vector<Vec3> acc(m.positions.size(), Vec3(0));
+    std::vector<Vec3> faceN(nt);
+    for (size_t t = 0; t < nt; ++t) {
+        const Vec3& a = m.positions[m.indices[3 * t]];
+        const Vec3& b = m.positions[m.indices[3 * t + 1]];
+        const Vec3& c = m.positions[m.indices[3 * t + 2]];
+        const Vec3 cr = glm::cross(b - a, c - a);
+        faceN[t] = safeNormalize(cr, Vec3(0, 0, 1));
+        for (int k = 0; k < 3; ++k) {
+            const Vec3& p0 = m.positions[m.indices[3 * t + k]];
+            const Vec3& p1 = m.positions[m.indices[3 * t + (k + 1) % 3]];
+            const Vec3& p2 = m.positions[m.indices[3 * t + (k + 2) % 3]];
+            const float angle = safeAcos(glm::dot(safeNormalize(p1 - p0, Vec3(0)),
+                                                  safeNormalize(p2 - p0, Vec3(0))));
+            if (glm::dot(cr, cr) > 0) acc[m.indices[3 * t + k]] += faceN[t] * angle;
+        }
+    }
+    if (!have) m.normals.assign(nt * 3, Vec3(0));
+    for (size_t t = 0; t < nt; ++t)
+        for (int k = 0; k < 3; ++k) {
+            Vec3& n = m.normals[3 * t + k];
+            if (glm::dot(n, n) < 0.5f) n = safeNormalize(acc[m.indices[3 * t + k]], faceN[t]);
+        }
+}
+
+bool refine(const MeshDesc& d, const Polygons& p, int level, TriMesh& out) {
+    const std::string name = d.name.empty() ? std::string("<unnamed mesh>") : d.name;
+    Sdc::SchemeType scheme = Sdc::SCHEME_CATMARK;
+    if (d.scheme == SubdivScheme::Loop) {
+        bool allTris = true;
+        for (int c : p.counts) allTris = allTris && c == 3;
+        if (allTris)
+            scheme = Sdc::SCHEME_LOOP;
+        else
+            logWarning("mesh '" + name + "': Loop needs triangles only; using Catmull-Clark");
+    } else if (d.scheme == SubdivScheme::Bilinear) {
+        scheme = Sdc::SCHEME_BILINEAR;
+    }
+    Sdc::Options opts;
+    opts.SetVtxBoundaryInterpolation(d.boundary == BoundaryInterpolation::None
+                                         ? Sdc::Options::VTX_BOUNDARY_NONE
+                                     : d.boundary == BoundaryInterpolation::EdgeOnly
+                                         ? Sdc::Options::VTX_BOUNDARY_EDGE_ONLY
+                                         : Sdc::Options::VTX_BOUNDARY_EDGE_AND_CORNER);
+    static const Sdc::Options::FVarLinearInterpolation fvarMap[] = {
+        Sdc::Options::FVAR_LINEAR_NONE,           Sdc::Options::FVAR_LINEAR_CORNERS_ONLY,
+        Sdc::Options::FVAR_LINEAR_CORNERS_PLUS1,  Sdc::Options::FVAR_LINEAR_CORNERS_PLUS2,
+        Sdc::Options::FVAR_LINEAR_BOUNDARIES,     Sdc::Options::FVAR_LINEAR_ALL};
+    opts.SetFVarLinearInterpolation(fvarMap[int(d.fvarInterpolation)]);
+
+    Far::TopologyDescriptor desc;
+    desc.numVertices = int(p.positions.size());
+    desc.numFaces = int(p.counts.size());
+    desc.numVertsPerFace = p.counts.data();
+    desc.vertIndicesPerFace = p.indices.data();
+    desc.numCreases = int(p.creaseSharpness.size());
+    desc.creaseVertexIndexPairs = p.creaseIndices.data();
+    desc.creaseWeights = p.creaseSharpness.data();
+    desc.numCorners = int(p.cornerSharpness.size());
+    desc.cornerVertexIndices = p.cornerIndices.data();
+    desc.cornerWeights = p.cornerSharpness.data();
+    desc.numHoles = int(p.holes.size());
+    desc.holeIndices = p.holes.data();
+
+    // UVs become an indexed face-varying channel: identical values share an index.
+    std::vector<int> uvIndex;
+    std::vector<OsdPrimvar<2>> uvValues;
+    Far::TopologyDescriptor::FVarChannel channel;
+    if (!p.uvs.empty()) {
+        std::unordered_map<uint64_t, int> seen;
+        uvIndex.reserve(p.uvs.size());
+        for (const Vec2& uv : p.uvs) {
+            const uint64_t key = (uint64_t(floatToBits(uv.x + 0.0f)) << 32) | floatToBits(uv.y + 0.0f);
+            auto [it, inserted] = seen.emplace(key, int(uvValues.size()));
+            if (inserted) uvValues.push_back({{uv.x, uv.y}});
+            uvIndex.push_back(it->second);
+        }
+        channel.numValues = int(uvValues.size());
+        channel.valueIndices = uvIndex.data();
+        desc.numFVarChannels = 1;
+        desc.fvarChannels = &channel;
+    }
+
+    using Factory = Far::TopologyRefinerFactory<Far::TopologyDescriptor>;
+    std::unique_ptr<Far::TopologyRefiner> refiner(
+        Factory::Create(desc, Factory::Options(scheme, opts)));
+    if (!refiner) {
+        logWarning("mesh '" + name + "': OpenSubdiv rejected the topology; rendered unrefined");
+        return false;
+    }
+    Far::TopologyRefiner::UniformOptions uo(level);
+    uo.fullTopologyInLastLevel = true;
+    refiner->RefineUniform(uo);
+
+    std::vector<OsdPrimvar<3>> verts(refiner->GetNumVerticesTotal());
+    for (size_t i = 0; i < p.positions.size(); ++i)
+        verts[i] = {{p.positions[i].x, p.positions[i].y, p.positions[i].z}};
+    std::vector<OsdPrimvar<2>> fv;
+    if (!uvValues.empty()) {
+        fv.resize(refiner->GetNumFVarValuesTotal(0));
+        std::copy(uvValues.begin(), uvValues.end(), fv.begin());
+    }
+    Far::PrimvarRefiner pr(*refiner);
+    OsdPrimvar<3>* src = verts.data();
+    OsdPrimvar<2>* fsrc = fv.data();
+    for (int l = 1; l <= level; ++l) {
+        OsdPrimvar<3>* dst = src + refiner->GetLevel(l - 1).GetNumVertices();
+        pr.Interpolate(l, src, dst);
+        src = dst;
+        if (!fv.empty()) {
+            OsdPrimvar<2>* fdst = fsrc + refiner->GetLevel(l - 1).GetNumFVarValues(0);
+            pr.InterpolateFaceVarying(l, fsrc, fdst, 0);
+            fsrc = fdst;
+        }
+    }
+    const Far::TopologyLevel& last = refiner->GetLevel(level);
+    const int nLast = last.GetNumVertices();
+    std::vector<OsdPrimvar<3>> limitP(nLast), du(nLast), dv(nLast);
+    pr.Limit(src, limitP, du, dv);
+    std::vector<OsdPrimvar<2>> limitUv;
+    if (!fv.empty()) {
+        limitUv.resize(last.GetNumFVarValues(0));
+        pr.LimitFaceVarying(fsrc, limitUv, 0);
+    }
+
+    out.positions.resize(nLast);
+    std::vector<Vec3> vn(nLast);
+    for (int i = 0; i < nLast; ++i) {
+        out.positions[i] = Vec3(limitP[i].v[0], limitP[i].v[1], limitP[i].v[2]);
+        const Vec3 t1(du[i].v[0], du[i].v[1], du[i].v[2]), t2(dv[i].v[0], dv[i].v[1], dv[i].v[2]);
+        vn[i] = safeNormalize(glm::cross(t1, t2), Vec3(0));
+        if (!isFinite(out.positions[i])) out.positions[i] = Vec3(src[i].v[0], src[i].v[1], src[i].v[2]);
+    }
+    // Map each refined face back to its base face for the elementId AOV.
+    for (int f = 0; f < last.GetNumFaces(); ++f) {
+        if (last.IsFaceHole(f)) continue;
+        int base = f;
+        for (int l = level; l > 0; --l) base = refiner->GetLevel(l).GetFaceParentFace(base);
+        const auto fvIdx = last.GetFaceVertices(f);
+        Far::ConstIndexArray fuv;
+        if (!limitUv.empty()) fuv = last.GetFaceFVarValues(f, 0);
+        for (int k = 1; k + 1 < fvIdx.size(); ++k) {
+            const int c[3] = {0, k, k + 1};
+            for (int ci : c) {
+                out.indices.push_back(uint32_t(fvIdx[ci]));
+                out.normals.push_back(vn[fvIdx[ci]]);
+                if (!limitUv.empty())
+                    out.uvs.push_back(Vec2(limitUv[fuv[ci]].v[0], limitUv[fuv[ci]].v[1]));
+            }
+            out.sourceFace.push_back(uint32_t(p.sourceFace[base]));
+        }
+    }
+    return true;
+}
+
+} // namespace
+
+TriMesh buildTriMesh(const MeshDesc& desc, RefineStats* stats) {
+    const auto t0 = std::chrono::steady_clock::now();
+    Polygons p = validate(desc);
+    TriMesh out;
+    RefineStats st;
+    const int level = std::clamp(desc.refineLevel, 0, 8);
+    if (desc.refineLevel > 8)
+        logWarning("mesh '" + desc.name + "': refine level " + std::to_string(desc.refineLevel) +
+                   " clamped to 8");
+    bool done = false;
+    if (desc.scheme != SubdivScheme::None && level > 0 && !p.counts.empty()) {
+        if (desc.weldUvSeams) weldByPosition(p);
+        done = refine(desc, p, level, out);
+        if (done) {
+            st.refined = true;
+            st.levelUsed = level;
+        } else {
+            st.fellBack = true;
+            out = TriMesh();
+        }
+    }
+    if (!done) triangulate(p, out);
+    fillMissingNormals(out);
+    if (out.tangents.size() != out.indices.size()) computeTangents(out);
+    st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (stats) *stats = st;
+    return out;
+}
+
+void computeTangents(TriMesh& m) {
+    const size_t nt = m.triangleCount();
+    m.tangents.assign(nt * 3, Vec4(0));
+    if (m.uvs.size() != nt * 3) {
+        for (size_t c = 0; c < nt * 3; ++c) m.tangents[c] = Vec4(Frame(m.normals[c]).t, 1);
+        return;
+    }
+    // Accumulate per vertex, separately for each UV handedness, so mirrored
+    // halves sharing a vertex do not cancel each other out.
+    std::vector<Vec3> acc[2] = {std::vector<Vec3>(m.positions.size(), Vec3(0)),
+                                std::vector<Vec3>(m.positions.size(), Vec3(0))};
+    std::vector<float> sign(nt, 1);
+    for (size_t t = 0; t < nt; ++t) {
+        const uint32_t* i = &m.indices[3 * t];
+        const Vec3 e1 = m.positions[i[1]] - m.positions[i[0]];
+        const Vec3 e2 = m.positions[i[2]] - m.positions[i[0]];
+        const Vec2 d1 = m.uvs[3 * t + 1] - m.uvs[3 * t];
+        const Vec2 d2 = m.uvs[3 * t + 2] - m.uvs[3 * t];
+        const float det = d1.x * d2.y - d2.x * d1.y;
+        if (!(std::abs(det) > 1e-20f)) continue;
+        const Vec3 tan = (e1 * d2.y - e2 * d1.y) / det;
+        const Vec3 bit = (e2 * d1.x - e1 * d2.x) / det;
+        const Vec3 fn = glm::cross(e1, e2);
+        sign[t] = glm::dot(glm::cross(fn, tan), bit) < 0 ? -1.0f : 1.0f;
+        if (!isFinite(tan)) continue;
+        for (int k = 0; k < 3; ++k) acc[sign[t] < 0][i[k]] += tan;
+    }
+    for (size_t t = 0; t < nt; ++t)
+        for (int k = 0; k < 3; ++k) {
+            const size_t c = 3 * t + k;
+            const Vec3& n = m.normals[c];
+            Vec3 tv = acc[sign[t] < 0][m.indices[c]];
+            tv = tv - n * glm::dot(n, tv);
+            m.tangents[c] = Vec4(safeNormalize(tv, Frame(n).t), sign[t]);
+        }
+}
+
+} // namespace dermis

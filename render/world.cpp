@@ -1,0 +1,283 @@
+#include "world.h"
+
+#include "core/log.h"
+
+#include <glm/gtc/matrix_inverse.hpp>
+
+#include <chrono>
+#include <map>
+
+namespace dermis {
+
+namespace {
+void embreeError(void*, RTCError code, const char* str) {
+    logOnce(LogLevel::Error, std::string("embree:") + std::to_string(int(code)),
+            std::string("Embree: ") + (str ? str : "unknown error"));
+}
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+RTCGeometry makeTriangleGeometry(RTCDevice device, const TriMesh& m) {
+    RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    // Embree reads the arrays in place: TriMesh keeps them alive (a 16-byte
+    // tail pad is required for SSE loads of the last vertex).
+    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, m.positions.data(),
+                               0, sizeof(Vec3), m.positions.size());
+    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, m.indices.data(), 0,
+                               3 * sizeof(uint32_t), m.triangleCount());
+    rtcCommitGeometry(g);
+    return g;
+}
+} // namespace
+
+World::World() : textures_(new TextureStore) {}
+
+World::~World() {
+    for (Mesh& m : meshes_)
+        if (m.scene) rtcReleaseScene(m.scene);
+    if (top_) rtcReleaseScene(top_);
+    if (device_) rtcReleaseDevice(device_);
+}
+
+const MaterialDesc& World::material(int index) const {
+    return index >= 0 && size_t(index) < materials_.size() ? materials_[index] : fallbackMaterial_;
+}
+
+bool World::build(const SceneDesc& scene, const WorldOptions& options, std::string* error) {
+    device_ = rtcNewDevice("verbose=0");
+    if (!device_) {
+        *error = "Embree device could not be created (error " +
+                 std::to_string(int(rtcGetDeviceError(nullptr))) + ")";
+        return false;
+    }
+    rtcSetDeviceErrorFunction(device_, embreeError, nullptr);
+
+    materials_ = scene.materials;
+    textureHandles_.clear();
+    for (const TextureRef& ref : scene.textures) textureHandles_.push_back(textures_->add(ref));
+    for (MaterialDesc& m : materials_) {
+        // Texture indices past the list would read out of bounds: drop them.
+        auto fix = [&](int& t) {
+            if (t >= int(textureHandles_.size())) {
+                logWarning("material '" + m.name + "': texture index out of range; ignored");
+                t = -1;
+            }
+        };
+        for (int* t : {&m.diffuseColor.texture, &m.emissiveColor.texture, &m.roughness.texture,
+                       &m.ior.texture, &m.opacity.texture, &m.normal.texture,
+                       &m.specularColor.texture, &m.metallic.texture, &m.clearcoat.texture,
+                       &m.clearcoatRoughness.texture, &m.specularIntensity.texture,
+                       &m.diffuseNormal[0].texture, &m.diffuseNormal[1].texture,
+                       &m.diffuseNormal[2].texture, &m.specularNormal.texture})
+            fix(*t);
+    }
+
+    // Validate placements first: how often each mesh is used decides instancing.
+    std::vector<int> uses(scene.meshes.size(), 0);
+    std::vector<InstanceDesc> placements;
+    for (const InstanceDesc& inst : scene.instances) {
+        if (inst.mesh < 0 || size_t(inst.mesh) >= scene.meshes.size()) {
+            logWarning("instance of mesh " + std::to_string(inst.mesh) + ": no such mesh; ignored");
+            continue;
+        }
+        const std::string& name = scene.meshes[inst.mesh].name;
+        if (!isFinite(inst.transform) || !isAffine(inst.transform)) {
+            logWarning("mesh '" + name + "': non-finite or projective transform; instance ignored");
+            continue;
+        }
+        const float det = glm::determinant(Mat3(inst.transform));
+        if (!(std::abs(det) > 1e-30f) || !std::isfinite(det)) {
+            logWarning("mesh '" + name + "': singular transform; instance ignored");
+            continue;
+        }
+        uses[inst.mesh]++;
+        placements.push_back(inst);
+    }
+
+    const auto tRefine = std::chrono::steady_clock::now();
+    meshes_.resize(scene.meshes.size());
+    for (size_t i = 0; i < scene.meshes.size(); ++i) {
+        if (!uses[i]) continue;
+        MeshDesc d = scene.meshes[i];
+        if (options.refineLevelOverride >= 0 && d.scheme != SubdivScheme::None)
+            d.refineLevel = options.refineLevelOverride;
+        meshes_[i].tri = buildTriMesh(d);
+        meshes_[i].material = d.material;
+        for (int c : d.faceVertexCounts) stats_.inputTriangles += size_t(std::max(c - 2, 0));
+        stats_.outputTriangles += meshes_[i].tri.triangleCount() * size_t(uses[i]);
+    }
+    stats_.refineSeconds = secondsSince(tRefine);
+
+    const auto tBvh = std::chrono::steady_clock::now();
+    top_ = rtcNewScene(device_);
+    rtcSetSceneFlags(top_, options.robustTraversal ? RTC_SCENE_FLAG_ROBUST : RTC_SCENE_FLAG_NONE);
+    bmin_ = Vec3(kInfinity);
+    bmax_ = Vec3(-kInfinity);
+    for (const InstanceDesc& inst : placements) {
+        Mesh& mesh = meshes_[inst.mesh];
+        if (mesh.tri.triangleCount() == 0) continue;
+        Instance in;
+        in.desc = inst;
+        in.mesh = inst.mesh;
+        in.material = inst.material >= 0 ? inst.material : mesh.material;
+        in.xf = inst.transform;
+        in.normalXf = glm::inverseTranspose(Mat3(inst.transform));
+        unsigned geomId;
+        if (uses[inst.mesh] == 1) {
+            // Used once: bake the transform into the vertices (no instance overhead).
+            in.worldSpace = true;
+            TriMesh& t = mesh.tri;
+            for (Vec3& p : t.positions) p = Vec3(in.xf * Vec4(p, 1));
+            for (Vec3& n : t.normals) n = safeNormalize(in.normalXf * n, Vec3(0, 0, 1));
+            for (Vec4& tg : t.tangents)
+                tg = Vec4(safeNormalize(Mat3(in.xf) * Vec3(tg), Vec3(1, 0, 0)), tg.w);
+            // Embree needs a 16-byte readable tail after the last vertex.
+            t.positions.reserve(t.positions.size() + 2);
+            RTCGeometry g = makeTriangleGeometry(device_, t);
+            geomId = rtcAttachGeometry(top_, g);
+            rtcReleaseGeometry(g);
+            for (const Vec3& p : t.positions) {
+                bmin_ = glm::min(bmin_, p);
+                bmax_ = glm::max(bmax_, p);
+            }
+            in.xf = Mat4(1);
+            in.normalXf = Mat3(1);
+        } else {
+            if (!mesh.scene) {
+                mesh.tri.positions.reserve(mesh.tri.positions.size() + 2);
+                mesh.scene = rtcNewScene(device_);
+                rtcSetSceneFlags(mesh.scene, options.robustTraversal ? RTC_SCENE_FLAG_ROBUST
+                                                                     : RTC_SCENE_FLAG_NONE);
+                RTCGeometry g = makeTriangleGeometry(device_, mesh.tri);
+                rtcAttachGeometry(mesh.scene, g);
+                rtcReleaseGeometry(g);
+                rtcCommitScene(mesh.scene);
+            }
+            RTCGeometry g = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_INSTANCE);
+            rtcSetGeometryInstancedScene(g, mesh.scene);
+            rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, &in.xf[0][0]);
+            rtcCommitGeometry(g);
+            geomId = rtcAttachGeometry(top_, g);
+            rtcReleaseGeometry(g);
+            stats_.embreeInstances++;
+            for (const Vec3& p : mesh.tri.positions) {
+                const Vec3 w = Vec3(in.xf * Vec4(p, 1));
+                bmin_ = glm::min(bmin_, w);
+                bmax_ = glm::max(bmax_, w);
+            }
+        }
+        if (geomToInstance_.size() <= geomId) geomToInstance_.resize(geomId + 1, -1);
+        geomToInstance_[geomId] = int(instances_.size());
+        instances_.push_back(in);
+    }
+    rtcCommitScene(top_);
+    stats_.bvhSeconds = secondsSince(tBvh);
+    if (instances_.empty()) bmin_ = bmax_ = Vec3(0);
+    stats_.meshes = int(scene.meshes.size());
+    stats_.instances = int(instances_.size());
+
+    lights_.build(scene.lights);
+    stats_.lights = int(lights_.size());
+    return true;
+}
+
+bool World::validRay(const Ray& r, uint64_t tag) const {
+    const float len2 = glm::dot(r.d, r.d);
+    if (isFinite(r.o) && isFinite(r.d) && len2 > 0 && std::isfinite(len2) && r.tMin >= 0 &&
+        !(r.tMax < r.tMin))
+        return true;
+    logOnce(LogLevel::Warning, "badray:" + std::to_string(tag),
+            "invalid ray (NaN/Inf origin or direction) from " +
+                (tag == ~0ull ? std::string("the camera or a light") : "prim " + std::to_string(tag)) +
+                "; not traced");
+    return false;
+}
+
+bool World::intersect(const Ray& ray, SurfaceHit* hit, uint64_t tag) const {
+    if (!validRay(ray, tag) || instances_.empty()) return false;
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    RTCRayHit rh;
+    rh.ray.org_x = ray.o.x;
+    rh.ray.org_y = ray.o.y;
+    rh.ray.org_z = ray.o.z;
+    rh.ray.dir_x = ray.d.x;
+    rh.ray.dir_y = ray.d.y;
+    rh.ray.dir_z = ray.d.z;
+    rh.ray.tnear = ray.tMin;
+    rh.ray.tfar = std::isfinite(ray.tMax) ? ray.tMax : std::numeric_limits<float>::max();
+    rh.ray.mask = 0xFFFFFFFF;
+    rh.ray.time = 0;
+    rh.ray.flags = 0;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(top_, &ctx, &rh);
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+    const unsigned topId =
+        rh.hit.instID[0] != RTC_INVALID_GEOMETRY_ID ? rh.hit.instID[0] : rh.hit.geomID;
+    if (topId >= geomToInstance_.size() || geomToInstance_[topId] < 0) return false;
+    const int ii = geomToInstance_[topId];
+    const Instance& inst = instances_[ii];
+    const TriMesh& m = meshes_[inst.mesh].tri;
+    const uint32_t tri = rh.hit.primID;
+    const float b1 = rh.hit.u, b2 = rh.hit.v, b0 = 1 - b1 - b2;
+    const uint32_t* idx = &m.indices[3 * tri];
+    const Vec3 &p0 = m.positions[idx[0]], &p1 = m.positions[idx[1]], &p2 = m.positions[idx[2]];
+    // Hit point from barycentrics, with its rounding error bound (pbrt-v3 3.9.4).
+    Vec3 p = b0 * p0 + b1 * p1 + b2 * p2;
+    Vec3 err = gammaBound(7) * (glm::abs(b0 * p0) + glm::abs(b1 * p1) + glm::abs(b2 * p2));
+    Vec3 ng = glm::cross(p1 - p0, p2 - p0);
+    const size_t c = 3 * size_t(tri);
+    Vec3 ns = b0 * m.normals[c] + b1 * m.normals[c + 1] + b2 * m.normals[c + 2];
+    Vec4 tg = b0 * m.tangents[c] + b1 * m.tangents[c + 1] + b2 * m.tangents[c + 2];
+    if (!inst.worldSpace) {
+        p = transformPointWithError(inst.xf, p, err, &err);
+        ng = inst.normalXf * ng;
+        ns = inst.normalXf * ns;
+        tg = Vec4(Mat3(inst.xf) * Vec3(tg), tg.w);
+    }
+    hit->t = rh.ray.tfar;
+    hit->p = p;
+    hit->pError = err;
+    hit->ng = safeNormalize(ng, Vec3(0, 0, 1));
+    hit->ns = safeNormalize(ns, hit->ng);
+    hit->tangent = Vec4(safeNormalize(Vec3(tg), Frame(hit->ns).t), m.tangents[c].w);
+    hit->hasUv = !m.uvs.empty();
+    if (hit->hasUv) {
+        const Vec2 &t0 = m.uvs[c], &t1 = m.uvs[c + 1], &t2 = m.uvs[c + 2];
+        hit->uv = b0 * t0 + b1 * t1 + b2 * t2;
+        const float uvArea = std::abs((t1.x - t0.x) * (t2.y - t0.y) - (t2.x - t0.x) * (t1.y - t0.y));
+        const float worldArea = glm::length(ng);
+        hit->uvPerWorld = worldArea > 0 ? std::sqrt(uvArea / worldArea) : 0;
+    }
+    hit->hasColor = !m.colors.empty();
+    if (hit->hasColor) hit->color = b0 * m.colors[c] + b1 * m.colors[c + 1] + b2 * m.colors[c + 2];
+    hit->instance = ii;
+    hit->triangle = tri;
+    hit->material = inst.material;
+    return true;
+}
+
+bool World::occluded(const Ray& ray, uint64_t tag) const {
+    if (!validRay(ray, tag) || instances_.empty()) return false;
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    RTCRay r;
+    r.org_x = ray.o.x;
+    r.org_y = ray.o.y;
+    r.org_z = ray.o.z;
+    r.dir_x = ray.d.x;
+    r.dir_y = ray.d.y;
+    r.dir_z = ray.d.z;
+    r.tnear = ray.tMin;
+    r.tfar = std::isfinite(ray.tMax) ? ray.tMax : std::numeric_limits<float>::max();
+    r.mask = 0xFFFFFFFF;
+    r.time = 0;
+    r.flags = 0;
+    rtcOccluded1(top_, &ctx, &r);
+    return r.tfar < 0;
+}
+
+} // namespace dermis

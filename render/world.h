@@ -1,0 +1,111 @@
+// The built, traceable scene: refined meshes, the Embree BVH, materials with
+// their textures, and lights. Built once from a SceneDesc; read-only while
+// rendering (several threads trace it at once).
+#pragma once
+
+#include "lights.h"
+#include "scene.h"
+#include "trimesh.h"
+
+#include <embree3/rtcore.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace dermis {
+
+struct Ray {
+    Vec3 o, d;
+    float tMin = 0, tMax = kInfinity;
+};
+
+// What a ray hit, with everything shading needs and the error bound of p.
+struct SurfaceHit {
+    float t = kInfinity;
+    Vec3 p, pError;
+    Vec3 ng;        // geometric normal (world), not flipped
+    Vec3 ns;        // interpolated shading normal (world), unit
+    Vec4 tangent{1, 0, 0, 1};
+    Vec2 uv{0};
+    bool hasUv = false;
+    RGB color{1};
+    bool hasColor = false;
+    float uvPerWorld = 0; // sqrt(uv area / world area) of the triangle, for texture footprints
+    int instance = -1;
+    uint32_t triangle = 0;
+    int material = -1;
+};
+
+struct WorldStats {
+    size_t inputTriangles = 0, outputTriangles = 0;
+    double refineSeconds = 0, bvhSeconds = 0;
+    int meshes = 0, instances = 0, embreeInstances = 0, lights = 0;
+};
+
+struct WorldOptions {
+    int refineLevelOverride = -1; // >= 0 replaces every mesh's level
+    bool robustTraversal = true;
+};
+
+class World {
+  public:
+    World();
+    ~World();
+    World(const World&) = delete;
+    World& operator=(const World&) = delete;
+
+    // Builds everything. Bad meshes, transforms and lights are dropped or fixed
+    // with a message; this only fails (returns false, with `error`) when Embree
+    // itself cannot start.
+    bool build(const SceneDesc& scene, const WorldOptions& options, std::string* error);
+
+    // Closest hit; false on a miss or an invalid ray (NaN/Inf, zero direction),
+    // which is reported once per `sourceTag` and never reaches Embree.
+    bool intersect(const Ray& ray, SurfaceHit* hit, uint64_t sourceTag = ~0ull) const;
+    bool occluded(const Ray& ray, uint64_t sourceTag = ~0ull) const;
+
+    const MaterialDesc& material(int index) const;
+    const TextureStore& textures() const { return *textures_; }
+    const std::vector<TextureHandle>& textureHandles() const { return textureHandles_; }
+    const LightSet& lights() const { return lights_; }
+    const InstanceDesc& instance(int i) const { return instances_[i].desc; }
+    const Mat3& normalMatrix(int instance) const { return instances_[instance].normalXf; }
+    const WorldStats& stats() const { return stats_; }
+    // Axis-aligned bounds of all geometry (world space).
+    Vec3 boundsMin() const { return bmin_; }
+    Vec3 boundsMax() const { return bmax_; }
+    RTCScene embreeScene() const { return top_; }
+    RTCDevice embreeDevice() const { return device_; }
+
+  private:
+    struct Instance {
+        InstanceDesc desc;
+        int mesh = -1;
+        bool worldSpace = false; // mesh transformed into world space in the top scene
+        Mat4 xf{1};
+        Mat3 normalXf{1};
+        int material = -1;
+    };
+    struct Mesh {
+        TriMesh tri;
+        RTCScene scene = nullptr; // own scene when instanced
+        int material = -1;
+    };
+    bool validRay(const Ray& ray, uint64_t tag) const;
+
+    RTCDevice device_ = nullptr;
+    RTCScene top_ = nullptr;
+    std::vector<Mesh> meshes_;
+    std::vector<Instance> instances_;
+    std::vector<int> geomToInstance_; // top-level geomID -> instance
+    std::vector<MaterialDesc> materials_;
+    MaterialDesc fallbackMaterial_ = MaterialDesc::fallback();
+    std::unique_ptr<TextureStore> textures_;
+    std::vector<TextureHandle> textureHandles_;
+    LightSet lights_;
+    WorldStats stats_;
+    Vec3 bmin_{0}, bmax_{0};
+};
+
+} // namespace dermis

@@ -1,0 +1,231 @@
+#include "material.h"
+
+namespace dermis {
+
+bool parseShadingMode(const std::string& s, ShadingMode* out) {
+    static const std::pair<const char*, ShadingMode> names[] = {
+        {"wavelength", ShadingMode::Wavelength},
+        {"normal-map", ShadingMode::NormalMap},
+        {"geometry", ShadingMode::Geometry},
+        {"sss-randomwalk", ShadingMode::SssRandomWalk},
+        {"sss-dipole", ShadingMode::SssDipole}};
+    for (const auto& [name, mode] : names)
+        if (s == name) {
+            *out = mode;
+            return true;
+        }
+    return false;
+}
+
+const char* shadingModeName(ShadingMode m) {
+    switch (m) {
+    case ShadingMode::Wavelength: return "wavelength";
+    case ShadingMode::NormalMap: return "normal-map";
+    case ShadingMode::Geometry: return "geometry";
+    case ShadingMode::SssRandomWalk: return "sss-randomwalk";
+    case ShadingMode::SssDipole: return "sss-dipole";
+    }
+    return "?";
+}
+
+bool parseNormalMapChoice(const std::string& s, NormalMapChoice* out) {
+    static const std::pair<const char*, NormalMapChoice> names[] = {
+        {"specular", NormalMapChoice::Specular}, {"red", NormalMapChoice::Red},
+        {"green", NormalMapChoice::Green},       {"blue", NormalMapChoice::Blue},
+        {"base", NormalMapChoice::Base}};
+    for (const auto& [name, c] : names)
+        if (s == name) {
+            *out = c;
+            return true;
+        }
+    return false;
+}
+
+const char* normalMapChoiceName(NormalMapChoice c) {
+    switch (c) {
+    case NormalMapChoice::Specular: return "specular";
+    case NormalMapChoice::Red: return "red";
+    case NormalMapChoice::Green: return "green";
+    case NormalMapChoice::Blue: return "blue";
+    case NormalMapChoice::Base: return "base";
+    }
+    return "?";
+}
+
+MaterialDesc MaterialDesc::defaultSkin() {
+    MaterialDesc m;
+    m.name = "skin";
+    m.type = MaterialType::Skin;
+    m.diffuseColor.value = RGB(0.63f, 0.42f, 0.34f);
+    m.roughness.value = 0.3f; // Beckmann m (d'Eon & Luebke)
+    m.ior.value = 1.4f;       // F0 = 0.028
+    m.specularIntensity.value = 0.18f;
+    return m;
+}
+
+MaterialDesc MaterialDesc::fallback() {
+    MaterialDesc m;
+    m.name = "fallback";
+    return m;
+}
+
+bool hasDistinctChannelNormals(const MaterialDesc& m) {
+    return !(m.diffuseNormal[0] == m.diffuseNormal[1] && m.diffuseNormal[1] == m.diffuseNormal[2]);
+}
+
+namespace {
+
+float evalFloat(const FloatInput& in, const TextureStore& store,
+                const std::vector<TextureHandle>& tex, const ShadingContext& ctx) {
+    if (in.texture < 0 || size_t(in.texture) >= tex.size()) return in.value;
+    const Vec4 t = store.lookup(tex[in.texture], ctx.uv, ctx.uvFootprint);
+    return t[std::clamp(in.channel, 0, 3)];
+}
+
+RGB evalColor(const ColorInput& in, const TextureStore& store,
+              const std::vector<TextureHandle>& tex, const ShadingContext& ctx) {
+    if (in.texture < 0 || size_t(in.texture) >= tex.size()) return in.value;
+    return RGB(store.lookup(tex[in.texture], ctx.uv, ctx.uvFootprint));
+}
+
+// Normal from a normal map, or the interpolated mesh normal when absent.
+Vec3 evalNormal(const NormalInput& in, const TextureStore& store,
+                const std::vector<TextureHandle>& tex, const ShadingContext& ctx) {
+    if (in.texture < 0 || size_t(in.texture) >= tex.size()) return ctx.ns;
+    Vec3 v = Vec3(store.lookup(tex[in.texture], ctx.uv, ctx.uvFootprint));
+    if (!isFinite(v)) return ctx.ns;
+    Vec3 n;
+    if (in.space == NormalSpace::Tangent) {
+        v.x *= in.strength;
+        v.y *= in.strength;
+        n = ctx.tangent * v.x + ctx.bitangent * v.y + ctx.ns * v.z;
+    } else {
+        n = ctx.normalToWorld * v;
+    }
+    n = safeNormalize(n, ctx.ns);
+    // A map authored for the other side of a two-sided surface: keep it on wo's side.
+    if (glm::dot(n, ctx.ns) < 0 && in.space == NormalSpace::Object) n = -n;
+    return n;
+}
+
+float clampFinite(float v, float lo, float hi, float fallback) {
+    return std::isfinite(v) ? std::clamp(v, lo, hi) : fallback;
+}
+
+RGB clampColor(const RGB& c) {
+    return isFinite(c) ? glm::clamp(c, RGB(0), RGB(1)) : RGB(0.18f);
+}
+
+void shadeSkin(const MaterialDesc& m, const TextureStore& store,
+               const std::vector<TextureHandle>& tex, const ShadingContext& ctx,
+               const ShadingOptions& o, ShadedSurface* out) {
+    const RGB albedo = clampColor(evalColor(m.diffuseColor, store, tex, ctx));
+    out->baseColor = albedo;
+    Vec3 dn[3];
+    bool perChannel = false;
+    Vec3 specN = ctx.ns;
+    switch (o.mode) {
+    case ShadingMode::Geometry:
+        dn[0] = ctx.ns;
+        break;
+    case ShadingMode::NormalMap: {
+        const NormalInput* choice = &m.specularNormal;
+        switch (o.normalMapChoice) {
+        case NormalMapChoice::Red: choice = &m.diffuseNormal[0]; break;
+        case NormalMapChoice::Green: choice = &m.diffuseNormal[1]; break;
+        case NormalMapChoice::Blue: choice = &m.diffuseNormal[2]; break;
+        case NormalMapChoice::Base: choice = &m.normal; break;
+        case NormalMapChoice::Specular: break;
+        }
+        if (!choice->present()) choice = m.specularNormal.present() ? &m.specularNormal : &m.normal;
+        dn[0] = evalNormal(*choice, store, tex, ctx);
+        specN = dn[0];
+        break;
+    }
+    default: {
+        // The technique. A channel without its own map uses the ordinary map.
+        specN = evalNormal(m.specularNormal.present() ? m.specularNormal : m.normal, store, tex, ctx);
+        perChannel = hasDistinctChannelNormals(m);
+        const int channels = perChannel ? 3 : 1;
+        for (int k = 0; k < channels; ++k) {
+            const NormalInput& in = m.diffuseNormal[k].present() ? m.diffuseNormal[k] : m.normal;
+            dn[k] = evalNormal(in, store, tex, ctx);
+        }
+        break;
+    }
+    }
+    out->bsdf.setDiffuse(albedo, dn, perChannel);
+    const float rho = clampFinite(evalFloat(m.specularIntensity, store, tex, ctx), 0, 1, 0.18f);
+    if (rho > 0) {
+        SpecularLobe l;
+        l.model = SpecularModel::KelemenBeckmann;
+        l.n = specN;
+        l.alpha = clampFinite(evalFloat(m.roughness, store, tex, ctx), 0, 1, 0.3f);
+        l.alpha2 = std::clamp(m.roughness2, 0.0f, 1.0f);
+        l.weight2 = std::clamp(m.lobe2Weight, 0.0f, 1.0f);
+        const float eta = clampFinite(evalFloat(m.ior, store, tex, ctx), 1.0f, 3.0f, 1.4f);
+        l.f0 = RGB(sqr((eta - 1) / (eta + 1)));
+        l.scale = rho;
+        out->bsdf.setSpecular(l);
+    }
+}
+
+void shadePreview(const MaterialDesc& m, const TextureStore& store,
+                  const std::vector<TextureHandle>& tex, const ShadingContext& ctx,
+                  const ShadingOptions& o, ShadedSurface* out) {
+    const RGB base = clampColor(evalColor(m.diffuseColor, store, tex, ctx));
+    out->baseColor = base;
+    const Vec3 n = o.mode == ShadingMode::Geometry ? ctx.ns : evalNormal(m.normal, store, tex, ctx);
+    const float rough = clampFinite(evalFloat(m.roughness, store, tex, ctx), 0, 1, 0.5f);
+    const float eta = clampFinite(evalFloat(m.ior, store, tex, ctx), 1.0f, 3.0f, 1.5f);
+    const float f0Ior = sqr((1 - eta) / (1 + eta));
+    SpecularLobe l;
+    l.model = SpecularModel::GGX;
+    l.n = n;
+    l.alpha = rough * rough;
+    RGB diffuse = base;
+    if (m.useSpecularWorkflow) {
+        l.f0 = clampColor(evalColor(m.specularColor, store, tex, ctx));
+    } else {
+        const float metal = clampFinite(evalFloat(m.metallic, store, tex, ctx), 0, 1, 0);
+        l.f0 = glm::mix(RGB(f0Ior), base, metal);
+        diffuse = base * (1 - metal);
+    }
+    const Vec3 dn[3] = {n, n, n};
+    out->bsdf.setDiffuse(diffuse, dn, false);
+    out->bsdf.setSpecular(l);
+    const float cc = clampFinite(evalFloat(m.clearcoat, store, tex, ctx), 0, 1, 0);
+    if (cc > 0) {
+        const float ccr = clampFinite(evalFloat(m.clearcoatRoughness, store, tex, ctx), 0, 1, 0.01f);
+        out->bsdf.setClearcoat(cc, ccr * ccr, n);
+    }
+}
+
+} // namespace
+
+float evalOpacity(const MaterialDesc& m, const TextureStore& store,
+                  const std::vector<TextureHandle>& textures, Vec2 uv) {
+    if (m.opacity.texture < 0 && m.opacity.value >= 1) return 1;
+    ShadingContext ctx;
+    ctx.uv = uv;
+    float a = clampFinite(evalFloat(m.opacity, store, textures, ctx), 0, 1, 1);
+    if (m.opacityThreshold > 0) a = a < m.opacityThreshold ? 0.0f : 1.0f;
+    return a;
+}
+
+void shadeSurface(const MaterialDesc& m, const TextureStore& store,
+                  const std::vector<TextureHandle>& textures, const ShadingContext& ctx,
+                  const ShadingOptions& options, ShadedSurface* out) {
+    out->bsdf = Bsdf();
+    out->bsdf.setGeometry(ctx.ng, ctx.wo);
+    if (m.type == MaterialType::Skin)
+        shadeSkin(m, store, textures, ctx, options, out);
+    else
+        shadePreview(m, store, textures, ctx, options, out);
+    out->bsdf.finalize();
+    const RGB e = evalColor(m.emissiveColor, store, textures, ctx);
+    out->emission = isFinite(e) ? glm::max(e, RGB(0)) : RGB(0);
+    out->opacity = evalOpacity(m, store, textures, ctx.uv);
+}
+
+} // namespace dermis

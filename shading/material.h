@@ -1,0 +1,137 @@
+// Material descriptions (what an asset says) and their evaluation at a surface
+// point into a Bsdf (what the integrator uses). Two kinds share one model:
+//  - PreviewSurface: the UsdPreviewSurface specification (diffuse, specular or
+//    metallic workflow, GGX, clearcoat, emission, opacity, ior, normal map);
+//  - Skin: the wavelength-dependent normal maps technique: diffuse albedo with
+//    one normal map per colour channel, a Kelemen/Szirmay-Kalos Beckmann
+//    specular on the specular normal map (or the mesh normal), Schlick F0 0.028.
+#pragma once
+
+#include "bsdf.h"
+#include "texture.h"
+
+#include <string>
+#include <vector>
+
+namespace dermis {
+
+// How a render shades skin, chosen per render without touching the asset.
+enum class ShadingMode {
+    Wavelength,    // each colour channel with its own diffuse normal map (the technique)
+    NormalMap,     // one normal map for every channel (the "chalky" baseline)
+    Geometry,      // mesh normals only
+    SssRandomWalk, // volumetric random walk (reference)
+    SssDipole,     // Jensen-Buhler hierarchical dipole
+};
+// Which map the NormalMap mode uses for every channel.
+enum class NormalMapChoice { Specular, Red, Green, Blue, Base };
+
+bool parseShadingMode(const std::string& s, ShadingMode* out);
+const char* shadingModeName(ShadingMode m);
+bool parseNormalMapChoice(const std::string& s, NormalMapChoice* out);
+const char* normalMapChoiceName(NormalMapChoice c);
+
+// A material input: a constant, or a texture (index into the scene's texture
+// list) whose first channel(s) give the value.
+struct FloatInput {
+    float value = 0;
+    int texture = -1;
+    int channel = 0; // which texture channel (UsdUVTexture outputs r, g, b, a)
+};
+struct ColorInput {
+    RGB value{0};
+    int texture = -1;
+};
+enum class NormalSpace { Tangent, Object };
+struct NormalInput {
+    int texture = -1; // the texture's scale/bias must map texels to [-1, 1]
+    NormalSpace space = NormalSpace::Tangent;
+    float strength = 1; // glTF normalTexture.scale: scales the xy of the tangent-space normal
+    bool present() const { return texture >= 0; }
+    bool operator==(const NormalInput& o) const {
+        return texture == o.texture && space == o.space && strength == o.strength;
+    }
+};
+
+enum class MaterialType { PreviewSurface, Skin };
+
+// Scattering parameters used by the subsurface comparison modes.
+struct ScatteringParams {
+    // Mean free path per channel in mm (Christensen-Burley / Chiang mapping from albedo), or measured
+    // coefficients when `useCoefficients`.
+    RGB meanFreePathMm{1.0f, 0.45f, 0.25f};
+    bool useCoefficients = false;
+    RGB sigmaSPrimeMm{0.74f, 0.88f, 1.01f}; // Jensen et al. 2001 Skin1
+    RGB sigmaAMm{0.032f, 0.17f, 0.48f};
+    float unitsPerMm = 0.1f; // scene units per millimetre (0.1: the scene is in centimetres)
+};
+
+struct MaterialDesc {
+    std::string name;
+    MaterialType type = MaterialType::PreviewSurface;
+
+    ColorInput diffuseColor{RGB(0.18f)}; // skin: diffuse albedo
+    ColorInput emissiveColor{RGB(0)};
+    FloatInput roughness{0.5f};
+    FloatInput ior{1.5f};
+    FloatInput opacity{1.0f};
+    float opacityThreshold = 0;
+    NormalInput normal; // the ordinary normal map
+
+    // UsdPreviewSurface
+    bool useSpecularWorkflow = false;
+    ColorInput specularColor{RGB(0)};
+    FloatInput metallic{0};
+    FloatInput clearcoat{0};
+    FloatInput clearcoatRoughness{0.01f};
+
+    // Skin (wavelength-dependent normal maps)
+    FloatInput specularIntensity{0.18f}; // rho_s
+    NormalInput diffuseNormal[3];        // red, green, blue
+    NormalInput specularNormal;
+    float roughness2 = 0.6f; // second Beckmann lobe; weight 0 disables it
+    float lobe2Weight = 0.0f;
+    ScatteringParams scattering;
+
+    bool doubleSided = true;
+
+    static MaterialDesc defaultSkin();
+    static MaterialDesc fallback(); // grey UsdPreviewSurface defaults
+};
+
+// Everything shading needs about the hit, in world space. ng and ns face wo.
+struct ShadingContext {
+    Vec3 p, wo, ng, ns;
+    Vec3 tangent, bitangent; // tangent frame for normal maps (bitangent carries UV handedness)
+    Mat3 normalToWorld{1};   // object-space normal maps: inverse transpose of the object's matrix
+    Vec2 uv{0};
+    float uvFootprint = 0; // texture filter width in uv units
+};
+
+struct ShadingOptions {
+    ShadingMode mode = ShadingMode::Wavelength;
+    NormalMapChoice normalMapChoice = NormalMapChoice::Specular;
+};
+
+struct ShadedSurface {
+    Bsdf bsdf;
+    RGB emission{0};
+    float opacity = 1;
+    RGB baseColor{0}; // for the albedo AOV and the subsurface modes
+};
+
+// Translates material inputs into a Bsdf at one point. `textures` maps the
+// material's texture indices to TextureStore handles.
+void shadeSurface(const MaterialDesc& m, const TextureStore& store,
+                  const std::vector<TextureHandle>& textures, const ShadingContext& ctx,
+                  const ShadingOptions& options, ShadedSurface* out);
+
+// Opacity only (for shadow rays through cut-outs), without building a Bsdf.
+float evalOpacity(const MaterialDesc& m, const TextureStore& store,
+                  const std::vector<TextureHandle>& textures, Vec2 uv);
+
+// True when the three diffuse normal maps are the same input: then the
+// per-channel path is skipped entirely.
+bool hasDistinctChannelNormals(const MaterialDesc& m);
+
+} // namespace dermis

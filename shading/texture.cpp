@@ -1,0 +1,225 @@
+#include "texture.h"
+
+#include "color.h"
+#include "core/log.h"
+
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/texture.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <mutex>
+#include <unistd.h>
+
+namespace dermis {
+
+namespace OIIO = OIIO_NAMESPACE;
+namespace fs = std::filesystem;
+
+struct TextureEntry {
+    TextureRef ref;
+    std::string resolvedPath; // the file the TextureSystem reads
+    OIIO::TextureSystem::TextureHandle* handle = nullptr;
+    int channels = 0;
+    bool valid = false;
+};
+
+struct TextureStore::Impl {
+    std::shared_ptr<OIIO::TextureSystem> system;
+    std::vector<TextureEntry> entries;
+    mutable std::mutex mutex;
+};
+
+namespace {
+
+std::string hexHash(const std::string& s) {
+    uint64_t h = 1469598103934665603ULL; // FNV-1a
+    for (unsigned char c : s) {
+        h ^= c;
+        h *= 1099511628211ULL;
+    }
+    char buf[17];
+    std::snprintf(buf, sizeof(buf), "%016llx", (unsigned long long)h);
+    return buf;
+}
+
+OIIO::TextureOpt::Wrap toOiio(TextureWrap w) {
+    switch (w) {
+    case TextureWrap::Clamp: return OIIO::TextureOpt::WrapClamp;
+    case TextureWrap::Mirror: return OIIO::TextureOpt::WrapMirror;
+    case TextureWrap::Black: return OIIO::TextureOpt::WrapBlack;
+    default: return OIIO::TextureOpt::WrapPeriodic;
+    }
+}
+
+// Decides the file's colour space, and converts it to a linear mipmapped
+// cache file when it is neither linear nor data. Returns the path to read.
+std::string prepareFile(const TextureRef& ref, std::string* error) {
+    auto in = OIIO::ImageInput::open(ref.path);
+    if (!in) {
+        *error = "texture '" + ref.path + "': cannot read (" + OIIO::geterror() + ")";
+        return {};
+    }
+    const OIIO::ImageSpec spec = in->spec();
+    in->close();
+    std::string cs = ref.colorSpace;
+    if (cs.empty() || cs == "auto")
+        cs = spec.format.is_floating_point() ? "lin_rec709" : "srgb_texture";
+    ColorManager& cm = ColorManager::instance();
+    if (cm.isData(cs) || cm.isSceneLinear(cs)) return ref.path;
+
+    std::error_code ec;
+    const auto mtime = fs::last_write_time(ref.path, ec).time_since_epoch().count();
+    const std::string key = hexHash(fs::absolute(ref.path, ec).string() + "|" +
+                                    std::to_string(fs::file_size(ref.path, ec)) + "|" +
+                                    std::to_string(mtime) + "|" + cm.canonicalName(cs) + "|" +
+                                    cm.configPath());
+    const fs::path dir = TextureStore::cacheDirectory();
+    const fs::path cached = dir / (fs::path(ref.path).stem().string() + "-" + key + ".exr");
+    if (fs::exists(cached, ec)) return cached.string();
+
+    OIIO::ImageBuf buf(ref.path);
+    if (!buf.read(0, 0, true, OIIO::TypeDesc::FLOAT)) {
+        *error = "texture '" + ref.path + "': corrupt (" + buf.geterror() + ")";
+        return {};
+    }
+    const OIIO::ImageSpec& s = buf.spec();
+    Image img(s.width, s.height, s.nchannels);
+    buf.get_pixels(buf.roi(), OIIO::TypeDesc::FLOAT, img.pixels.data());
+    for (float& p : img.pixels)
+        if (!std::isfinite(p)) p = 0;
+    const std::string err = cm.toSceneLinear(img, cs);
+    if (!err.empty()) {
+        logWarning("texture '" + ref.path + "': " + err + "; used without conversion");
+        return ref.path;
+    }
+    OIIO::ImageBuf linear(OIIO::ImageSpec(img.width, img.height, img.channels,
+                                          OIIO::TypeDesc::FLOAT),
+                          img.pixels.data());
+    fs::create_directories(dir, ec);
+    const fs::path tmp = dir / (".tmp-" + key + "-" + std::to_string(::getpid()) + ".exr");
+    OIIO::ImageSpec config;
+    config.attribute("maketx:filtername", "box");
+    config.attribute("maketx:highlightcomp", 0);
+    config.set_format(OIIO::TypeDesc::HALF);
+    config.tile_width = config.tile_height = 64;
+    if (!OIIO::ImageBufAlgo::make_texture(OIIO::ImageBufAlgo::MakeTxTexture, linear, tmp.string(),
+                                          config)) {
+        logWarning("texture '" + ref.path + "': could not write the linear cache file in '" +
+                   dir.string() + "' (" + OIIO::geterror() + "); filtering in file space");
+        fs::remove(tmp, ec);
+        return ref.path;
+    }
+    fs::rename(tmp, cached, ec);
+    return ec ? tmp.string() : cached.string();
+}
+
+} // namespace
+
+std::string TextureStore::cacheDirectory() {
+    if (const char* d = std::getenv("DERMIS_TEXTURE_CACHE"); d && *d) return d;
+    if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x)
+        return (fs::path(x) / "dermis" / "textures").string();
+    if (const char* home = std::getenv("HOME"); home && *home)
+        return (fs::path(home) / ".cache" / "dermis" / "textures").string();
+    return (fs::temp_directory_path() / "dermis-textures").string();
+}
+
+TextureStore::TextureStore() : impl_(new Impl) {
+    impl_->system = std::shared_ptr<OIIO::TextureSystem>(OIIO::TextureSystem::create(false),
+                                                         [](OIIO::TextureSystem* ts) {
+                                                             OIIO::TextureSystem::destroy(ts);
+                                                         });
+    impl_->system->attribute("automip", 1);
+    impl_->system->attribute("autotile", 64);
+    impl_->system->attribute("max_memory_MB", 2048.0f);
+}
+
+TextureStore::~TextureStore() = default;
+
+TextureHandle TextureStore::add(const TextureRef& ref) {
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    for (size_t i = 0; i < impl_->entries.size(); ++i) {
+        const TextureRef& r = impl_->entries[i].ref;
+        if (r.path == ref.path && r.colorSpace == ref.colorSpace && r.wrapS == ref.wrapS &&
+            r.wrapT == ref.wrapT && r.uvScale == ref.uvScale && r.uvOffset == ref.uvOffset &&
+            r.uvRotation == ref.uvRotation && r.scale == ref.scale && r.bias == ref.bias &&
+            r.fallback == ref.fallback && r.flipV == ref.flipV)
+            return TextureHandle(i);
+    }
+    TextureEntry e;
+    e.ref = ref;
+    std::error_code ec;
+    if (ref.path.empty()) {
+        logOnce(LogLevel::Warning, "tex:" + ref.path, "texture with an empty path: using fallback");
+    } else if (!fs::exists(ref.path, ec)) {
+        logOnce(LogLevel::Warning, "tex:" + ref.path,
+                "texture '" + ref.path + "': file not found; using a constant fallback");
+    } else {
+        std::string error;
+        e.resolvedPath = prepareFile(ref, &error);
+        if (!e.resolvedPath.empty()) {
+            e.handle = impl_->system->get_texture_handle(OIIO::ustring(e.resolvedPath));
+            const OIIO::ImageSpec* spec =
+                e.handle ? impl_->system->imagespec(e.handle, nullptr) : nullptr;
+            if (spec) {
+                e.channels = spec->nchannels;
+                e.valid = true;
+            } else {
+                error = "texture '" + ref.path + "': unreadable (" + impl_->system->geterror() +
+                        ")";
+            }
+        }
+        if (!e.valid)
+            logOnce(LogLevel::Warning, "tex:" + ref.path, error + "; using a constant fallback");
+    }
+    impl_->entries.push_back(std::move(e));
+    return TextureHandle(impl_->entries.size() - 1);
+}
+
+const TextureRef& TextureStore::ref(TextureHandle h) const { return impl_->entries.at(h).ref; }
+bool TextureStore::isValid(TextureHandle h) const {
+    return h >= 0 && size_t(h) < impl_->entries.size() && impl_->entries[h].valid;
+}
+int TextureStore::channels(TextureHandle h) const { return impl_->entries.at(h).channels; }
+size_t TextureStore::size() const { return impl_->entries.size(); }
+
+Vec2 applyUvTransform(const TextureRef& ref, Vec2 uv) {
+    // KHR_texture_transform order: scale, then rotate, then translate.
+    Vec2 p = uv * ref.uvScale;
+    if (ref.uvRotation != 0) {
+        const float c = std::cos(ref.uvRotation), s = std::sin(ref.uvRotation);
+        p = Vec2(c * p.x - s * p.y, s * p.x + c * p.y);
+    }
+    return p + ref.uvOffset;
+}
+
+Vec4 TextureStore::lookup(TextureHandle h, Vec2 uv, float width) const {
+    const TextureEntry& e = impl_->entries[h];
+    const TextureRef& r = e.ref;
+    Vec4 texel = r.fallback;
+    if (e.valid && isFinite(uv)) {
+        const Vec2 st = applyUvTransform(r, uv);
+        OIIO::TextureOpt opt;
+        opt.swrap = toOiio(r.wrapS);
+        opt.twrap = toOiio(r.wrapT);
+        opt.fill = 0.0f;
+        const float w = std::isfinite(width) ? std::min(std::max(width, 0.0f), 1.0f) : 0.0f;
+        float out[4] = {0, 0, 0, 1};
+        const int nc = std::min(e.channels, 4);
+        const float t = r.flipV ? 1.0f - st.y : st.y;
+        if (impl_->system->texture(e.handle, nullptr, opt, st.x, t, w, 0, 0, w, nc, out)) {
+            if (nc == 1) out[1] = out[2] = out[0];
+            if (nc == 2) { out[3] = out[1]; out[1] = out[2] = out[0]; }
+            bool finite = true;
+            for (float v : out) finite = finite && std::isfinite(v);
+            if (finite) return Vec4(out[0], out[1], out[2], out[3]) * r.scale + r.bias;
+            logOnce(LogLevel::Warning, "texnan:" + r.path,
+                    "texture '" + r.path + "': NaN or Inf texels; replaced by the fallback");
+        }
+    }
+    return texel;
+}
+
+} // namespace dermis

@@ -1,0 +1,67 @@
+// Texture look-ups through OpenImageIO's TextureSystem: mipmapped, filtered,
+// tiled EXR/TX used as they are. Files that are not scene-linear (sRGB 8-bit
+// images, ACEScg...) are converted once, through OpenColorIO, into a mipmapped
+// linear half-float EXR in a cache folder (as production renderers make .tx),
+// so filtering happens in linear space.
+#pragma once
+
+#include "core/math.h"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace dermis {
+
+enum class TextureWrap { Repeat, Clamp, Mirror, Black };
+
+// How a texture is looked up: which file, its colour space, the UV transform
+// (KHR_texture_transform / UsdTransform2d) and a scale/bias on the result
+// (UsdUVTexture; glTF normal maps use scale 2, bias -1).
+struct TextureRef {
+    std::string path;
+    // "auto": 8/16-bit integer files are sRGB, float files linear. Otherwise an
+    // OCIO colour space name or alias ("sRGB", "raw", "linear", "ACEScg"...).
+    std::string colorSpace = "auto";
+    TextureWrap wrapS = TextureWrap::Repeat, wrapT = TextureWrap::Repeat;
+    Vec2 uvScale{1, 1}, uvOffset{0, 0};
+    float uvRotation = 0; // radians, counter-clockwise about the UV origin
+    Vec4 scale{1, 1, 1, 1}, bias{0, 0, 0, 0};
+    Vec4 fallback{0.5f, 0.5f, 0.5f, 1}; // used when the file cannot be read
+    bool flipV = true;                  // glTF and USD put v = 0 at the image's bottom
+};
+
+using TextureHandle = int; // index into a TextureStore; -1 = none
+
+class TextureStore {
+  public:
+    TextureStore();
+    ~TextureStore();
+    TextureStore(const TextureStore&) = delete;
+    TextureStore& operator=(const TextureStore&) = delete;
+
+    // Registers a texture and opens it. A missing or unreadable file is reported
+    // once (naming it) and the handle then returns `ref.fallback`: rendering goes on.
+    TextureHandle add(const TextureRef& ref);
+    const TextureRef& ref(TextureHandle h) const;
+    bool isValid(TextureHandle h) const; // file opened successfully
+    int channels(TextureHandle h) const;
+
+    // Filtered look-up at uv with a footprint `width` in uv units (0 = finest).
+    // Non-finite texels come back replaced by the fallback. Thread-safe.
+    Vec4 lookup(TextureHandle h, Vec2 uv, float width) const;
+
+    size_t size() const;
+
+    // Folder for converted textures: $DERMIS_TEXTURE_CACHE, else
+    // $XDG_CACHE_HOME/dermis/textures, else ~/.cache/dermis/textures.
+    static std::string cacheDirectory();
+
+  private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+Vec2 applyUvTransform(const TextureRef& ref, Vec2 uv);
+
+} // namespace dermis

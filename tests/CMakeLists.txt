@@ -1,0 +1,22 @@
+find_package(GTest REQUIRED)
+
+# dermis_add_test(NAME SOURCES a.cpp b.cpp LIBS lib1 lib2 [LABELS l])
+# One GoogleTest executable per module; each test case is registered with ctest.
+function(dermis_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    DERMIS_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    DERMIS_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared")
+  include(GoogleTest)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}"
+    ENVIRONMENT "OCIO=;DERMIS_OCIO_CONFIG=${DERMIS_OCIO_CONFIG_DIR}/config.ocio")
+endfunction()
+
+file(GLOB _test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(_d ${_test_dirs})
+  if(IS_DIRECTORY ${_d} AND EXISTS ${_d}/CMakeLists.txt)
+    add_subdirectory(${_d})
+  endif()
+endforeach()
