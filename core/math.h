@@ -95,7 +95,9 @@ inline float nextFloatDown(float v) {
 // geometric normal, then one ulp further, so the spawned ray cannot re-hit the
 // surface it left (pbrt-v3 3.9.5). `dir` picks the side.
 inline Vec3 offsetRayOrigin(const Vec3& p, const Vec3& pError, const Vec3& ng, const Vec3& dir) {
-    const float d = glm::dot(glm::abs(ng), pError);
+    // A zero bound (a point with exactly representable coordinates on an
+    // axis-aligned face) still needs the one-ulp nudge below to leave the plane.
+    const float d = std::max(glm::dot(glm::abs(ng), pError), 1e-30f);
     Vec3 offset = d * ng;
     if (glm::dot(dir, ng) < 0) offset = -offset;
     Vec3 po = p + offset;

@@ -29,6 +29,10 @@ struct MeshDesc {
     std::vector<Vec4> tangents; // xyz + handedness sign in w (glTF convention)
     std::vector<RGB> displayColor; // constant (size 1), per vertex or face-varying
     std::vector<int> holeFaces;
+    // When an array's size matches both the vertices and the corners, these say
+    // which it is (Hydra knows the interpolation; glTF is always per vertex).
+    bool normalsFaceVarying = false, uvsFaceVarying = false, tangentsFaceVarying = false,
+         colorsFaceVarying = false;
 
     SubdivScheme scheme = SubdivScheme::None;
     int refineLevel = 0;

@@ -42,14 +42,15 @@ struct Polygons {
 };
 
 template <class T>
-std::vector<T> toCorners(const std::vector<T>& attr, size_t numVerts, const std::vector<int>& srcIdx,
-                         const std::vector<int>& keptCorners) {
+std::vector<T> toCorners(const std::vector<T>& attr, bool faceVaryingHint, size_t numVerts,
+                         const std::vector<int>& srcIdx, const std::vector<int>& keptCorners) {
     // attr is per vertex or face-varying over the *input* corners; output per kept corner.
     std::vector<T> out;
     if (attr.empty()) return out;
     if (attr.size() == 1) return std::vector<T>(keptCorners.size(), attr[0]);
-    const bool perVertex = attr.size() == numVerts && attr.size() != srcIdx.size();
-    const bool faceVarying = attr.size() == srcIdx.size();
+    const bool faceVarying =
+        attr.size() == srcIdx.size() && (faceVaryingHint || attr.size() != numVerts);
+    const bool perVertex = !faceVarying && attr.size() == numVerts;
     if (!perVertex && !faceVarying) return out;
     out.reserve(keptCorners.size());
     for (int c : keptCorners) out.push_back(faceVarying ? attr[c] : attr[srcIdx[c]]);
@@ -100,10 +101,12 @@ Polygons validate(const MeshDesc& d) {
         logWarning("mesh '" + name + "': dropped " + std::to_string(dropped) +
                    " face(s) with fewer than 3 vertices, out-of-range indices or NaN/Inf positions");
     p.positions = d.positions;
-    p.uvs = toCorners(d.uvs, nv, d.faceVertexIndices, keptCorners);
-    p.normals = toCorners(d.normals, nv, d.faceVertexIndices, keptCorners);
-    p.tangents = toCorners(d.tangents, nv, d.faceVertexIndices, keptCorners);
-    p.colors = toCorners(d.displayColor, nv, d.faceVertexIndices, keptCorners);
+    for (size_t i = 0; i < nv; ++i)
+        if (!finite[i]) p.positions[i] = Vec3(0); // referenced by no kept face
+    p.uvs = toCorners(d.uvs, d.uvsFaceVarying, nv, d.faceVertexIndices, keptCorners);
+    p.normals = toCorners(d.normals, d.normalsFaceVarying, nv, d.faceVertexIndices, keptCorners);
+    p.tangents = toCorners(d.tangents, d.tangentsFaceVarying, nv, d.faceVertexIndices, keptCorners);
+    p.colors = toCorners(d.displayColor, d.colorsFaceVarying, nv, d.faceVertexIndices, keptCorners);
     for (const Vec2& uv : p.uvs)
         if (!isFinite(uv)) {
             logWarning("mesh '" + name + "': NaN/Inf texture coordinates; UVs ignored");

@@ -225,6 +225,8 @@ void Bsdf::setDiffuse(const RGB& albedo, const Vec3 normals[3], bool perChannel)
     hasDiffuse_ = maxComponent(albedo_) > 0;
     perChannel_ = perChannel;
     for (int k = 0; k < 3; ++k) dn_[k] = bendShadingNormal(normals[perChannel ? k : 0], ng_, wo_);
+    // Three equal normals are one normal: the result is then bit-identical to single-normal shading.
+    if (perChannel_ && dn_[0] == dn_[1] && dn_[1] == dn_[2]) perChannel_ = false;
 }
 
 void Bsdf::setSpecular(const SpecularLobe& lobe) {

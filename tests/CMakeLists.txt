@@ -10,8 +10,11 @@ function(dermis_add_test name)
     DERMIS_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     DERMIS_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared")
   include(GoogleTest)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}"
-    ENVIRONMENT "OCIO=;DERMIS_OCIO_CONFIG=${DERMIS_OCIO_CONFIG_DIR}/config.ocio")
+  set(_props ENVIRONMENT "OCIO=;DERMIS_OCIO_CONFIG=${DERMIS_OCIO_CONFIG_DIR}/config.ocio;DERMIS_TEXTURE_CACHE=${CMAKE_CURRENT_BINARY_DIR}/texture-cache")
+  if(T_LABELS)
+    list(APPEND _props LABELS "${T_LABELS}")
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${_props})
 endfunction()
 
 file(GLOB _test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)

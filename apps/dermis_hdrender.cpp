@@ -1,0 +1,522 @@
+// dermis-hdrender: renders a USD stage headlessly (no GL) through the real
+// Hydra pipeline: UsdImagingDelegate (or the scene-index path) -> render index
+// -> a render task executing the renderer's render pass with AOV bindings ->
+// HdEngine, repeated until the render converges. Any installed render
+// delegate works (--renderer Embree); Dermis is the default.
+//
+//   dermis-hdrender STAGE.usda -o OUT.(exr|png) [options]   (--help lists them)
+#include "cli_common.h"
+
+#include "core/image.h"
+#include "render/film.h"
+#include "render/output.h"
+
+#include "pxr/base/gf/frustum.h"
+#include "pxr/base/gf/matrix4d.h"
+#include "pxr/base/gf/vec4f.h"
+#include "pxr/base/tf/diagnostic.h"
+#include "pxr/imaging/cameraUtil/framing.h"
+#include "pxr/imaging/hd/camera.h"
+#include "pxr/imaging/hd/engine.h"
+#include "pxr/imaging/hd/renderBuffer.h"
+#include "pxr/imaging/hd/renderDelegate.h"
+#include "pxr/imaging/hd/renderIndex.h"
+#include "pxr/imaging/hd/renderPass.h"
+#include "pxr/imaging/hd/renderPassState.h"
+#include "pxr/imaging/hd/rendererPlugin.h"
+#include "pxr/imaging/hd/rendererPluginRegistry.h"
+#include "pxr/imaging/hd/task.h"
+#include "pxr/imaging/hd/tokens.h"
+#include "pxr/imaging/hdsi/legacyDisplayStyleOverrideSceneIndex.h"
+#include "pxr/imaging/hf/pluginDesc.h"
+#include "pxr/usd/usd/primRange.h"
+#include "pxr/usd/usd/stage.h"
+#include "pxr/usd/usdGeom/bboxCache.h"
+#include "pxr/usd/usdGeom/camera.h"
+#include "pxr/usd/usdGeom/metrics.h"
+#include "pxr/usdImaging/usdImaging/delegate.h"
+#include "pxr/usdImaging/usdImaging/sceneIndices.h"
+#include "pxr/usdImaging/usdImaging/stageSceneIndex.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+PXR_NAMESPACE_USING_DIRECTIVE
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kUsage =
+    "usage: dermis-hdrender STAGE.usd[a|c] -o OUT.(exr|png) [options]\n"
+    "  --camera PATH          camera prim (default: the first camera; none: framed automatically)\n"
+    "  --width W --height H   image size (default 512; height follows the camera's aspect)\n"
+    "  --spp N                samples per pixel (convergedSamplesPerPixel)\n"
+    "  --aov LIST             color|depth|normal|primId|instanceId|elementId|albedo, comma-separated\n"
+    "                         (first to OUT, others to OUT's name + .AOV); default color\n"
+    "  --renderer NAME        render delegate display name or plugin id (default Dermis)\n"
+    "  --setting KEY=VALUE    a render setting (bool, int, float or string), repeatable\n"
+    "  --seed S --threads T   dermis:seed and dermis:threads\n"
+    "  --refine N             subdivision refine level fallback (0-8)\n"
+    "  --edit LAYER.usda      then apply LAYER as a stronger sublayer and render again to\n"
+    "                         OUT's name + .edited\n"
+    "  --compare REF.exr      compare the first AOV with REF (RMSE); beyond --tolerance T\n"
+    "                         (default 0.01) write OUT's name + .diff.exr and exit 1\n"
+    "  --scene-index          UsdImagingStageSceneIndex instead of UsdImagingDelegate\n"
+    "  --timeout SECONDS      give up a render after this long (default 600)\n"
+    "EXR files hold the render buffers as they are (depth in Hydra's [0,1] NDC convention);\n"
+    "PNG goes through the engine's display transform.\n";
+
+struct Options {
+    std::string stage, out, camera, renderer = "Dermis", edit, compare;
+    int width = 512, height = 0, refine = 0;
+    double tolerance = 0.01, timeout = 600;
+    bool sceneIndex = false;
+    std::vector<std::string> aovs{"color"};
+    std::vector<std::pair<std::string, std::string>> settings;
+};
+
+int fail(const std::string& msg) {
+    std::fprintf(stderr, "dermis-hdrender: %s\n", msg.c_str());
+    return 2;
+}
+
+std::string parseArgs(int argc, char** argv, Options* o) {
+    for (int i = 1; i < argc; ++i) {
+        const std::string k = argv[i];
+        std::string v;
+        auto value = [&]() {
+            if (i + 1 >= argc) return false;
+            v = argv[++i];
+            return true;
+        };
+        long long n = 0;
+        if (k == "-h" || k == "--help") return "help";
+        if (k == "-o" || k == "--output") {
+            if (!value()) return "-o needs a path";
+            o->out = v;
+        } else if (k == "--camera") {
+            if (!value()) return "--camera needs a prim path";
+            o->camera = v;
+        } else if (k == "--width" || k == "--height") {
+            if (!value() || !dermis::parseInt(v, 1, 16384, &n)) return k + " needs a whole number from 1 to 16384";
+            (k == "--width" ? o->width : o->height) = int(n);
+        } else if (k == "--spp") {
+            if (!value() || !dermis::parseInt(v, 1, 1 << 24, &n)) return "--spp needs a whole number >= 1";
+            o->settings.emplace_back(HdRenderSettingsTokens->convergedSamplesPerPixel.GetString(), v);
+        } else if (k == "--seed" || k == "--threads") {
+            if (!value() || !dermis::parseInt(v, 0, 1 << 30, &n)) return k + " needs a whole number >= 0";
+            o->settings.emplace_back(k == "--seed" ? "dermis:seed" : "dermis:threads", v);
+        } else if (k == "--aov") {
+            if (!value()) return "--aov needs a list";
+            o->aovs.clear();
+            std::stringstream ss(v);
+            std::string item;
+            while (std::getline(ss, item, ','))
+                if (!item.empty()) o->aovs.push_back(item);
+            if (o->aovs.empty()) return "--aov needs at least one AOV";
+        } else if (k == "--renderer") {
+            if (!value()) return "--renderer needs a name";
+            o->renderer = v;
+        } else if (k == "--setting") {
+            if (!value() || v.find('=') == std::string::npos || v.front() == '=') return "--setting needs KEY=VALUE";
+            o->settings.emplace_back(v.substr(0, v.find('=')), v.substr(v.find('=') + 1));
+        } else if (k == "--refine") {
+            if (!value() || !dermis::parseInt(v, 0, 8, &n)) return "--refine needs a level from 0 to 8";
+            o->refine = int(n);
+        } else if (k == "--edit") {
+            if (!value()) return "--edit needs a layer";
+            o->edit = v;
+        } else if (k == "--compare") {
+            if (!value()) return "--compare needs an image";
+            o->compare = v;
+        } else if (k == "--tolerance" || k == "--timeout") {
+            char* end = nullptr;
+            if (!value()) return k + " needs a number";
+            const double d = std::strtod(v.c_str(), &end);
+            if (*end || !(d >= 0)) return k + " needs a number >= 0";
+            (k == "--tolerance" ? o->tolerance : o->timeout) = d;
+        } else if (k == "--scene-index") {
+            o->sceneIndex = true;
+        } else if (!k.empty() && k[0] == '-') {
+            return "unknown option '" + k + "'";
+        } else if (o->stage.empty()) {
+            o->stage = k;
+        } else {
+            return "unexpected argument '" + k + "'";
+        }
+    }
+    if (o->stage.empty() || o->out.empty()) return "needs STAGE and -o OUT";
+    return {};
+}
+
+// "true"/"false" -> bool, whole numbers -> int, other numbers -> float, else string.
+VtValue settingValue(const std::string& s) {
+    if (s == "true") return VtValue(true);
+    if (s == "false") return VtValue(false);
+    char* end = nullptr;
+    const long long i = std::strtoll(s.c_str(), &end, 10);
+    if (!s.empty() && *end == 0 && i >= INT32_MIN && i <= INT32_MAX) return VtValue(int(i));
+    const double d = std::strtod(s.c_str(), &end);
+    if (!s.empty() && *end == 0) return VtValue(float(d));
+    return VtValue(s);
+}
+
+// "out.png" + "edited" -> "out.edited.png".
+std::string withSuffix(const std::string& path, const std::string& suffix, const std::string& ext = "") {
+    const fs::path p(path);
+    return (p.parent_path() / (p.stem().string() + "." + suffix + (ext.empty() ? p.extension().string() : ext)))
+        .string();
+}
+
+// A pass state that can also carry free-camera matrices (no camera prim).
+class HarnessPassState final : public HdRenderPassState {
+  public:
+    bool freeCamera = false;
+    GfMatrix4d view{1.0}, proj{1.0};
+    GfMatrix4d GetWorldToViewMatrix() const override {
+        return freeCamera ? view : HdRenderPassState::GetWorldToViewMatrix();
+    }
+    GfMatrix4d GetProjectionMatrix() const override {
+        if (!freeCamera) return HdRenderPassState::GetProjectionMatrix();
+        return GetFraming().ApplyToProjectionMatrix(proj, CameraUtilFit);
+    }
+};
+
+// The one task of the harness: executes the delegate's render pass with the
+// harness's AOV bindings (what HdxRenderTask does, without hdx and GL).
+class RenderTask final : public HdTask {
+  public:
+    RenderTask(HdRenderIndex* index, const SdfPath& id, const TfToken& repr)
+        : HdTask(id), _index(index), _repr(repr) {}
+    SdfPath camera;
+    std::shared_ptr<HarnessPassState> state = std::make_shared<HarnessPassState>();
+
+    void Sync(HdSceneDelegate*, HdTaskContext*, HdDirtyBits* bits) override {
+        if (!_pass) {
+            HdRprimCollection col(HdTokens->geometry, HdReprSelector(_repr));
+            col.SetRootPath(SdfPath::AbsoluteRootPath());
+            _pass = _index->GetRenderDelegate()->CreateRenderPass(_index, col);
+        }
+        _pass->Sync();
+        *bits = HdChangeTracker::Clean;
+    }
+    void Prepare(HdTaskContext*, HdRenderIndex* index) override {
+        if (!camera.IsEmpty())
+            state->SetCamera(static_cast<const HdCamera*>(index->GetSprim(HdPrimTypeTokens->camera, camera)));
+        state->Prepare(index->GetResourceRegistry());
+    }
+    void Execute(HdTaskContext*) override { _pass->Execute(state, GetRenderTags()); }
+    const TfTokenVector& GetRenderTags() const override { return _tags; }
+    bool IsConverged() const { return _pass && _pass->IsConverged(); }
+
+  private:
+    HdRenderIndex* _index;
+    TfToken _repr;
+    HdRenderPassSharedPtr _pass;
+    TfTokenVector _tags{HdRenderTagTokens->geometry, HdRenderTagTokens->render};
+};
+
+// A render buffer's contents as a top-row-first float image.
+dermis::Image readBuffer(HdRenderBuffer* rb) {
+    rb->Resolve();
+    const int w = int(rb->GetWidth()), h = int(rb->GetHeight());
+    const HdFormat f = rb->GetFormat();
+    const int n = int(HdGetComponentCount(f));
+    const HdFormat c = HdGetComponentFormat(f);
+    dermis::Image img(w, h, n);
+    const uint8_t* data = static_cast<const uint8_t*>(rb->Map());
+    const size_t pixelSize = HdDataSizeOfFormat(f);
+    for (int y = 0; y < h && data; ++y)
+        for (int x = 0; x < w; ++x) {
+            const uint8_t* px = data + (size_t(h - 1 - y) * w + x) * pixelSize; // row 0 is the bottom
+            for (int k = 0; k < n; ++k) {
+                float v = 0;
+                switch (c) {
+                case HdFormatUNorm8: v = px[k] / 255.0f; break;
+                case HdFormatSNorm8: v = std::max(reinterpret_cast<const int8_t*>(px)[k] / 127.0f, -1.0f); break;
+                case HdFormatFloat16: v = float(reinterpret_cast<const GfHalf*>(px)[k]); break;
+                case HdFormatFloat32: v = reinterpret_cast<const float*>(px)[k]; break;
+                case HdFormatInt16: v = reinterpret_cast<const int16_t*>(px)[k]; break;
+                case HdFormatUInt16: v = reinterpret_cast<const uint16_t*>(px)[k]; break;
+                case HdFormatInt32: v = float(reinterpret_cast<const int32_t*>(px)[k]); break;
+                default: break;
+                }
+                img.at(x, y)[k] = v;
+            }
+        }
+    rb->Unmap();
+    return img;
+}
+
+// Writes an AOV: EXR as the buffer holds it; PNG and other display formats
+// through the engine's own AOV writer (display transform, id colours).
+std::string writeOutput(const dermis::Image& img, const std::string& aovName, const std::string& path) {
+    dermis::Aov aov;
+    if (!dermis::isDisplayFormat(path) || !dermis::parseAov(aovName, &aov)) return dermis::writeImageAtomic(path, img, 32);
+    dermis::Film film(img.width, img.height);
+    film.setSamplesPerPixel(1);
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const size_t i = size_t(y) * img.width + x;
+            const float* p = img.at(x, y);
+            const dermis::Vec3 rgb = img.channels >= 3 ? dermis::Vec3(p[0], p[1], p[2]) : dermis::Vec3(p[0]);
+            dermis::PixelFirstHit& hit = film.firstHits()[i];
+            switch (aov) {
+            case dermis::Aov::Color: film.colorSum()[i] = rgb; break;
+            case dermis::Aov::Albedo: film.albedoSum()[i] = rgb; break;
+            case dermis::Aov::Normal: hit.normal = rgb; break;
+            case dermis::Aov::Depth: hit.depth = p[0] >= 1.0f ? dermis::kInfinity : p[0]; break;
+            case dermis::Aov::PrimId: hit.primId = int32_t(p[0]); break;
+            case dermis::Aov::InstanceId: hit.instanceId = int32_t(p[0]); break;
+            case dermis::Aov::ElementId: hit.elementId = int32_t(p[0]); break;
+            }
+        }
+    return dermis::writeAov(film, aov, path);
+}
+
+// Camera framing the stage's bounds from +Z (the stage's up axis kept up).
+void frameStage(const UsdStageRefPtr& stage, double aspect, GfMatrix4d* view, GfMatrix4d* proj) {
+    UsdGeomBBoxCache cache(UsdTimeCode::Default(),
+                           {UsdGeomTokens->default_, UsdGeomTokens->render, UsdGeomTokens->proxy}, true);
+    GfRange3d box = cache.ComputeWorldBound(stage->GetPseudoRoot()).ComputeAlignedRange();
+    if (box.IsEmpty()) box = GfRange3d(GfVec3d(-1), GfVec3d(1));
+    const GfVec3d center = box.GetMidpoint();
+    const double radius = std::max(0.5 * box.GetSize().GetLength(), 1e-6);
+    const bool zUp = UsdGeomGetStageUpAxis(stage) == UsdGeomTokens->z;
+    const GfVec3d up = zUp ? GfVec3d(0, 0, 1) : GfVec3d(0, 1, 0);
+    const GfVec3d dir = zUp ? GfVec3d(0, -1, 0.15).GetNormalized() : GfVec3d(0, 0.15, 1).GetNormalized();
+    const double fov = 30, dist = radius / std::sin(0.5 * fov * M_PI / 180) * 1.05;
+    view->SetLookAt(center + dir * dist, center, up);
+    GfFrustum f;
+    f.SetPerspective(fov, aspect, dist * 1e-3, dist * 1e3);
+    *proj = f.ComputeProjectionMatrix();
+}
+
+double rmse(const dermis::Image& a, const dermis::Image& b, dermis::Image* diff) {
+    const int c = std::min(a.channels, b.channels);
+    *diff = dermis::Image(a.width, a.height, c);
+    double sum = 0;
+    for (int y = 0; y < a.height; ++y)
+        for (int x = 0; x < a.width; ++x)
+            for (int k = 0; k < c; ++k) {
+                const double d = double(a.at(x, y)[k]) - double(b.at(x, y)[k]);
+                diff->at(x, y)[k] = float(std::abs(d));
+                sum += std::isfinite(d) ? d * d : 1e30;
+            }
+    return std::sqrt(sum / std::max<double>(1, double(a.width) * a.height * c));
+}
+
+struct Harness {
+    Options opt;
+    UsdStageRefPtr stage;
+    HdPluginRenderDelegateUniqueHandle delegate;
+    std::unique_ptr<HdRenderIndex> index;
+    std::unique_ptr<UsdImagingDelegate> sceneDelegate;
+    UsdImagingSceneIndices sceneIndices;
+    HdSceneIndexBaseRefPtr terminal;
+    std::shared_ptr<RenderTask> task;
+    std::vector<HdRenderBuffer*> buffers;
+    HdEngine engine;
+
+    ~Harness() {
+        task.reset();
+        sceneDelegate.reset();
+        if (index && terminal) index->RemoveSceneIndex(terminal);
+        index.reset();
+        for (HdRenderBuffer* b : buffers) delegate->DestroyBprim(b);
+    }
+
+    std::string pluginId() const {
+        HfPluginDescVector descs;
+        HdRendererPluginRegistry::GetInstance().GetPluginDescs(&descs);
+        std::string names;
+        for (const HfPluginDesc& d : descs) {
+            if (d.displayName == opt.renderer || d.id.GetString() == opt.renderer) return d.id.GetString();
+            names += (names.empty() ? "" : ", ") + d.displayName;
+        }
+        std::fprintf(stderr, "dermis-hdrender: no renderer '%s' (installed: %s; is PXR_PLUGINPATH_NAME set?)\n",
+                     opt.renderer.c_str(), names.empty() ? "none" : names.c_str());
+        return {};
+    }
+
+    std::string setUp() {
+        stage = UsdStage::Open(opt.stage);
+        if (!stage) return "cannot open stage '" + opt.stage + "'";
+        const std::string id = pluginId();
+        if (id.empty()) return "renderer not found";
+        HdRenderSettingsMap settings;
+        for (const auto& [k, v] : opt.settings) settings[TfToken(k)] = settingValue(v);
+        settings[HdRenderSettingsTokens->enableInteractive] = VtValue(false);
+        delegate = HdRendererPluginRegistry::GetInstance().CreateRenderDelegate(TfToken(id), settings);
+        if (!delegate) return "renderer '" + opt.renderer + "' could not create a render delegate";
+        // The settings map given at creation is not applied by every
+        // delegate (hdEmbree ignores it): set each one as well.
+        for (const auto& [k, v] : settings) delegate->SetRenderSetting(k, v);
+        index.reset(HdRenderIndex::New(delegate.Get(), HdDriverVector()));
+        if (!index) return "cannot create a render index";
+        if (opt.sceneIndex) {
+            UsdImagingCreateSceneIndicesInfo info;
+            info.stage = stage;
+            sceneIndices = UsdImagingCreateSceneIndices(info);
+            auto ds = HdsiLegacyDisplayStyleOverrideSceneIndex::New(sceneIndices.finalSceneIndex);
+            ds->SetRefineLevel({true, opt.refine});
+            terminal = ds;
+            index->InsertSceneIndex(terminal, SdfPath::AbsoluteRootPath());
+            sceneIndices.stageSceneIndex->SetTime(UsdTimeCode::Default());
+        } else {
+            sceneDelegate = std::make_unique<UsdImagingDelegate>(index.get(), SdfPath::AbsoluteRootPath());
+            sceneDelegate->Populate(stage->GetPseudoRoot());
+            sceneDelegate->SetRefineLevelFallback(opt.refine);
+            sceneDelegate->SetTime(UsdTimeCode::Default());
+        }
+        const TfToken repr = opt.refine > 0 ? HdReprTokens->refined : HdReprTokens->smoothHull;
+        task = std::make_shared<RenderTask>(index.get(), SdfPath("/dermis_hdrender/task"), repr);
+        return setUpCamera();
+    }
+
+    std::string setUpCamera() {
+        UsdGeomCamera cam;
+        if (!opt.camera.empty()) {
+            cam = UsdGeomCamera(stage->GetPrimAtPath(SdfPath(opt.camera)));
+            if (!cam) return "no camera at '" + opt.camera + "'";
+        } else {
+            for (const UsdPrim& p : stage->Traverse())
+                if (p.IsA<UsdGeomCamera>()) {
+                    cam = UsdGeomCamera(p);
+                    break;
+                }
+        }
+        double aspect = 1;
+        if (cam) {
+            float h = 0, v = 0;
+            cam.GetHorizontalApertureAttr().Get(&h);
+            cam.GetVerticalApertureAttr().Get(&v);
+            if (h > 0 && v > 0) aspect = double(h) / v;
+            task->camera = cam.GetPath();
+        }
+        if (opt.height <= 0) opt.height = std::max(1, int(std::lround(opt.width / aspect)));
+        task->state->SetFraming(CameraUtilFraming(GfRect2i(GfVec2i(0), opt.width, opt.height)));
+        task->state->SetOverrideWindowPolicy(CameraUtilFit);
+        if (!cam) {
+            task->state->freeCamera = true;
+            frameStage(stage, double(opt.width) / opt.height, &task->state->view, &task->state->proj);
+        }
+        HdRenderPassAovBindingVector bindings;
+        for (const std::string& name : opt.aovs) {
+            const TfToken aov(name);
+            const HdAovDescriptor desc = delegate->GetDefaultAovDescriptor(aov);
+            if (desc.format == HdFormatInvalid) return "renderer '" + opt.renderer + "' has no AOV '" + name + "'";
+            auto* rb = static_cast<HdRenderBuffer*>(
+                delegate->CreateBprim(HdPrimTypeTokens->renderBuffer, SdfPath("/dermis_hdrender/aov_" + name)));
+            if (!rb || !rb->Allocate(GfVec3i(opt.width, opt.height, 1), desc.format, desc.multiSampled))
+                return "cannot allocate the '" + name + "' render buffer";
+            buffers.push_back(rb);
+            HdRenderPassAovBinding b;
+            b.aovName = aov;
+            b.renderBuffer = rb;
+            b.renderBufferId = SdfPath("/dermis_hdrender/aov_" + name);
+            b.clearValue = desc.clearValue;
+            b.aovSettings = desc.aovSettings;
+            bindings.push_back(b);
+        }
+        task->state->SetAovBindings(bindings);
+        return {};
+    }
+
+    // Executes until converged; returns false on timeout.
+    bool render(double* firstImage, double* total) {
+        const auto t0 = std::chrono::steady_clock::now();
+        auto since = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+        *firstImage = -1;
+        HdTaskSharedPtrVector tasks{task};
+        for (int wait = 1;; wait = std::min(wait * 2, 50)) {
+            engine.Execute(index.get(), &tasks);
+            if (*firstImage < 0) {
+                const VtDictionary stats = delegate->GetRenderStats();
+                auto it = stats.find(HdPerfTokens->numCompletedSamples.GetString());
+                if (it != stats.end() && it->second.Cast<int>().GetWithDefault<int>(0) > 0) *firstImage = since();
+            }
+            if (task->IsConverged()) break;
+            if (since() > opt.timeout) return false;
+            std::this_thread::sleep_for(std::chrono::milliseconds(wait));
+        }
+        *total = since();
+        if (*firstImage < 0) *firstImage = *total;
+        return true;
+    }
+
+    // Renders and writes every AOV (first to `out`). Returns "" or an error.
+    std::string renderAndWrite(const std::string& out, const std::string& label, dermis::Image* first) {
+        double ttfi = 0, total = 0;
+        if (!render(&ttfi, &total)) return "render did not converge within " + std::to_string(opt.timeout) + " s";
+        std::printf("%s: time to first image %.3f s, total %.3f s (%s, %dx%d)\n", label.c_str(), ttfi, total,
+                    opt.renderer.c_str(), opt.width, opt.height);
+        for (size_t i = 0; i < buffers.size(); ++i) {
+            const dermis::Image img = readBuffer(buffers[i]);
+            const std::string path = i == 0 ? out : withSuffix(out, opt.aovs[i]);
+            const std::string err = writeOutput(img, opt.aovs[i], path);
+            if (!err.empty()) return err;
+            std::printf("wrote %s (%s)\n", path.c_str(), opt.aovs[i].c_str());
+            if (i == 0) *first = img;
+        }
+        return {};
+    }
+
+    std::string applyEdit() {
+        if (!SdfLayer::FindOrOpen(opt.edit)) return "cannot open edit layer '" + opt.edit + "'";
+        stage->GetSessionLayer()->InsertSubLayerPath(fs::absolute(opt.edit).string(), 0);
+        if (sceneDelegate) sceneDelegate->ApplyPendingUpdates();
+        else sceneIndices.stageSceneIndex->ApplyPendingUpdates();
+        return {};
+    }
+};
+
+} // namespace
+
+int main(int argc, char** argv) {
+    Harness h;
+    const std::string err = parseArgs(argc, argv, &h.opt);
+    if (err == "help") {
+        std::printf("%s", kUsage);
+        return 0;
+    }
+    if (!err.empty()) return fail(err + "\n" + kUsage);
+    if (const std::string e = h.setUp(); !e.empty()) return fail(e);
+    dermis::Image first;
+    if (const std::string e = h.renderAndWrite(h.opt.out, "render", &first); !e.empty()) return fail(e);
+    int rc = 0;
+    if (!h.opt.compare.empty()) {
+        dermis::Image ref;
+        const dermis::ImageReadResult r = dermis::readImage(h.opt.compare, ref);
+        if (!r.ok) return fail(r.error);
+        if (ref.width != first.width || ref.height != first.height) {
+            std::printf("compare: %s is %dx%d, the render %dx%d\n", h.opt.compare.c_str(), ref.width,
+                        ref.height, first.width, first.height);
+            rc = 1;
+        } else {
+            dermis::Image diff;
+            const double e = rmse(first, ref, &diff);
+            const bool ok = e <= h.opt.tolerance;
+            std::printf("compare: RMSE %.6g against %s (tolerance %.6g): %s\n", e, h.opt.compare.c_str(),
+                        h.opt.tolerance, ok ? "ok" : "DIFFERENT");
+            if (!ok) {
+                const std::string path = withSuffix(h.opt.out, "diff", ".exr");
+                if (const std::string we = dermis::writeImageAtomic(path, diff, 32); !we.empty()) return fail(we);
+                std::printf("wrote %s\n", path.c_str());
+                rc = 1;
+            }
+        }
+    }
+    if (!h.opt.edit.empty()) {
+        if (const std::string e = h.applyEdit(); !e.empty()) return fail(e);
+        if (const std::string e = h.renderAndWrite(withSuffix(h.opt.out, "edited"), "edited", &first); !e.empty())
+            return fail(e);
+    }
+    return rc;
+}

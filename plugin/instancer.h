@@ -1,0 +1,32 @@
+// Point instancers (and native instancing, which reaches Hydra the same way):
+// caches the instance-rate primvars and composes per-instance transforms,
+// nested instancers included.
+#pragma once
+
+#include "pxr/base/tf/hashmap.h"
+#include "pxr/base/vt/array.h"
+#include "pxr/base/vt/value.h"
+#include "pxr/imaging/hd/instancer.h"
+#include "pxr/pxr.h"
+
+#include <map>
+
+PXR_NAMESPACE_OPEN_SCOPE
+
+class HdDermisInstancer final : public HdInstancer {
+  public:
+    HdDermisInstancer(HdSceneDelegate* delegate, SdfPath const& id) : HdInstancer(delegate, id) {}
+
+    void Sync(HdSceneDelegate* sceneDelegate, HdRenderParam* renderParam,
+              HdDirtyBits* dirtyBits) override;
+
+    // Object-to-world transforms (row vectors, local first) of every instance
+    // of `prototypeId`, flattened over nesting levels: for a parent with P
+    // instances and this level with N, entry p * N + n.
+    VtMatrix4dArray ComputeInstanceTransforms(SdfPath const& prototypeId);
+
+  private:
+    std::map<TfToken, VtValue> _primvars;
+};
+
+PXR_NAMESPACE_CLOSE_SCOPE

@@ -1,0 +1,179 @@
+#include "mesh.h"
+
+#include "convert.h"
+#include "instancer.h"
+#include "renderParam.h"
+
+#include "pxr/imaging/hd/extComputationUtils.h"
+#include "pxr/imaging/hd/meshTopology.h"
+#include "pxr/imaging/hd/renderIndex.h"
+#include "pxr/imaging/hd/sceneDelegate.h"
+#include "pxr/imaging/hd/tokens.h"
+#include "pxr/imaging/pxOsd/subdivTags.h"
+#include "pxr/imaging/pxOsd/tokens.h"
+
+#include <algorithm>
+#include <set>
+
+PXR_NAMESPACE_OPEN_SCOPE
+
+namespace {
+
+std::vector<int> _Ints(const VtIntArray& a) { return std::vector<int>(a.begin(), a.end()); }
+std::vector<float> _Floats(const VtFloatArray& a) { return std::vector<float>(a.begin(), a.end()); }
+
+} // namespace
+
+HdDirtyBits HdDermisMesh::GetInitialDirtyBitsMask() const {
+    return HdChangeTracker::Clean | HdChangeTracker::InitRepr | HdChangeTracker::DirtyPoints |
+           HdChangeTracker::DirtyTopology | HdChangeTracker::DirtyTransform |
+           HdChangeTracker::DirtyVisibility | HdChangeTracker::DirtyCullStyle |
+           HdChangeTracker::DirtyDoubleSided | HdChangeTracker::DirtyDisplayStyle |
+           HdChangeTracker::DirtySubdivTags | HdChangeTracker::DirtyPrimvar |
+           HdChangeTracker::DirtyNormals | HdChangeTracker::DirtyInstancer |
+           HdChangeTracker::DirtyInstanceIndex | HdChangeTracker::DirtyMaterialId;
+}
+
+void HdDermisMesh::_InitRepr(TfToken const& reprToken, HdDirtyBits*) {
+    // Dermis draws no repr of its own; Hydra only needs the entry to exist.
+    auto it = std::find_if(_reprs.begin(), _reprs.end(), _ReprComparator(reprToken));
+    if (it == _reprs.end()) _reprs.emplace_back(reprToken, HdReprSharedPtr());
+}
+
+// Reads what is dirty into _input. Returns true when the mesh must be translated again.
+bool HdDermisMesh::_ReadGeometry(HdSceneDelegate* delegate, HdDirtyBits bits) {
+    const SdfPath& id = GetId();
+    bool changed = false;
+    auto setPoints = [&](const VtValue& v) {
+        const dermis::hydra::PrimvarInput p = HdDermis::ToPrimvar(v, HdInterpolationVertex);
+        _input.points.clear();
+        if (p.components == 3) {
+            _input.points.resize(p.values.size() / 3);
+            for (size_t i = 0; i < _input.points.size(); ++i)
+                _input.points[i] = dermis::Vec3(p.values[3 * i], p.values[3 * i + 1], p.values[3 * i + 2]);
+        } else if (!v.IsEmpty()) {
+            TF_WARN("Dermis: mesh '%s': points are %s, not point3f[]; not rendered", id.GetText(),
+                    v.GetTypeName().c_str());
+        }
+        changed = true;
+    };
+
+    // Computed primvars (UsdSkel points, ...), then authored ones.
+    HdExtComputationPrimvarDescriptorVector computed;
+    std::set<TfToken> computedNames;
+    for (size_t i = 0; i < HdInterpolationCount; ++i)
+        for (const auto& pv : delegate->GetExtComputationPrimvarDescriptors(id, HdInterpolation(i))) {
+            computedNames.insert(pv.name);
+            if (HdChangeTracker::IsPrimvarDirty(bits, id, pv.name)) computed.push_back(pv);
+        }
+    if (!computed.empty()) {
+        const HdExtComputationUtils::ValueStore values =
+            HdExtComputationUtils::GetComputedPrimvarValues(computed, delegate);
+        for (const auto& pv : computed) {
+            auto it = values.find(pv.name);
+            if (it == values.end()) continue;
+            if (pv.name == HdTokens->points) setPoints(it->second);
+            else _input.primvars[pv.name.GetString()] = HdDermis::ToPrimvar(it->second, pv.interpolation);
+            changed = true;
+        }
+    }
+    if (HdChangeTracker::IsPrimvarDirty(bits, id, HdTokens->points) && !computedNames.count(HdTokens->points))
+        setPoints(GetPoints(delegate));
+
+    if (HdChangeTracker::IsTopologyDirty(bits, id)) {
+        const HdMeshTopology topo = GetMeshTopology(delegate);
+        _input.faceVertexCounts = _Ints(topo.GetFaceVertexCounts());
+        _input.faceVertexIndices = _Ints(topo.GetFaceVertexIndices());
+        _input.holeIndices = _Ints(topo.GetHoleIndices());
+        _input.leftHanded = topo.GetOrientation() == HdTokens->leftHanded;
+        _input.scheme = topo.GetScheme().GetString();
+        changed = true;
+    }
+    if (HdChangeTracker::IsSubdivTagsDirty(bits, id)) {
+        const PxOsdSubdivTags tags = GetSubdivTags(delegate);
+        _input.creaseIndices = _Ints(tags.GetCreaseIndices());
+        _input.creaseLengths = _Ints(tags.GetCreaseLengths());
+        _input.creaseSharpnesses = _Floats(tags.GetCreaseWeights());
+        _input.cornerIndices = _Ints(tags.GetCornerIndices());
+        _input.cornerSharpnesses = _Floats(tags.GetCornerWeights());
+        _input.vertexInterpolationRule = tags.GetVertexInterpolationRule().GetString();
+        _input.faceVaryingInterpolationRule = tags.GetFaceVaryingInterpolationRule().GetString();
+        changed = true;
+    }
+    if (HdChangeTracker::IsDisplayStyleDirty(bits, id)) {
+        _input.refineLevel = GetDisplayStyle(delegate).refineLevel;
+        changed = true;
+    }
+    if (HdChangeTracker::IsAnyPrimvarDirty(bits, id)) {
+        std::set<std::string> present;
+        for (size_t i = 0; i < HdInterpolationCount; ++i) {
+            const HdInterpolation interp = HdInterpolation(i);
+            for (const HdPrimvarDescriptor& pv : GetPrimvarDescriptors(delegate, interp)) {
+                if (pv.name == HdTokens->points || computedNames.count(pv.name)) continue;
+                present.insert(pv.name.GetString());
+                if (HdChangeTracker::IsPrimvarDirty(bits, id, pv.name)) {
+                    _input.primvars[pv.name.GetString()] = HdDermis::ToPrimvar(GetPrimvar(delegate, pv.name), interp);
+                    changed = true;
+                }
+            }
+        }
+        for (auto it = _input.primvars.begin(); it != _input.primvars.end();) {
+            const bool keep = present.count(it->first) || computedNames.count(TfToken(it->first));
+            if (!keep) changed = true;
+            it = keep ? std::next(it) : _input.primvars.erase(it);
+        }
+    }
+    return changed;
+}
+
+void HdDermisMesh::Sync(HdSceneDelegate* delegate, HdRenderParam* renderParam, HdDirtyBits* dirtyBits,
+                        TfToken const&) {
+    const SdfPath& id = GetId();
+    const HdDirtyBits bits = *dirtyBits;
+    _input.name = id.GetString();
+    const bool geometry = _ReadGeometry(delegate, bits);
+    if (geometry || !_mesh) {
+        auto mesh = std::make_shared<dermis::hydra::MeshResult>(dermis::hydra::translateMesh(_input));
+        HdDermis::Warn(mesh->warnings);
+        _mesh = std::move(mesh);
+    }
+    if (HdChangeTracker::IsTransformDirty(bits, id)) _transform = delegate->GetTransform(id);
+    if (HdChangeTracker::IsVisibilityDirty(bits, id)) _UpdateVisibility(delegate, dirtyBits);
+    if (HdChangeTracker::IsDoubleSidedDirty(bits, id)) _doubleSided = IsDoubleSided(delegate);
+    if (bits & HdChangeTracker::DirtyMaterialId) SetMaterialId(delegate->GetMaterialId(id));
+
+    _UpdateInstancer(delegate, dirtyBits);
+    HdInstancer::_SyncInstancerAndParents(delegate->GetRenderIndex(), GetInstancerId());
+    if (HdChangeTracker::IsInstancerDirty(bits, id) || HdChangeTracker::IsInstanceIndexDirty(bits, id) ||
+        HdChangeTracker::IsTransformDirty(bits, id)) {
+        _instanceTransforms = VtMatrix4dArray(1, GfMatrix4d(1.0));
+        if (!GetInstancerId().IsEmpty()) {
+            auto* instancer = dynamic_cast<HdDermisInstancer*>(
+                delegate->GetRenderIndex().GetInstancer(GetInstancerId()));
+            if (instancer) _instanceTransforms = instancer->ComputeInstanceTransforms(id);
+        }
+    }
+
+    if (bits & HdChangeTracker::AllSceneDirtyBits) {
+        HdDermisMeshRecord rec;
+        rec.mesh = _mesh;
+        rec.primId = uint32_t(std::max(GetPrimId(), 0));
+        rec.material = GetMaterialId();
+        rec.renderTag = GetRenderTag();
+        rec.visible = IsVisible();
+        rec.doubleSided = _doubleSided;
+        rec.transforms.reserve(_instanceTransforms.size());
+        for (const GfMatrix4d& inst : _instanceTransforms) // row vectors: the prim's own transform first
+            rec.transforms.push_back(dermis::hydra::toMat4(HdDermis::ToMatrix(_transform * inst)));
+        static_cast<HdDermisRenderParam*>(renderParam)->EditScene(
+            [&](HdDermisSceneMirror& scene) { scene.meshes[id] = std::move(rec); });
+    }
+    *dirtyBits &= ~HdChangeTracker::AllSceneDirtyBits;
+}
+
+void HdDermisMesh::Finalize(HdRenderParam* renderParam) {
+    static_cast<HdDermisRenderParam*>(renderParam)->EditScene(
+        [&](HdDermisSceneMirror& scene) { scene.meshes.erase(GetId()); });
+}
+
+PXR_NAMESPACE_CLOSE_SCOPE

@@ -1,0 +1,268 @@
+#include "renderDelegate.h"
+
+#include "instancer.h"
+#include "light.h"
+#include "material.h"
+#include "mesh.h"
+#include "renderBuffer.h"
+#include "renderPass.h"
+
+#include "core/log.h"
+
+#include "pxr/base/tf/diagnostic.h"
+#include "pxr/base/tf/getenv.h"
+#include "pxr/imaging/hd/camera.h"
+#include "pxr/imaging/hd/extComputation.h"
+#include "pxr/imaging/hd/perfLog.h"
+#include "pxr/imaging/hd/tokens.h"
+
+#include <mutex>
+#include <optional>
+
+PXR_NAMESPACE_OPEN_SCOPE
+
+TF_DEFINE_PUBLIC_TOKENS(HdDermisRenderSettingsTokens, HDDERMIS_RENDER_SETTINGS_TOKENS);
+
+namespace {
+
+const TfTokenVector kRprimTypes = {HdPrimTypeTokens->mesh};
+const TfTokenVector kSprimTypes = {HdPrimTypeTokens->camera,        HdPrimTypeTokens->material,
+                                   HdPrimTypeTokens->extComputation, HdPrimTypeTokens->distantLight,
+                                   HdPrimTypeTokens->sphereLight,   HdPrimTypeTokens->rectLight,
+                                   HdPrimTypeTokens->diskLight,     HdPrimTypeTokens->cylinderLight,
+                                   HdPrimTypeTokens->domeLight};
+const TfTokenVector kBprimTypes = {HdPrimTypeTokens->renderBuffer};
+
+const TfToken kAlbedoAov("albedo");
+
+// Engine messages: warnings and errors to Tf, information only on request
+// (HDDERMIS_VERBOSE=1) so that usdview's console stays quiet.
+void _InstallLogSink() {
+    static std::once_flag once;
+    std::call_once(once, [] {
+        const bool verbose = TfGetenvBool("HDDERMIS_VERBOSE", false);
+        dermis::setLogSink([verbose](dermis::LogLevel level, const std::string& msg) {
+            switch (level) {
+            case dermis::LogLevel::Error: TF_RUNTIME_ERROR("Dermis: %s", msg.c_str()); break;
+            case dermis::LogLevel::Warning: TF_WARN("Dermis: %s", msg.c_str()); break;
+            default:
+                if (verbose) TF_STATUS("Dermis: %s", msg.c_str());
+                break;
+            }
+        });
+    });
+}
+
+// One resource registry for every delegate, as hdEmbree does.
+HdResourceRegistrySharedPtr _SharedResourceRegistry() {
+    static std::mutex mutex;
+    static std::weak_ptr<HdResourceRegistry> shared;
+    std::lock_guard<std::mutex> lock(mutex);
+    HdResourceRegistrySharedPtr r = shared.lock();
+    if (!r) {
+        r = std::make_shared<HdResourceRegistry>();
+        shared = r;
+    }
+    return r;
+}
+
+std::optional<dermis::LightType> _LightType(const TfToken& t) {
+    if (t == HdPrimTypeTokens->domeLight) return dermis::LightType::Dome;
+    if (t == HdPrimTypeTokens->distantLight) return dermis::LightType::Distant;
+    if (t == HdPrimTypeTokens->sphereLight) return dermis::LightType::Sphere;
+    if (t == HdPrimTypeTokens->rectLight) return dermis::LightType::Rect;
+    if (t == HdPrimTypeTokens->diskLight) return dermis::LightType::Disk;
+    if (t == HdPrimTypeTokens->cylinderLight) return dermis::LightType::Cylinder;
+    return std::nullopt;
+}
+
+} // namespace
+
+HdDermisRenderDelegate::HdDermisRenderDelegate() : HdRenderDelegate() { _Initialize(); }
+
+HdDermisRenderDelegate::HdDermisRenderDelegate(HdRenderSettingsMap const& settings)
+    : HdRenderDelegate(settings) {
+    _Initialize();
+}
+
+void HdDermisRenderDelegate::_Initialize() {
+    _InstallLogSink();
+    const dermis::RenderSettings d;
+    _settingDescriptors = {
+        {"Samples per pixel", HdRenderSettingsTokens->convergedSamplesPerPixel, VtValue(64)},
+        {"Samples per pixel (Dermis)", HdDermisRenderSettingsTokens->spp, VtValue(64)},
+        {"Maximum path depth", HdDermisRenderSettingsTokens->maxDepth, VtValue(d.maxDepth)},
+        {"Shading mode (wavelength, normal-map, geometry)", HdDermisRenderSettingsTokens->shadingMode,
+         VtValue(std::string("wavelength"))},
+        {"Normal map in normal-map mode (specular, red, green, blue, base)",
+         HdDermisRenderSettingsTokens->normalMapChoice, VtValue(std::string("specular"))},
+        {"Random seed", HdDermisRenderSettingsTokens->seed, VtValue(0)},
+        {"Threads (0 = all cores)", HdDermisRenderSettingsTokens->threads, VtValue(0)},
+        {"Dome light visible to camera", HdRenderSettingsTokens->domeLightCameraVisibility,
+         VtValue(true)},
+    };
+    // dermis:spp and convergedSamplesPerPixel are one setting: a value given
+    // for either at construction sets both.
+    for (const TfToken& k : {HdDermisRenderSettingsTokens->spp,
+                             HdRenderSettingsTokens->convergedSamplesPerPixel}) {
+        auto it = _settingsMap.find(k);
+        if (it != _settingsMap.end()) {
+            const VtValue v = it->second;
+            _settingsMap[HdDermisRenderSettingsTokens->spp] = v;
+            _settingsMap[HdRenderSettingsTokens->convergedSamplesPerPixel] = v;
+        }
+    }
+    _PopulateDefaultSettings(_settingDescriptors);
+
+    _param = std::make_unique<HdDermisRenderParam>(&_renderThread);
+    _renderer = std::make_unique<HdDermisRenderer>(_param.get());
+    _renderThread.SetRenderCallback([this] { _renderer->Render(&_renderThread); });
+    _renderThread.StartThread();
+}
+
+HdDermisRenderDelegate::~HdDermisRenderDelegate() {
+    _param->StopRender();
+    _renderThread.StopThread();
+}
+
+const TfTokenVector& HdDermisRenderDelegate::GetSupportedRprimTypes() const { return kRprimTypes; }
+const TfTokenVector& HdDermisRenderDelegate::GetSupportedSprimTypes() const { return kSprimTypes; }
+const TfTokenVector& HdDermisRenderDelegate::GetSupportedBprimTypes() const { return kBprimTypes; }
+
+HdResourceRegistrySharedPtr HdDermisRenderDelegate::GetResourceRegistry() const {
+    static HdResourceRegistrySharedPtr registry = _SharedResourceRegistry();
+    return registry;
+}
+
+void HdDermisRenderDelegate::SetRenderSetting(TfToken const& key, VtValue const& value) {
+    if (key == HdDermisRenderSettingsTokens->spp ||
+        key == HdRenderSettingsTokens->convergedSamplesPerPixel) {
+        HdRenderDelegate::SetRenderSetting(HdDermisRenderSettingsTokens->spp, value);
+        HdRenderDelegate::SetRenderSetting(HdRenderSettingsTokens->convergedSamplesPerPixel, value);
+        return;
+    }
+    HdRenderDelegate::SetRenderSetting(key, value);
+}
+
+HdRenderSettingDescriptorList HdDermisRenderDelegate::GetRenderSettingDescriptors() const {
+    return _settingDescriptors;
+}
+
+void HdDermisRenderDelegate::ReadSettings(dermis::RenderSettings* s, bool* dome) const {
+    s->samplesPerPixel = GetRenderSetting<int>(HdRenderSettingsTokens->convergedSamplesPerPixel, 64);
+    s->maxDepth = GetRenderSetting<int>(HdDermisRenderSettingsTokens->maxDepth, 8);
+    s->seed = uint64_t(std::max(0, GetRenderSetting<int>(HdDermisRenderSettingsTokens->seed, 0)));
+    s->threads = GetRenderSetting<int>(HdDermisRenderSettingsTokens->threads, 0);
+    const std::string mode =
+        GetRenderSetting<std::string>(HdDermisRenderSettingsTokens->shadingMode, "wavelength");
+    dermis::ShadingMode m;
+    if (dermis::parseShadingMode(mode, &m) &&
+        (m == dermis::ShadingMode::Wavelength || m == dermis::ShadingMode::NormalMap ||
+         m == dermis::ShadingMode::Geometry))
+        s->shading.mode = m;
+    else
+        TF_WARN("Dermis: dermis:shadingMode '%s' is not wavelength, normal-map or geometry; keeping %s",
+                mode.c_str(), dermis::shadingModeName(s->shading.mode));
+    const std::string choice =
+        GetRenderSetting<std::string>(HdDermisRenderSettingsTokens->normalMapChoice, "specular");
+    if (!dermis::parseNormalMapChoice(choice, &s->shading.normalMapChoice))
+        TF_WARN("Dermis: dermis:normalMapChoice '%s' is not specular, red, green, blue or base",
+                choice.c_str());
+    *dome = GetRenderSetting<bool>(HdRenderSettingsTokens->domeLightCameraVisibility, true);
+}
+
+VtDictionary HdDermisRenderDelegate::GetRenderStats() const {
+    VtDictionary stats;
+    stats[HdPerfTokens->numCompletedSamples.GetString()] = _renderer->GetCompletedSamples();
+    stats["dermis:converged"] = _renderer->IsConverged();
+    return stats;
+}
+
+HdAovDescriptor HdDermisRenderDelegate::GetDefaultAovDescriptor(TfToken const& name) const {
+    if (name == HdAovTokens->color)
+        return HdAovDescriptor(HdFormatFloat32Vec4, false, VtValue(GfVec4f(0)));
+    if (name == HdAovTokens->depth) return HdAovDescriptor(HdFormatFloat32, false, VtValue(1.0f));
+    if (name == HdAovTokens->normal || name == kAlbedoAov)
+        return HdAovDescriptor(HdFormatFloat32Vec3, false, VtValue(GfVec3f(0)));
+    if (name == HdAovTokens->primId || name == HdAovTokens->instanceId ||
+        name == HdAovTokens->elementId)
+        return HdAovDescriptor(HdFormatInt32, false, VtValue(-1));
+    return HdAovDescriptor(); // invalid: hosts drop the AOV
+}
+
+TfToken HdDermisRenderDelegate::GetMaterialBindingPurpose() const { return HdTokens->full; }
+
+bool HdDermisRenderDelegate::Pause() {
+    _renderThread.PauseRender();
+    _paused = true;
+    return true;
+}
+
+bool HdDermisRenderDelegate::Resume() {
+    _renderThread.ResumeRender();
+    _paused = false;
+    return true;
+}
+
+bool HdDermisRenderDelegate::Stop(bool) {
+    // Always blocking: the engine leaves within one tile of work.
+    _param->StopRender();
+    _stopped = true;
+    return true;
+}
+
+bool HdDermisRenderDelegate::Restart() {
+    _stopped = false;
+    _param->RequestRestart();
+    return true;
+}
+
+HdRenderPassSharedPtr HdDermisRenderDelegate::CreateRenderPass(HdRenderIndex* index,
+                                                               HdRprimCollection const& collection) {
+    return std::make_shared<HdDermisRenderPass>(index, collection, this);
+}
+
+HdInstancer* HdDermisRenderDelegate::CreateInstancer(HdSceneDelegate* delegate, SdfPath const& id) {
+    return new HdDermisInstancer(delegate, id);
+}
+
+void HdDermisRenderDelegate::DestroyInstancer(HdInstancer* instancer) { delete instancer; }
+
+HdRprim* HdDermisRenderDelegate::CreateRprim(TfToken const& typeId, SdfPath const& rprimId) {
+    if (typeId == HdPrimTypeTokens->mesh) return new HdDermisMesh(rprimId);
+    TF_CODING_ERROR("Dermis: unknown Rprim type %s", typeId.GetText());
+    return nullptr;
+}
+
+void HdDermisRenderDelegate::DestroyRprim(HdRprim* rprim) { delete rprim; }
+
+HdSprim* HdDermisRenderDelegate::CreateSprim(TfToken const& typeId, SdfPath const& sprimId) {
+    if (typeId == HdPrimTypeTokens->camera) return new HdCamera(sprimId);
+    if (typeId == HdPrimTypeTokens->material) return new HdDermisMaterial(sprimId);
+    if (typeId == HdPrimTypeTokens->extComputation) return new HdExtComputation(sprimId);
+    if (auto type = _LightType(typeId)) return new HdDermisLight(sprimId, *type);
+    TF_CODING_ERROR("Dermis: unknown Sprim type %s", typeId.GetText());
+    return nullptr;
+}
+
+HdSprim* HdDermisRenderDelegate::CreateFallbackSprim(TfToken const& typeId) {
+    return CreateSprim(typeId, SdfPath::EmptyPath());
+}
+
+void HdDermisRenderDelegate::DestroySprim(HdSprim* sprim) { delete sprim; }
+
+HdBprim* HdDermisRenderDelegate::CreateBprim(TfToken const& typeId, SdfPath const& bprimId) {
+    if (typeId == HdPrimTypeTokens->renderBuffer) return new HdDermisRenderBuffer(bprimId);
+    TF_CODING_ERROR("Dermis: unknown Bprim type %s", typeId.GetText());
+    return nullptr;
+}
+
+HdBprim* HdDermisRenderDelegate::CreateFallbackBprim(TfToken const& typeId) {
+    return CreateBprim(typeId, SdfPath::EmptyPath());
+}
+
+void HdDermisRenderDelegate::DestroyBprim(HdBprim* bprim) { delete bprim; }
+
+void HdDermisRenderDelegate::CommitResources(HdChangeTracker*) {}
+
+PXR_NAMESPACE_CLOSE_SCOPE

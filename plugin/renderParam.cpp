@@ -1,0 +1,60 @@
+#include "renderParam.h"
+
+#include <algorithm>
+#include <tuple>
+
+PXR_NAMESPACE_OPEN_SCOPE
+
+namespace dh = dermis::hydra;
+
+dermis::SceneDesc HdDermisRenderParam::BuildScene(const TfTokenVector& renderTags,
+                                                  bool domeVisibleToCamera) const {
+    std::lock_guard<std::mutex> lock(_mutex);
+    dermis::SceneDesc scene;
+    // The mirror's maps are ordered by path, so the scene (and with a fixed
+    // seed, the image) does not depend on the order prims were synced in.
+    std::map<SdfPath, int> materialIndex;
+    for (const auto& [path, m] : _mirror.materials)
+        if (m.valid) materialIndex[path] = dh::appendMaterial(scene, m.material, m.textures);
+    std::map<std::tuple<float, float, float, float>, int> fallbacks;
+    for (const auto& [path, rec] : _mirror.meshes) {
+        if (!rec.visible || !rec.mesh || !rec.mesh->renderable || rec.transforms.empty()) continue;
+        if (!renderTags.empty() &&
+            std::find(renderTags.begin(), renderTags.end(), rec.renderTag) == renderTags.end())
+            continue;
+        dermis::MeshDesc desc = rec.mesh->mesh;
+        std::string uvSet = "st";
+        auto mi = materialIndex.find(rec.material);
+        if (mi != materialIndex.end()) {
+            desc.material = mi->second;
+            uvSet = _mirror.materials.at(rec.material).uvPrimvar;
+        } else {
+            const dermis::RGB c = rec.mesh->displayColor;
+            const auto key = std::make_tuple(c.x, c.y, c.z, rec.mesh->displayOpacity);
+            auto fi = fallbacks.find(key);
+            if (fi == fallbacks.end()) {
+                scene.materials.push_back(dh::fallbackMaterial(c, rec.mesh->displayOpacity));
+                fi = fallbacks.emplace(key, int(scene.materials.size()) - 1).first;
+            }
+            desc.material = fi->second;
+        }
+        if (const std::vector<dermis::Vec2>* uv = dh::chooseUvSet(*rec.mesh, uvSet)) desc.uvs = *uv;
+        const int meshIndex = int(scene.meshes.size());
+        scene.meshes.push_back(std::move(desc));
+        for (size_t i = 0; i < rec.transforms.size(); ++i) {
+            dermis::InstanceDesc inst;
+            inst.mesh = meshIndex;
+            inst.transform = rec.transforms[i];
+            inst.primId = rec.primId;
+            inst.instanceId = uint32_t(i);
+            scene.instances.push_back(inst);
+        }
+    }
+    for (const auto& [path, light] : _mirror.lights) {
+        scene.lights.push_back(light);
+        if (light.type == dermis::LightType::Dome) scene.lights.back().visibleToCamera = domeVisibleToCamera;
+    }
+    return scene;
+}
+
+PXR_NAMESPACE_CLOSE_SCOPE

@@ -1,0 +1,81 @@
+// The state that Hydra prims edit and the render thread reads: a mirror of
+// the scene in engine terms (one record per prim, by path), guarded by the
+// rule that every edit first stops the render thread. The scene version tells
+// the render thread that its World is stale; the restart version asks for a
+// new render without a new World (render buffers, Restart()).
+#pragma once
+
+#include "translate.h"
+
+#include "pxr/imaging/hd/renderDelegate.h"
+#include "pxr/imaging/hd/renderThread.h"
+#include "pxr/pxr.h"
+#include "pxr/usd/sdf/path.h"
+
+#include <atomic>
+#include <map>
+#include <memory>
+#include <mutex>
+
+PXR_NAMESPACE_OPEN_SCOPE
+
+struct HdDermisMeshRecord {
+    std::shared_ptr<const dermis::hydra::MeshResult> mesh; // shared: transform edits copy no geometry
+    std::vector<dermis::Mat4> transforms;                  // object to world, one per instance
+    uint32_t primId = 0;
+    SdfPath material;
+    TfToken renderTag;
+    bool visible = true;
+    bool doubleSided = false;
+};
+
+struct HdDermisSceneMirror {
+    std::map<SdfPath, HdDermisMeshRecord> meshes;
+    std::map<SdfPath, dermis::hydra::MaterialResult> materials;
+    std::map<SdfPath, dermis::LightDesc> lights;
+};
+
+class HdDermisRenderParam final : public HdRenderParam {
+  public:
+    explicit HdDermisRenderParam(HdRenderThread* thread) : _thread(thread) {}
+
+    // Stops the render (waiting for the render thread to leave the engine),
+    // applies `edit` to the mirror under its lock, and marks the World stale.
+    // Safe to call from parallel rprim Syncs.
+    template <class Edit> void EditScene(Edit&& edit) {
+        StopRender();
+        std::lock_guard<std::mutex> lock(_mutex);
+        edit(_mirror);
+        ++_sceneVersion;
+    }
+
+    // Stops the render thread: the engine's passes poll the cancel flag, so
+    // this returns within one tile of work (or one World build).
+    void StopRender() {
+        _cancel = true;
+        _thread->StopRender();
+    }
+    // Asks the next render pass Execute to start again from zero samples.
+    void RequestRestart() { ++_restartVersion; }
+    // Called by the render thread when it starts: edits are done.
+    void BeginRender() { _cancel = false; }
+    const std::atomic<bool>* CancelFlag() const { return &_cancel; }
+
+    int GetSceneVersion() const { return _sceneVersion.load(); }
+    int GetRestartVersion() const { return _restartVersion.load(); }
+
+    // The engine scene for the current mirror: visible meshes whose render
+    // tag is in `renderTags` (all when empty), their materials (or a
+    // displayColor fallback), and the lights.
+    dermis::SceneDesc BuildScene(const TfTokenVector& renderTags, bool domeVisibleToCamera) const;
+
+  private:
+    HdRenderThread* _thread;
+    mutable std::mutex _mutex;
+    HdDermisSceneMirror _mirror;
+    std::atomic<int> _sceneVersion{0};
+    std::atomic<int> _restartVersion{0};
+    std::atomic<bool> _cancel{false};
+};
+
+PXR_NAMESPACE_CLOSE_SCOPE

@@ -1,0 +1,123 @@
+#include "renderPass.h"
+
+#include "renderBuffer.h"
+#include "renderDelegate.h"
+
+#include "convert.h"
+
+#include "pxr/imaging/hd/camera.h"
+#include "pxr/imaging/hd/renderPassState.h"
+
+PXR_NAMESPACE_OPEN_SCOPE
+
+namespace {
+
+GfRect2i _DataWindow(const HdRenderPassStateSharedPtr& state) {
+    const CameraUtilFraming& framing = state->GetFraming();
+    if (framing.IsValid()) return framing.dataWindow;
+    const GfVec4f vp = state->GetViewport(); // legacy clients
+    return GfRect2i(GfVec2i(int(vp[0]), int(vp[1])), int(vp[2]), int(vp[3]));
+}
+
+bool _SameSettings(const dermis::RenderSettings& a, const dermis::RenderSettings& b) {
+    return a.samplesPerPixel == b.samplesPerPixel && a.maxDepth == b.maxDepth && a.seed == b.seed &&
+           a.threads == b.threads && a.shading.mode == b.shading.mode &&
+           a.shading.normalMapChoice == b.shading.normalMapChoice &&
+           a.cameraSeesLights == b.cameraSeesLights;
+}
+
+} // namespace
+
+HdDermisRenderPass::HdDermisRenderPass(HdRenderIndex* index, HdRprimCollection const& collection,
+                                       HdDermisRenderDelegate* delegate)
+    : HdRenderPass(index, collection), _delegate(delegate) {}
+
+HdDermisRenderPass::~HdDermisRenderPass() {
+    // The renderer may hold bindings to buffers this pass's client owns.
+    _delegate->GetDermisRenderParam()->StopRender();
+    HdDermisRenderConfig none = _delegate->GetRenderer()->GetConfig();
+    none.bindings.clear();
+    _delegate->GetRenderer()->SetConfig(none);
+}
+
+bool HdDermisRenderPass::IsConverged() const {
+    if (_config.bindings.empty()) return _delegate->GetRenderer()->IsConverged();
+    for (const HdRenderPassAovBinding& b : _config.bindings)
+        if (b.renderBuffer && !b.renderBuffer->IsConverged()) return false;
+    return true;
+}
+
+void HdDermisRenderPass::_Execute(HdRenderPassStateSharedPtr const& state,
+                                  TfTokenVector const& renderTags) {
+    HdDermisRenderParam* param = _delegate->GetDermisRenderParam();
+    bool restart = !_started;
+
+    // The scene, or an explicit restart request (render buffers, Restart()).
+    const int sceneVersion = param->GetSceneVersion(), restartVersion = param->GetRestartVersion();
+    restart |= sceneVersion != _sceneVersion || restartVersion != _restartVersion;
+
+    // Settings are re-read only when their version moved, so that an
+    // unchanged setting never restarts a converging image.
+    const unsigned int settingsVersion = _delegate->GetRenderSettingsVersion();
+    if (settingsVersion != _settingsVersion) {
+        dermis::RenderSettings s = _config.settings;
+        bool dome = _config.domeVisibleToCamera;
+        _delegate->ReadSettings(&s, &dome);
+        restart |= !_SameSettings(s, _config.settings) || dome != _config.domeVisibleToCamera;
+        _config.settings = s;
+        _config.domeVisibleToCamera = dome;
+        _settingsVersion = settingsVersion;
+    }
+
+    // Camera: matrices (with framing and window policy applied by the pass
+    // state) plus the lens parameters the matrices do not carry.
+    const GfMatrix4d view = state->GetWorldToViewMatrix(), proj = state->GetProjectionMatrix();
+    const HdCamera* camera = state->GetCamera();
+    const float fStop = camera ? camera->GetFStop() : 0.0f;
+    const float focus = camera ? camera->GetFocusDistance() : 0.0f;
+    const float focal = camera ? camera->GetFocalLength() : 0.0f;
+    if (view != _view || proj != _proj || fStop != _fStop || focus != _focusDistance ||
+        focal != _focalLength) {
+        _view = view;
+        _proj = proj;
+        _fStop = fStop;
+        _focusDistance = focus;
+        _focalLength = focal;
+        _config.projection = HdDermis::ToMatrix(proj);
+        _config.camera = dermis::hydra::cameraFromHydra(HdDermis::ToMatrix(view), _config.projection,
+                                                        fStop, focus, focal);
+        restart = true;
+    }
+    const GfRect2i dataWindow = _DataWindow(state);
+    if (dataWindow != _config.dataWindow) {
+        _config.dataWindow = dataWindow;
+        restart = true;
+    }
+    const HdRenderPassAovBindingVector& bindings = state->GetAovBindings();
+    if (bindings != _config.bindings) {
+        _config.bindings = bindings;
+        restart = true;
+    }
+    if (renderTags != _config.renderTags) {
+        _config.renderTags = renderTags;
+        restart = true;
+    }
+    if (!restart) return;
+
+    param->StopRender();
+    _started = true;
+    _sceneVersion = sceneVersion;
+    _restartVersion = restartVersion;
+    HdDermisRenderer* renderer = _delegate->GetRenderer();
+    renderer->SetConfig(_config);
+    renderer->MarkUnconverged();
+    for (const HdRenderPassAovBinding& b : _config.bindings) {
+        if (auto* buffer = dynamic_cast<HdDermisRenderBuffer*>(b.renderBuffer)) {
+            buffer->SetConverged(false);
+            buffer->Clear(b.clearValue);
+        }
+    }
+    if (!_delegate->IsStopped()) _delegate->GetRenderThread()->StartRender();
+}
+
+PXR_NAMESPACE_CLOSE_SCOPE

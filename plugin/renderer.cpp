@@ -1,0 +1,98 @@
+#include "renderer.h"
+
+#include "renderBuffer.h"
+
+#include "render/framing.h"
+
+#include "pxr/base/tf/diagnostic.h"
+#include "pxr/imaging/hd/aov.h"
+#include "pxr/imaging/hd/tokens.h"
+
+#include <chrono>
+#include <thread>
+
+PXR_NAMESPACE_OPEN_SCOPE
+
+namespace {
+
+bool _AovOf(const TfToken& name, dermis::Aov* aov) {
+    static const TfToken albedo("albedo");
+    if (name == HdAovTokens->color) *aov = dermis::Aov::Color;
+    else if (name == HdAovTokens->depth) *aov = dermis::Aov::Depth;
+    else if (name == HdAovTokens->normal) *aov = dermis::Aov::Normal;
+    else if (name == HdAovTokens->primId) *aov = dermis::Aov::PrimId;
+    else if (name == HdAovTokens->instanceId) *aov = dermis::Aov::InstanceId;
+    else if (name == HdAovTokens->elementId) *aov = dermis::Aov::ElementId;
+    else if (name == albedo) *aov = dermis::Aov::Albedo;
+    else return false;
+    return true;
+}
+
+} // namespace
+
+bool HdDermisRenderer::_UpdateWorld() {
+    const int version = _param->GetSceneVersion();
+    if (_world && version == _worldVersion && _config.renderTags == _worldTags &&
+        _config.domeVisibleToCamera == _worldDomeVisible)
+        return true;
+    dermis::SceneDesc scene = _param->BuildScene(_config.renderTags, _config.domeVisibleToCamera);
+    dermis::ensureLight(scene);
+    _world.reset(); // free the old BVH before building the new one
+    auto world = std::make_unique<dermis::World>();
+    std::string error;
+    if (!world->build(scene, dermis::WorldOptions(), &error)) {
+        TF_RUNTIME_ERROR("Dermis: %s", error.c_str());
+        return false;
+    }
+    _world = std::move(world);
+    _worldVersion = version;
+    _worldTags = _config.renderTags;
+    _worldDomeVisible = _config.domeVisibleToCamera;
+    return true;
+}
+
+void HdDermisRenderer::_WriteAovs(const dermis::Film& film) const {
+    const int x0 = _config.dataWindow.GetMinX(), y0 = _config.dataWindow.GetMinY();
+    for (const HdRenderPassAovBinding& b : _config.bindings) {
+        auto* buffer = dynamic_cast<HdDermisRenderBuffer*>(b.renderBuffer);
+        dermis::Aov aov;
+        if (!buffer || !_AovOf(b.aovName, &aov)) continue;
+        dermis::Image image = film.resolve(aov);
+        if (aov == dermis::Aov::Depth)
+            for (float& d : image.pixels) d = dermis::hydra::hydraDepth(_config.projection, d);
+        buffer->WriteImage(image, x0, y0);
+    }
+}
+
+void HdDermisRenderer::Render(HdRenderThread* thread) {
+    _param->BeginRender();
+    _completedSamples = 0;
+    _converged = false;
+    const int w = _config.dataWindow.GetWidth(), h = _config.dataWindow.GetHeight();
+    if (w <= 0 || h <= 0 || !_UpdateWorld()) {
+        _converged = true;
+        return;
+    }
+    if (thread->IsStopRequested()) return;
+    dermis::RenderSettings settings = _config.settings;
+    settings.width = w;
+    settings.height = h;
+    const std::string fixes = dermis::validateSettings(settings);
+    if (!fixes.empty()) TF_WARN("Dermis: render settings: %s", fixes.c_str());
+    dermis::Renderer renderer(*_world, dermis::Camera(_config.camera, w, h), settings);
+    const bool finished = renderer.renderAll(
+        [&](int done, int) {
+            _WriteAovs(renderer.film());
+            _completedSamples = done;
+            // Pause between passes; a stop request ends the pause.
+            while (thread->IsPauseRequested() && !thread->IsStopRequested())
+                std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        },
+        _param->CancelFlag());
+    if (!finished) return;
+    for (const HdRenderPassAovBinding& b : _config.bindings)
+        if (auto* buffer = dynamic_cast<HdDermisRenderBuffer*>(b.renderBuffer)) buffer->SetConverged(true);
+    _converged = true;
+}
+
+PXR_NAMESPACE_CLOSE_SCOPE

@@ -1,0 +1,61 @@
+// Drives the engine from the render thread: builds a World from the render
+// param's mirror when the scene version moved, renders progressive passes
+// with a Renderer, and after each pass writes the Film's AOVs into the bound
+// render buffers. Its configuration is only changed while the thread is
+// stopped (by the render pass).
+#pragma once
+
+#include "renderParam.h"
+
+#include "render/renderer.h"
+
+#include "pxr/base/gf/rect2i.h"
+#include "pxr/imaging/hd/renderPass.h"
+#include "pxr/imaging/hd/renderThread.h"
+#include "pxr/pxr.h"
+
+#include <atomic>
+#include <memory>
+
+PXR_NAMESPACE_OPEN_SCOPE
+
+struct HdDermisRenderConfig {
+    dermis::RenderSettings settings;
+    dermis::CameraDesc camera;
+    dermis::hydra::Matrix4d projection{}; // for the depth AOV
+    GfRect2i dataWindow;                   // y-down, inside the buffers
+    HdRenderPassAovBindingVector bindings;
+    TfTokenVector renderTags;
+    bool domeVisibleToCamera = true;
+};
+
+class HdDermisRenderer {
+  public:
+    explicit HdDermisRenderer(HdDermisRenderParam* param) : _param(param) {}
+
+    // Only while the render thread is stopped.
+    void SetConfig(const HdDermisRenderConfig& config) { _config = config; }
+    const HdDermisRenderConfig& GetConfig() const { return _config; }
+
+    // The render thread's callback.
+    void Render(HdRenderThread* thread);
+
+    int GetCompletedSamples() const { return _completedSamples.load(); }
+    bool IsConverged() const { return _converged.load(); }
+    void MarkUnconverged() { _converged = false; }
+
+  private:
+    bool _UpdateWorld();
+    void _WriteAovs(const dermis::Film& film) const;
+
+    HdDermisRenderParam* _param;
+    HdDermisRenderConfig _config;
+    std::unique_ptr<dermis::World> _world;
+    int _worldVersion = -1;
+    TfTokenVector _worldTags;
+    bool _worldDomeVisible = true;
+    std::atomic<int> _completedSamples{0};
+    std::atomic<bool> _converged{false};
+};
+
+PXR_NAMESPACE_CLOSE_SCOPE

@@ -1,0 +1,62 @@
+// Scene-index plugins that UsdImaging's scene-index path needs for Dermis
+// (registered with loadWithRenderer "Dermis" in plugInfo.json):
+//  - implicit surfaces (cube, sphere, cone, cylinder, capsule, plane) become
+//    meshes, which the legacy UsdImagingDelegate path does by itself;
+//  - material bindings: the "full" purpose falls back to allPurpose, which is
+//    the only one HdSceneIndexAdapterSceneDelegate reads (Storm does the same
+//    for "preview").
+#include "pxr/imaging/hd/materialBindingsSchema.h"
+#include "pxr/imaging/hd/retainedDataSource.h"
+#include "pxr/imaging/hd/sceneIndexPlugin.h"
+#include "pxr/imaging/hd/sceneIndexPluginRegistry.h"
+#include "pxr/imaging/hd/tokens.h"
+#include "pxr/imaging/hdsi/implicitSurfaceSceneIndex.h"
+#include "pxr/imaging/hdsi/materialBindingResolvingSceneIndex.h"
+#include "pxr/pxr.h"
+
+PXR_NAMESPACE_OPEN_SCOPE
+
+namespace {
+const char* const kRendererDisplayName = "Dermis";
+}
+
+class HdDermis_ImplicitSurfaceSceneIndexPlugin final : public HdSceneIndexPlugin {
+  protected:
+    HdSceneIndexBaseRefPtr _AppendSceneIndex(const HdSceneIndexBaseRefPtr& input,
+                                             const HdContainerDataSourceHandle& args) override {
+        return HdsiImplicitSurfaceSceneIndex::New(input, args);
+    }
+};
+
+class HdDermis_MaterialBindingResolvingSceneIndexPlugin final : public HdSceneIndexPlugin {
+  protected:
+    HdSceneIndexBaseRefPtr _AppendSceneIndex(const HdSceneIndexBaseRefPtr& input,
+                                             const HdContainerDataSourceHandle&) override {
+        return HdsiMaterialBindingResolvingSceneIndex::New(
+            input, {HdTokens->full, HdMaterialBindingsSchemaTokens->allPurpose},
+            HdMaterialBindingsSchemaTokens->allPurpose);
+    }
+};
+
+TF_REGISTRY_FUNCTION(TfType) {
+    HdSceneIndexPluginRegistry::Define<HdDermis_ImplicitSurfaceSceneIndexPlugin>();
+    HdSceneIndexPluginRegistry::Define<HdDermis_MaterialBindingResolvingSceneIndexPlugin>();
+}
+
+TF_REGISTRY_FUNCTION(HdSceneIndexPlugin) {
+    const HdDataSourceBaseHandle toMesh =
+        HdRetainedTypedSampledDataSource<TfToken>::New(HdsiImplicitSurfaceSceneIndexTokens->toMesh);
+    const HdContainerDataSourceHandle args = HdRetainedContainerDataSource::New(
+        HdPrimTypeTokens->sphere, toMesh, HdPrimTypeTokens->cube, toMesh, HdPrimTypeTokens->cone,
+        toMesh, HdPrimTypeTokens->cylinder, toMesh, HdPrimTypeTokens->capsule, toMesh,
+        HdPrimTypeTokens->plane, toMesh);
+    auto& registry = HdSceneIndexPluginRegistry::GetInstance();
+    registry.RegisterSceneIndexForRenderer(kRendererDisplayName,
+                                           TfToken("HdDermis_ImplicitSurfaceSceneIndexPlugin"), args,
+                                           0, HdSceneIndexPluginRegistry::InsertionOrderAtStart);
+    registry.RegisterSceneIndexForRenderer(
+        kRendererDisplayName, TfToken("HdDermis_MaterialBindingResolvingSceneIndexPlugin"), nullptr,
+        0, HdSceneIndexPluginRegistry::InsertionOrderAtStart);
+}
+
+PXR_NAMESPACE_CLOSE_SCOPE

@@ -1,0 +1,766 @@
+#include "translate.h"
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <cmath>
+#include <numeric>
+#include <set>
+
+namespace dermis::hydra {
+
+namespace {
+
+// ---------------------------------------------------------------------------
+// Parameter values
+
+std::string typeName(const ParamValue& v) {
+    struct Visitor {
+        std::string operator()(std::monostate) const { return "empty"; }
+        std::string operator()(bool) const { return "bool"; }
+        std::string operator()(int) const { return "int"; }
+        std::string operator()(float) const { return "float"; }
+        std::string operator()(const Vec2&) const { return "float2"; }
+        std::string operator()(const Vec3&) const { return "float3"; }
+        std::string operator()(const Vec4&) const { return "float4"; }
+        std::string operator()(const std::string&) const { return "string"; }
+        std::string operator()(const AssetPath&) const { return "asset"; }
+        std::string operator()(const UnsupportedValue& u) const { return u.typeName; }
+    };
+    return std::visit(Visitor(), v);
+}
+
+// Conversions accept the types authors actually use for a role (an int for a
+// float, a float broadcast to a colour) and nothing that would be a guess.
+bool asFloat(const ParamValue& v, float* out) {
+    if (auto f = std::get_if<float>(&v)) *out = *f;
+    else if (auto i = std::get_if<int>(&v)) *out = float(*i);
+    else if (auto b = std::get_if<bool>(&v)) *out = *b ? 1.0f : 0.0f;
+    else return false;
+    return std::isfinite(*out);
+}
+bool asBool(const ParamValue& v, bool* out) {
+    if (auto b = std::get_if<bool>(&v)) *out = *b;
+    else if (auto i = std::get_if<int>(&v)) *out = *i != 0;
+    else if (auto f = std::get_if<float>(&v)) *out = *f != 0;
+    else return false;
+    return true;
+}
+bool asVec2(const ParamValue& v, Vec2* out) {
+    if (auto p = std::get_if<Vec2>(&v)) *out = *p;
+    else return false;
+    return isFinite(*out);
+}
+bool asColor(const ParamValue& v, Vec3* out) {
+    if (auto p = std::get_if<Vec3>(&v)) *out = *p;
+    else if (auto q = std::get_if<Vec4>(&v)) *out = Vec3(*q);
+    else if (auto f = std::get_if<float>(&v)) *out = Vec3(*f);
+    else return false;
+    return isFinite(*out);
+}
+bool asVec4(const ParamValue& v, Vec4* out) {
+    if (auto p = std::get_if<Vec4>(&v)) *out = *p;
+    else if (auto q = std::get_if<Vec3>(&v)) *out = Vec4(*q, 1.0f);
+    else if (auto f = std::get_if<float>(&v)) *out = Vec4(*f);
+    else return false;
+    return std::isfinite(out->x) && std::isfinite(out->y) && std::isfinite(out->z) &&
+           std::isfinite(out->w);
+}
+bool asString(const ParamValue& v, std::string* out) {
+    if (auto s = std::get_if<std::string>(&v)) *out = *s;
+    else return false;
+    return true;
+}
+
+// Looks up `name` in `params`: the converted value, or `def` when absent or
+// unusable (then with a message naming what was wrong).
+template <class T, class Convert>
+T lookup(const std::map<std::string, ParamValue>& params, const std::string& name, T def,
+         Convert convert, const char* expected, const std::string& where,
+         std::vector<std::string>* warnings) {
+    auto it = params.find(name);
+    if (it == params.end() || std::holds_alternative<std::monostate>(it->second)) return def;
+    T v;
+    if (convert(it->second, &v)) return v;
+    warnings->push_back(where + ": input '" + name + "' is " + typeName(it->second) + ", not " +
+                        expected + " (or not finite); using the default");
+    return def;
+}
+
+// ---------------------------------------------------------------------------
+// Material networks
+
+class NetworkTranslator {
+  public:
+    NetworkTranslator(const NetworkDesc& net, MaterialResult* out) : net_(net), out_(*out) {}
+
+    void run() {
+        MaterialDesc& m = out_.material;
+        m = MaterialDesc::fallback();
+        m.name = net_.name;
+        auto it = net_.nodes.find(net_.surface);
+        if (net_.surface.empty() || it == net_.nodes.end()) {
+            warn("no surface shader; using the fallback material");
+            return;
+        }
+        const ShaderNode& s = it->second;
+        surfacePath_ = it->first;
+        if (s.id != "UsdPreviewSurface") {
+            warn("surface shader '" + surfacePath_ + "' is '" + s.id +
+                 "', not a UsdPreviewSurface; using the fallback material");
+            return;
+        }
+        surface_ = &s;
+        m.diffuseColor = color("diffuseColor", RGB(0.18f));
+        m.emissiveColor = color("emissiveColor", RGB(0));
+        m.useSpecularWorkflow = flag("useSpecularWorkflow", false);
+        m.specularColor = color("specularColor", RGB(0));
+        m.metallic = scalar("metallic", 0);
+        m.roughness = scalar("roughness", 0.5f);
+        m.clearcoat = scalar("clearcoat", 0);
+        m.clearcoatRoughness = scalar("clearcoatRoughness", 0.01f);
+        m.opacity = scalar("opacity", 1);
+        m.opacityThreshold = constant("opacityThreshold", 0);
+        m.ior = scalar("ior", 1.5f);
+        m.normal = normal("normal");
+        for (const char* ignored : {"displacement", "occlusion"})
+            if (s.connections.count(ignored))
+                warn("input '" + std::string(ignored) + "' is not supported; ignored");
+        translateSkin();
+        out_.valid = true;
+    }
+
+  private:
+    void warn(const std::string& msg) {
+        out_.warnings.push_back("material '" + net_.name + "': " + msg);
+    }
+    std::string where() const { return "material '" + net_.name + "', shader '" + surfacePath_ + "'"; }
+
+    bool authored(const std::string& name) const {
+        return surface_->params.count(name) || surface_->connections.count(name);
+    }
+    float constant(const std::string& name, float def) {
+        return lookup(surface_->params, name, def, asFloat, "a float", where(), &out_.warnings);
+    }
+    bool flag(const std::string& name, bool def) {
+        return lookup(surface_->params, name, def, asBool, "a bool or int", where(), &out_.warnings);
+    }
+
+    // The upstream node of a connected input: a UsdUVTexture gives a texture;
+    // anything else (a primvar reader, an unknown node) gives its constant
+    // fallback, since the engine has no per-vertex material inputs.
+    const ShaderNode* upstream(const std::string& input, const Connection** conn) {
+        auto c = surface_->connections.find(input);
+        if (c == surface_->connections.end()) return nullptr;
+        *conn = &c->second;
+        auto n = net_.nodes.find(c->second.node);
+        if (n == net_.nodes.end()) {
+            warn("input '" + input + "' is connected to a missing node '" + c->second.node +
+                 "'; using its value");
+            return nullptr;
+        }
+        return &n->second;
+    }
+
+    void unsupportedUpstream(const std::string& input, const ShaderNode& n) {
+        warn("input '" + input + "' is connected to a '" + n.id +
+             "' node, which Dermis cannot evaluate per point; using the node's fallback or the input's value");
+    }
+
+    FloatInput scalar(const std::string& name, float def) {
+        FloatInput in;
+        in.value = constant(name, def);
+        const Connection* conn = nullptr;
+        const ShaderNode* up = upstream(name, &conn);
+        if (!up) return in;
+        if (up->id == "UsdUVTexture") {
+            static const std::map<std::string, int> channels = {{"r", 0}, {"g", 1}, {"b", 2}, {"a", 3}};
+            auto ch = channels.find(conn->output);
+            if (ch == channels.end())
+                warn("input '" + name + "' reads output '" + conn->output + "' of '" + conn->node +
+                     "'; a float input reads r, g, b or a: using r");
+            in.texture = texture(conn->node, *up, name);
+            in.channel = ch == channels.end() ? 0 : ch->second;
+            if (in.texture < 0) in.value = textureFallback(*up)[in.channel];
+        } else {
+            unsupportedUpstream(name, *up);
+            float f;
+            auto fb = up->params.find("fallback");
+            if (fb != up->params.end() && asFloat(fb->second, &f)) in.value = f;
+        }
+        return in;
+    }
+
+    ColorInput color(const std::string& name, RGB def) {
+        ColorInput in;
+        in.value = lookup(surface_->params, name, def, asColor, "a color3f", where(), &out_.warnings);
+        const Connection* conn = nullptr;
+        const ShaderNode* up = upstream(name, &conn);
+        if (!up) return in;
+        if (up->id == "UsdUVTexture") {
+            if (conn->output != "rgb" && conn->output != "rgba")
+                warn("input '" + name + "' reads output '" + conn->output + "' of '" + conn->node +
+                     "'; a colour input reads rgb: using rgb");
+            in.texture = texture(conn->node, *up, name);
+            if (in.texture < 0) in.value = RGB(textureFallback(*up));
+        } else {
+            unsupportedUpstream(name, *up);
+            Vec3 c;
+            auto fb = up->params.find("fallback");
+            if (fb != up->params.end() && asColor(fb->second, &c)) in.value = c;
+        }
+        return in;
+    }
+
+    NormalInput normal(const std::string& name) {
+        NormalInput in;
+        const Connection* conn = nullptr;
+        const ShaderNode* up = upstream(name, &conn);
+        if (!up) {
+            if (surface_->params.count(name) && name != "normal")
+                warn("input '" + name + "' has a value but no texture; a normal input needs a UsdUVTexture");
+            return in;
+        }
+        if (up->id != "UsdUVTexture") {
+            unsupportedUpstream(name, *up);
+            return in;
+        }
+        in.texture = texture(conn->node, *up, name);
+        if (in.texture >= 0) {
+            const TextureRef& t = out_.textures[size_t(in.texture)];
+            // UsdPreviewSurface wants [-1, 1]; an 8-bit map read as it is would
+            // tilt every normal towards +x+y+z, which is almost always a mistake.
+            if (t.scale == Vec4(1) && t.bias == Vec4(0))
+                warn("normal map '" + conn->node +
+                     "' has no scale (2,2,2,1) / bias (-1,-1,-1,0): texel values are used as they are");
+        }
+        return in;
+    }
+
+    Vec4 textureFallback(const ShaderNode& n) {
+        return lookup(n.params, "fallback", Vec4(0, 0, 0, 1), asVec4, "a float4",
+                      "material '" + net_.name + "', shader '" + n.id + "'", &out_.warnings);
+    }
+
+    // Texture index of a UsdUVTexture node (one TextureRef per node, shared by
+    // every input that reads it); -1 when its file cannot be used.
+    int texture(const std::string& path, const ShaderNode& n, const std::string& forInput) {
+        auto cached = textureOfNode_.find(path);
+        if (cached != textureOfNode_.end()) return cached->second;
+        const std::string here = "material '" + net_.name + "', texture '" + path + "'";
+        auto& warnings = out_.warnings;
+        int index = -1;
+        std::string file;
+        auto f = n.params.find("file");
+        if (f != n.params.end()) {
+            if (auto a = std::get_if<AssetPath>(&f->second)) {
+                file = a->resolved;
+                if (file.empty() && !a->authored.empty())
+                    warnings.push_back(here + ": file '" + a->authored +
+                                       "' not found; input '" + forInput + "' uses the fallback");
+            } else if (!asString(f->second, &file)) {
+                warnings.push_back(here + ": 'file' is " + typeName(f->second) +
+                                   ", not an asset; input '" + forInput + "' uses the fallback");
+            }
+        } else {
+            warnings.push_back(here + ": no file; input '" + forInput + "' uses the fallback");
+        }
+        if (!file.empty()) {
+            TextureRef ref;
+            ref.path = file;
+            ref.flipV = true; // USD's st origin is the image's bottom-left
+            ref.wrapS = wrap(n, "wrapS", here);
+            ref.wrapT = wrap(n, "wrapT", here);
+            ref.scale = lookup(n.params, "scale", Vec4(1), asVec4, "a float4", here, &warnings);
+            ref.bias = lookup(n.params, "bias", Vec4(0), asVec4, "a float4", here, &warnings);
+            ref.fallback = textureFallback(n);
+            ref.colorSpace = colorSpace(n, here);
+            readCoordinates(n, here, &ref);
+            index = int(out_.textures.size());
+            out_.textures.push_back(ref);
+        }
+        textureOfNode_[path] = index;
+        return index;
+    }
+
+    TextureWrap wrap(const ShaderNode& n, const char* name, const std::string& here) {
+        const std::string w = lookup(n.params, name, std::string("useMetadata"), asString, "a token",
+                                     here, &out_.warnings);
+        if (w == "repeat") return TextureWrap::Repeat;
+        if (w == "clamp") return TextureWrap::Clamp;
+        if (w == "mirror") return TextureWrap::Mirror;
+        // useMetadata: the engine reads no wrap metadata; Storm then clamps to
+        // a black border, so "black" keeps the two delegates alike.
+        if (w != "black" && w != "useMetadata")
+            out_.warnings.push_back(here + ": unknown " + name + " '" + w + "'; using black");
+        return TextureWrap::Black;
+    }
+
+    std::string colorSpace(const ShaderNode& n, const std::string& here) {
+        const std::string cs = lookup(n.params, "sourceColorSpace", std::string("auto"), asString,
+                                      "a token", here, &out_.warnings);
+        if (cs == "raw") return "raw";
+        if (cs == "sRGB") return "sRGB";
+        if (cs != "auto") out_.warnings.push_back(here + ": unknown sourceColorSpace '" + cs + "'; using auto");
+        // "auto" defers to the colorSpace metadata of the file attribute, then to the file.
+        std::string meta;
+        auto it = n.params.find("colorSpace:file");
+        if (it != n.params.end() && asString(it->second, &meta) && !meta.empty()) return meta;
+        return "auto";
+    }
+
+    // Follows the texture's st input through an optional UsdTransform2d to a
+    // primvar reader: the uv transform goes into the TextureRef, the primvar
+    // name becomes the material's uv set.
+    void readCoordinates(const ShaderNode& tex, const std::string& here, TextureRef* ref) {
+        const ShaderNode* node = &tex;
+        for (int hops = 0; hops < 4; ++hops) {
+            auto c = node->connections.find(node == &tex ? "st" : "in");
+            if (c == node->connections.end()) break;
+            auto up = net_.nodes.find(c->second.node);
+            if (up == net_.nodes.end()) break;
+            node = &up->second;
+            if (node->id == "UsdTransform2d") {
+                const std::string w = "material '" + net_.name + "', transform '" + up->first + "'";
+                ref->uvScale = lookup(node->params, "scale", Vec2(1), asVec2, "a float2", w, &out_.warnings);
+                ref->uvOffset = lookup(node->params, "translation", Vec2(0), asVec2, "a float2", w,
+                                       &out_.warnings);
+                ref->uvRotation = lookup(node->params, "rotation", 0.0f, asFloat, "a float", w,
+                                         &out_.warnings) *
+                                  kPi / 180.0f;
+                continue;
+            }
+            if (node->id.rfind("UsdPrimvarReader_", 0) == 0) {
+                std::string var = lookup(node->params, "varname", std::string(), asString,
+                                         "a string or token", here, &out_.warnings);
+                if (var.empty()) var = "st";
+                if (!uvChosen_) {
+                    out_.uvPrimvar = var;
+                    uvChosen_ = true;
+                } else if (var != out_.uvPrimvar) {
+                    out_.warnings.push_back(here + ": reads primvar '" + var + "' but the material already reads '" +
+                                            out_.uvPrimvar + "'; Dermis uses one uv set per material");
+                }
+                return;
+            }
+            break;
+        }
+        if (!uvChosen_) {
+            out_.warnings.push_back(here + ": st is not connected to a primvar reader; reading primvar 'st'");
+            uvChosen_ = true;
+        }
+    }
+
+    // The skin extension inputs (DermisSkinAPI) on the same UsdPreviewSurface.
+    void translateSkin() {
+        MaterialDesc& m = out_.material;
+        bool any = false;
+        std::set<std::string> names;
+        for (const auto& [k, v] : surface_->params) names.insert(k);
+        for (const auto& [k, v] : surface_->connections) names.insert(k);
+        static const std::set<std::string> known = {
+            skin::kDiffuseNormal[0], skin::kDiffuseNormal[1], skin::kDiffuseNormal[2],
+            skin::kSpecularNormal, skin::kSpecularIntensity, skin::kRoughness,
+            skin::kSkin, skin::kIor, skin::kUnitsPerMm};
+        for (const std::string& k : names) {
+            if (k.rfind(skin::kPrefix, 0) != 0) continue;
+            any = true;
+            if (!known.count(k)) warn("unknown skin input '" + k + "'; ignored");
+        }
+        const bool isSkin = flag(skin::kSkin, any);
+        if (!isSkin) return;
+        m.type = MaterialType::Skin;
+        m.roughness = scalar(skin::kRoughness, skin::kDefaultRoughness);
+        m.ior = scalar(skin::kIor, skin::kDefaultIor);
+        m.specularIntensity = scalar(skin::kSpecularIntensity, skin::kDefaultSpecularIntensity);
+        for (int k = 0; k < 3; ++k) m.diffuseNormal[k] = normal(skin::kDiffuseNormal[k]);
+        m.specularNormal = normal(skin::kSpecularNormal);
+        const float upm = constant(skin::kUnitsPerMm, skin::kDefaultUnitsPerMm);
+        if (upm > 0) {
+            m.scattering.unitsPerMm = upm;
+        } else {
+            warn(std::string("'") + skin::kUnitsPerMm + "' must be positive; using the default");
+            m.scattering.unitsPerMm = skin::kDefaultUnitsPerMm;
+        }
+        for (const char* preview : {"roughness", "ior", "useSpecularWorkflow", "specularColor",
+                                    "metallic", "clearcoat"})
+            if (authored(preview))
+                warn(std::string("skin material: UsdPreviewSurface input '") + preview +
+                     "' is not used (the skin inputs replace it)");
+    }
+
+    const NetworkDesc& net_;
+    MaterialResult& out_;
+    const ShaderNode* surface_ = nullptr;
+    std::string surfacePath_;
+    std::map<std::string, int> textureOfNode_;
+    bool uvChosen_ = false;
+};
+
+// ---------------------------------------------------------------------------
+// Meshes
+
+// Where each output corner's data comes from, and which face it belongs to.
+struct CornerMap {
+    std::vector<int> source; // output corner -> input corner (winding flip)
+    std::vector<int> face;   // output corner -> face (-1: past a bad face count)
+};
+
+CornerMap mapCorners(const MeshInput& in, std::vector<std::string>* warnings) {
+    CornerMap map;
+    const size_t total = in.faceVertexIndices.size();
+    map.source.resize(total);
+    std::iota(map.source.begin(), map.source.end(), 0);
+    map.face.assign(total, -1);
+    size_t offset = 0;
+    bool truncated = false;
+    for (size_t f = 0; f < in.faceVertexCounts.size(); ++f) {
+        const int n = in.faceVertexCounts[f];
+        if (n < 0 || offset + size_t(n) > total) {
+            warnings->push_back("mesh '" + in.name + "': faceVertexCounts exceed faceVertexIndices at face " +
+                                std::to_string(f) + "; the remaining faces are dropped");
+            truncated = true;
+            break;
+        }
+        for (int k = 0; k < n; ++k) {
+            // Left-handed faces keep their first corner and reverse the rest.
+            map.source[offset + k] = int(offset) + (in.leftHanded && k > 0 ? n - k : k);
+            map.face[offset + k] = int(f);
+        }
+        offset += size_t(n);
+    }
+    if (!truncated && offset < total)
+        warnings->push_back("mesh '" + in.name + "': " + std::to_string(total - offset) +
+                            " face vertex indices are not used by any face");
+    return map;
+}
+
+template <int N> using VecN = glm::vec<N, float, glm::defaultp>;
+
+// Converts a primvar into MeshDesc's layout: per vertex (size == points) or
+// per corner (size == faceVertexIndices). Returns "" or why it cannot be used.
+template <int N>
+std::string layoutPrimvar(const PrimvarInput& pv, const MeshInput& in, const CornerMap& corners,
+                          std::vector<VecN<N>>* out) {
+    if (pv.components != N)
+        return "has " + (pv.typeName.empty() ? std::to_string(pv.components) + " components" : "type " + pv.typeName) +
+               ", expected " + std::to_string(N) + " components";
+    const size_t count = pv.values.size() / N;
+    auto element = [&](size_t i) {
+        VecN<N> v;
+        for (int c = 0; c < N; ++c) v[c] = pv.values[i * N + c];
+        return v;
+    };
+    const size_t nCorners = in.faceVertexIndices.size();
+    auto perCorner = [&](auto sourceOf) {
+        out->resize(nCorners);
+        for (size_t c = 0; c < nCorners; ++c) (*out)[c] = element(sourceOf(c));
+    };
+    auto sizeError = [&](const char* what, size_t expected) {
+        return std::string(what) + " primvar has " + std::to_string(count) + " values, expected " +
+               std::to_string(expected);
+    };
+    switch (pv.interpolation) {
+    case Interpolation::Constant:
+        if (count < 1) return sizeError("constant", 1);
+        perCorner([](size_t) { return size_t(0); });
+        return {};
+    case Interpolation::Uniform:
+        if (count != in.faceVertexCounts.size()) return sizeError("uniform", in.faceVertexCounts.size());
+        for (int f : corners.face)
+            if (f < 0) return "uniform primvar on a mesh with bad face counts";
+        perCorner([&](size_t c) { return size_t(corners.face[c]); });
+        return {};
+    case Interpolation::Vertex:
+    case Interpolation::Varying:
+        if (count != in.points.size()) return sizeError("vertex", in.points.size());
+        if (count == nCorners) {
+            // The engine reads an array of that size as per corner: expand it.
+            for (int v : in.faceVertexIndices)
+                if (v < 0 || size_t(v) >= count) return "face vertex index out of range";
+            perCorner([&](size_t c) { return size_t(in.faceVertexIndices[corners.source[c]]); });
+        } else {
+            out->resize(count);
+            for (size_t i = 0; i < count; ++i) (*out)[i] = element(i);
+        }
+        return {};
+    case Interpolation::FaceVarying:
+        if (count != nCorners) return sizeError("faceVarying", nCorners);
+        perCorner([&](size_t c) { return size_t(corners.source[c]); });
+        return {};
+    case Interpolation::Instance: return "instance-rate primvar on a mesh";
+    }
+    return "unknown interpolation";
+}
+
+// Mean of a colour/opacity primvar, for the fallback material.
+template <int N> VecN<N> meanOf(const PrimvarInput& pv) {
+    VecN<N> sum(0);
+    size_t n = 0;
+    for (size_t i = 0; i + N <= pv.values.size(); i += N) {
+        VecN<N> v;
+        bool finite = true;
+        for (int c = 0; c < N; ++c) {
+            v[c] = pv.values[i + c];
+            finite = finite && std::isfinite(v[c]);
+        }
+        if (!finite) continue;
+        sum += v;
+        ++n;
+    }
+    return n ? sum / float(n) : VecN<N>(-1);
+}
+
+SubdivScheme parseScheme(const std::string& s, const std::string& mesh, std::vector<std::string>* w) {
+    if (s == "catmullClark") return SubdivScheme::CatmullClark;
+    if (s == "loop") return SubdivScheme::Loop;
+    if (s == "bilinear") return SubdivScheme::Bilinear;
+    if (s != "none" && !s.empty())
+        w->push_back("mesh '" + mesh + "': unknown subdivision scheme '" + s + "'; not subdivided");
+    return SubdivScheme::None;
+}
+
+} // namespace
+
+MaterialResult translateMaterialNetwork(const NetworkDesc& network) {
+    MaterialResult out;
+    NetworkTranslator(network, &out).run();
+    return out;
+}
+
+int appendMaterial(SceneDesc& scene, const MaterialDesc& material,
+                   const std::vector<TextureRef>& textures) {
+    const int base = int(scene.textures.size());
+    scene.textures.insert(scene.textures.end(), textures.begin(), textures.end());
+    MaterialDesc m = material;
+    for (int* t : {&m.diffuseColor.texture, &m.emissiveColor.texture, &m.roughness.texture,
+                   &m.ior.texture, &m.opacity.texture, &m.normal.texture, &m.specularColor.texture,
+                   &m.metallic.texture, &m.clearcoat.texture, &m.clearcoatRoughness.texture,
+                   &m.specularIntensity.texture, &m.diffuseNormal[0].texture,
+                   &m.diffuseNormal[1].texture, &m.diffuseNormal[2].texture,
+                   &m.specularNormal.texture})
+        if (*t >= 0) *t += base;
+    scene.materials.push_back(m);
+    return int(scene.materials.size()) - 1;
+}
+
+MaterialDesc fallbackMaterial(const RGB& displayColor, float displayOpacity) {
+    MaterialDesc m = MaterialDesc::fallback();
+    m.diffuseColor.value = isFinite(displayColor) ? glm::clamp(displayColor, RGB(0), RGB(1)) : RGB(0.18f);
+    m.opacity.value = std::isfinite(displayOpacity) ? clamp01(displayOpacity) : 1.0f;
+    return m;
+}
+
+MeshResult translateMesh(const MeshInput& in) {
+    MeshResult r;
+    MeshDesc& m = r.mesh;
+    m.name = in.name;
+    auto warn = [&](const std::string& msg) { r.warnings.push_back("mesh '" + in.name + "': " + msg); };
+    if (in.points.empty() || in.faceVertexCounts.empty() || in.faceVertexIndices.empty()) {
+        warn("no points or no faces; not rendered");
+        return r;
+    }
+    size_t bad = 0;
+    for (const Vec3& p : in.points) bad += isFinite(p) ? 0 : 1;
+    if (bad == in.points.size()) {
+        warn("every point is NaN or infinite; not rendered");
+        return r;
+    }
+    if (bad) warn(std::to_string(bad) + " point(s) are NaN or infinite; the faces using them are dropped");
+
+    const CornerMap corners = mapCorners(in, &r.warnings);
+    m.positions = in.points;
+    m.faceVertexCounts = in.faceVertexCounts;
+    m.faceVertexIndices.resize(in.faceVertexIndices.size());
+    for (size_t c = 0; c < corners.source.size(); ++c)
+        m.faceVertexIndices[c] = in.faceVertexIndices[size_t(corners.source[c])];
+    m.holeFaces = in.holeIndices;
+
+    m.scheme = parseScheme(in.scheme, in.name, &r.warnings);
+    m.refineLevel = std::clamp(in.refineLevel, 0, 8);
+    if (m.refineLevel != in.refineLevel) warn("refine level " + std::to_string(in.refineLevel) + " clamped to 0..8");
+    if (m.scheme == SubdivScheme::None) m.refineLevel = 0;
+    const std::string& vr = in.vertexInterpolationRule;
+    if (vr == "none") m.boundary = BoundaryInterpolation::None;
+    else if (vr == "edgeOnly") m.boundary = BoundaryInterpolation::EdgeOnly;
+    else if (vr == "edgeAndCorner" || vr.empty()) m.boundary = BoundaryInterpolation::EdgeAndCorner;
+    else warn("unknown interpolateBoundary '" + vr + "'; using edgeAndCorner");
+    static const std::map<std::string, FVarInterpolation> fvar = {
+        {"none", FVarInterpolation::None},           {"cornersOnly", FVarInterpolation::CornersOnly},
+        {"cornersPlus1", FVarInterpolation::CornersPlus1}, {"cornersPlus2", FVarInterpolation::CornersPlus2},
+        {"boundaries", FVarInterpolation::Boundaries}, {"all", FVarInterpolation::All}};
+    if (!in.faceVaryingInterpolationRule.empty()) {
+        auto it = fvar.find(in.faceVaryingInterpolationRule);
+        if (it != fvar.end()) m.fvarInterpolation = it->second;
+        else warn("unknown faceVaryingLinearInterpolation '" + in.faceVaryingInterpolationRule + "'; using cornersPlus1");
+    }
+
+    // Creases arrive as vertex chains; the engine wants one edge per pair.
+    size_t edgesTotal = 0;
+    for (int len : in.creaseLengths) edgesTotal += size_t(std::max(len - 1, 0));
+    const bool perEdge = in.creaseSharpnesses.size() == edgesTotal &&
+                         in.creaseSharpnesses.size() != in.creaseLengths.size();
+    size_t pos = 0, edge = 0;
+    for (size_t k = 0; k < in.creaseLengths.size(); ++k) {
+        const int len = in.creaseLengths[k];
+        if (len < 0 || pos + size_t(len) > in.creaseIndices.size()) {
+            warn("crease lengths exceed crease indices; remaining creases ignored");
+            break;
+        }
+        for (int e = 0; e + 1 < len; ++e, ++edge) {
+            const size_t si = perEdge ? edge : k;
+            float s = si < in.creaseSharpnesses.size() ? in.creaseSharpnesses[si] : 10.0f;
+            if (!std::isfinite(s)) s = 10.0f;
+            m.creaseIndices.push_back(in.creaseIndices[pos + size_t(e)]);
+            m.creaseIndices.push_back(in.creaseIndices[pos + size_t(e) + 1]);
+            m.creaseSharpness.push_back(s);
+        }
+        pos += size_t(len);
+    }
+    m.cornerIndices = in.cornerIndices;
+    m.cornerSharpness = in.cornerSharpnesses;
+    if (m.cornerSharpness.size() != m.cornerIndices.size() && !m.cornerIndices.empty())
+        warn("corner sharpnesses do not match corner indices; missing ones are 10");
+
+    for (const auto& [name, pv] : in.primvars) {
+        std::string why;
+        if (name == "points") continue;
+        if (name == "normals") {
+            why = layoutPrimvar<3>(pv, in, corners, &m.normals);
+        } else if (name == "displayColor") {
+            if (pv.components != 3) why = "is not a color3f";
+            else {
+                const Vec3 mean = meanOf<3>(pv);
+                if (mean.x >= 0) r.displayColor = mean;
+                if (pv.values.size() > 3 && pv.interpolation != Interpolation::Constant)
+                    warn("varying displayColor is rendered with its mean colour");
+            }
+        } else if (name == "displayOpacity") {
+            if (pv.components != 1) why = "is not a float";
+            else if (const float mean = meanOf<1>(pv).x; mean >= 0) r.displayOpacity = mean;
+        } else if (pv.components == 2 && pv.interpolation != Interpolation::Constant) {
+            std::vector<Vec2> uv;
+            why = layoutPrimvar<2>(pv, in, corners, &uv);
+            if (why.empty()) r.uvSets[name] = std::move(uv);
+            else if (name != "st") why.clear(); // other float2 primvars need not be uvs
+        }
+        if (!why.empty()) {
+            warn("primvar '" + name + "' " + why + "; ignored");
+            if (name == "normals") m.normals.clear();
+        }
+    }
+    r.renderable = true;
+    return r;
+}
+
+const std::vector<Vec2>* chooseUvSet(const MeshResult& mesh, const std::string& primvar) {
+    for (const std::string& name : {primvar, std::string("st")}) {
+        auto it = mesh.uvSets.find(name);
+        if (it != mesh.uvSets.end()) return &it->second;
+    }
+    return nullptr;
+}
+
+Mat4 toMat4(const Matrix4d& m) {
+    Mat4 r;
+    for (int c = 0; c < 4; ++c)
+        for (int k = 0; k < 4; ++k) r[c][k] = float(m[size_t(c * 4 + k)]);
+    return r;
+}
+
+CameraDesc cameraFromHydra(const Matrix4d& worldToView, const Matrix4d& p, float fStop,
+                           float focusDistance, float focalLength) {
+    CameraDesc cam;
+    glm::dmat4 view;
+    for (int c = 0; c < 4; ++c)
+        for (int k = 0; k < 4; ++k) view[c][k] = worldToView[size_t(c * 4 + k)];
+    const glm::dmat4 toWorld = glm::inverse(view);
+    cam.cameraToWorld = Mat4(toWorld);
+    auto at = [&](int row, int col) { return p[size_t(row * 4 + col)]; };
+    const double p00 = at(0, 0), p11 = at(1, 1);
+    if (!(std::abs(p00) > 1e-12) || !(std::abs(p11) > 1e-12) || !std::isfinite(p00) || !std::isfinite(p11))
+        return cam; // the engine's default camera; its transform is still checked
+    cam.useScreenWindow = true;
+    cam.orthographic = at(2, 3) == 0.0 && at(3, 3) != 0.0;
+    if (cam.orthographic) {
+        // x_ndc = x * P00 + P30 on the camera plane.
+        cam.screenMin = Vec2(float((-1 - at(3, 0)) / p00), float((-1 - at(3, 1)) / p11));
+        cam.screenMax = Vec2(float((1 - at(3, 0)) / p00), float((1 - at(3, 1)) / p11));
+        const double p22 = at(2, 2), p32 = at(3, 2);
+        if (p22 != 0) {
+            cam.nearClip = float((p32 + 1) / p22);
+            cam.farClip = float((p32 - 1) / p22);
+        }
+    } else {
+        // On the plane z = -1 (w = 1): x_ndc = x * P00 - P20. A 90 degree field
+        // of view makes the engine's screen window exactly that plane.
+        cam.verticalFovDegrees = 90;
+        cam.screenMin = Vec2(float((-1 + at(2, 0)) / p00), float((-1 + at(2, 1)) / p11));
+        cam.screenMax = Vec2(float((1 + at(2, 0)) / p00), float((1 + at(2, 1)) / p11));
+        const double p22 = at(2, 2), p32 = at(3, 2);
+        if (p22 - 1 != 0) cam.nearClip = float(p32 / (p22 - 1));
+        cam.farClip = p22 + 1 != 0 ? float(p32 / (p22 + 1)) : kInfinity;
+    }
+    if (!std::isfinite(cam.nearClip) || cam.nearClip < 0) cam.nearClip = 0;
+    if (!(cam.farClip > cam.nearClip)) cam.farClip = kInfinity;
+    if (fStop > 0 && focusDistance > 0 && focalLength > 0 && !cam.orthographic) {
+        cam.fStop = fStop;
+        cam.focusDistance = focusDistance;
+        cam.focalLength = focalLength;
+    }
+    return cam;
+}
+
+float hydraDepth(const Matrix4d& p, float eyeDepth) {
+    if (!std::isfinite(eyeDepth)) return 1.0f;
+    const double z = -double(eyeDepth);
+    const double clipZ = z * p[10] + p[14];
+    const double clipW = z * p[11] + p[15];
+    if (clipW == 0) return 1.0f;
+    const double ndc = clipZ / clipW;
+    return std::isfinite(ndc) ? float(std::clamp(0.5 * ndc + 0.5, 0.0, 1.0)) : 1.0f;
+}
+
+LightResult translateLight(const LightInput& in) {
+    LightResult r;
+    LightDesc& l = r.light;
+    l.name = in.name;
+    l.type = in.type;
+    const std::string here = "light '" + in.name + "'";
+    auto& w = r.warnings;
+    auto f = [&](const char* name, float def) { return lookup(in.params, name, def, asFloat, "a float", here, &w); };
+    auto b = [&](const char* name, bool def) { return lookup(in.params, name, def, asBool, "a bool", here, &w); };
+    l.intensity = f("intensity", in.type == LightType::Distant ? 50000.0f : 1.0f);
+    l.exposure = std::clamp(f("exposure", 0), -50.0f, 50.0f);
+    l.color = lookup(in.params, "color", RGB(1), asColor, "a color3f", here, &w);
+    l.enableColorTemperature = b("enableColorTemperature", false);
+    l.colorTemperature = f("colorTemperature", 6500);
+    l.normalize = b("normalize", false);
+    l.radius = f("radius", 0.5f);
+    l.width = f("width", 1);
+    l.height = f("height", 1);
+    l.length = f("length", 1);
+    l.angleDegrees = f("angle", 0.53f);
+    l.transform = toMat4(in.transform);
+    auto tex = in.params.find("texture:file");
+    if (tex != in.params.end()) {
+        std::string path;
+        if (auto a = std::get_if<AssetPath>(&tex->second)) {
+            path = a->resolved;
+            if (path.empty() && !a->authored.empty())
+                w.push_back(here + ": texture '" + a->authored + "' not found; using a constant colour");
+        } else if (!std::holds_alternative<std::monostate>(tex->second) && !asString(tex->second, &path)) {
+            w.push_back(here + ": texture:file is " + typeName(tex->second) + ", not an asset; ignored");
+        }
+        l.texture.path = path;
+        if (!path.empty() && in.type != LightType::Dome)
+            w.push_back(here + ": textures on area lights are not supported; ignored");
+    }
+    if (in.type == LightType::Dome) {
+        // UsdLux puts longitude 0 (the image centre) on +Z; the engine's
+        // lat-long centre looks down -Z: turn the map half a turn about +Y.
+        l.transform = l.transform * glm::rotate(Mat4(1), kPi, Vec3(0, 1, 0));
+    }
+    return r;
+}
+
+} // namespace dermis::hydra

@@ -1,0 +1,179 @@
+// The USD-free half of the Hydra plugin: what a material network, a mesh or a
+// Hydra camera *means* for the engine. The pxr-facing code (hdDermis) only
+// copies VtValues into the plain structs below; every decision (defaults of
+// unauthored inputs, the skin extension inputs, primvar layouts, subdivision
+// tags, winding, depth conventions) is made here, so it is unit-tested and
+// fuzzed without OpenUSD (tests/translate).
+#pragma once
+
+#include "render/scene.h"
+
+#include <array>
+#include <map>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace dermis::hydra {
+
+// ---------------------------------------------------------------------------
+// Material networks
+
+// An asset-valued parameter: as authored, and as resolved by the host ("" when
+// the resolver could not find it).
+struct AssetPath {
+    std::string authored;
+    std::string resolved;
+};
+// A parameter of a type the translation does not read; kept so that messages
+// can name the type instead of silently using a default.
+struct UnsupportedValue {
+    std::string typeName;
+};
+using ParamValue = std::variant<std::monostate, bool, int, float, Vec2, Vec3, Vec4, std::string,
+                                AssetPath, UnsupportedValue>;
+
+struct Connection {
+    std::string node;   // upstream node path
+    std::string output; // its output name ("rgb", "r", "result"...)
+};
+
+// One shader node as Hydra delivers it: only authored parameters are present.
+struct ShaderNode {
+    std::string id; // Sdr identifier: UsdPreviewSurface, UsdUVTexture, ...
+    std::map<std::string, ParamValue> params;
+    std::map<std::string, Connection> connections; // input name -> first upstream
+};
+
+struct NetworkDesc {
+    std::string name;                        // the material prim, for messages
+    std::map<std::string, ShaderNode> nodes; // by node path
+    std::string surface;                     // path of the surface terminal node; "" = none
+};
+
+// Names of the skin inputs on a UsdPreviewSurface (DermisSkinAPI), without
+// the "inputs:" prefix, as they arrive in Hydra parameters.
+namespace skin {
+inline constexpr const char* kPrefix = "dermis:";
+inline constexpr const char* kDiffuseNormal[3] = {"dermis:diffuseNormalR", "dermis:diffuseNormalG",
+                                                  "dermis:diffuseNormalB"};
+inline constexpr const char* kSpecularNormal = "dermis:specularNormal";
+inline constexpr const char* kSpecularIntensity = "dermis:specularIntensity";
+inline constexpr const char* kRoughness = "dermis:roughness";
+inline constexpr const char* kSkin = "dermis:skin";
+inline constexpr const char* kIor = "dermis:ior";
+inline constexpr const char* kUnitsPerMm = "dermis:unitsPerMm";
+// Defaults; usd_schemas/schema.usda declares the same values.
+inline constexpr float kDefaultSpecularIntensity = 0.18f;
+inline constexpr float kDefaultRoughness = 0.3f; // Beckmann m
+inline constexpr float kDefaultIor = 1.4f;
+inline constexpr float kDefaultUnitsPerMm = 0.1f; // scene in centimetres
+} // namespace skin
+
+struct MaterialResult {
+    MaterialDesc material = MaterialDesc::fallback();
+    std::vector<TextureRef> textures; // the material's texture indices point into this list
+    std::string uvPrimvar = "st";     // primvar the textures read (UsdPrimvarReader varname)
+    std::vector<std::string> warnings;
+    bool valid = false; // false: no usable surface; callers use their fallback
+};
+
+// Translates a UsdPreviewSurface network (UsdUVTexture, UsdPrimvarReader_*,
+// UsdTransform2d upstream) into a MaterialDesc. Never throws; anything it
+// cannot use is replaced by the UsdPreviewSurface default and reported.
+MaterialResult translateMaterialNetwork(const NetworkDesc& network);
+
+// Appends a material and its textures to a scene, rebasing texture indices.
+// Returns the new material's index.
+int appendMaterial(SceneDesc& scene, const MaterialDesc& material,
+                   const std::vector<TextureRef>& textures);
+
+// The material a mesh without a bound material renders with: a grey
+// UsdPreviewSurface tinted by displayColor / displayOpacity.
+MaterialDesc fallbackMaterial(const RGB& displayColor, float displayOpacity);
+
+// ---------------------------------------------------------------------------
+// Meshes
+
+enum class Interpolation { Constant, Uniform, Varying, Vertex, FaceVarying, Instance };
+
+// A primvar's values flattened to floats (indices already applied), with the
+// number of components of its element type (0 = the type is not numeric).
+struct PrimvarInput {
+    Interpolation interpolation = Interpolation::Vertex;
+    int components = 0;
+    std::vector<float> values;
+    std::string typeName; // for messages
+};
+
+struct MeshInput {
+    std::string name; // prim path, for messages
+    std::vector<Vec3> points;
+    std::vector<int> faceVertexCounts, faceVertexIndices, holeIndices;
+    bool leftHanded = false;
+    std::string scheme = "none"; // catmullClark | loop | bilinear | none
+    int refineLevel = 0;
+    std::string vertexInterpolationRule;      // none | edgeOnly | edgeAndCorner ("" = default)
+    std::string faceVaryingInterpolationRule; // none | cornersOnly | cornersPlus1 | ... | all
+    std::vector<int> creaseIndices, creaseLengths;
+    std::vector<float> creaseSharpnesses; // per crease or per crease edge
+    std::vector<int> cornerIndices;
+    std::vector<float> cornerSharpnesses;
+    std::map<std::string, PrimvarInput> primvars; // normals, st, displayColor, ...
+};
+
+struct MeshResult {
+    MeshDesc mesh;                                   // uvs left empty: see uvSets
+    std::map<std::string, std::vector<Vec2>> uvSets; // 2-component primvars, in MeshDesc layout
+    RGB displayColor{0.18f}; // constant colour for the fallback material (mean when varying)
+    float displayOpacity = 1;
+    bool renderable = false; // false: nothing to render (no faces, no points)
+    std::vector<std::string> warnings;
+};
+
+MeshResult translateMesh(const MeshInput& in);
+
+// The uv set a mesh uses with a material that reads `primvar`: that set, else
+// "st", else none.
+const std::vector<Vec2>* chooseUvSet(const MeshResult& mesh, const std::string& primvar);
+
+// ---------------------------------------------------------------------------
+// Camera and AOV conventions
+
+// A 4x4 matrix in Gf memory order (row-major, row vectors: p' = p * M).
+using Matrix4d = std::array<double, 16>;
+
+Mat4 toMat4(const Matrix4d& m); // same memory: glm's column-major with column vectors
+
+// The engine camera that reproduces a Hydra world-to-view and projection
+// matrix (the projection maps the data window to NDC, as HdRenderPassState
+// returns it). fStop <= 0 means a pinhole; lengths are in scene units.
+CameraDesc cameraFromHydra(const Matrix4d& worldToView, const Matrix4d& projection, float fStop,
+                           float focusDistance, float focalLength);
+
+// Hydra's depth AOV value (NDC z mapped to [0, 1]) for an eye-space depth (the
+// distance along the view axis; infinite for a miss, which gives 1).
+float hydraDepth(const Matrix4d& projection, float eyeDepth);
+
+// ---------------------------------------------------------------------------
+// Lights
+
+// A UsdLux light as Hydra delivers it: GetLightParamValue for each parameter
+// name of HdLightTokens (intensity, exposure, color, colorTemperature,
+// enableColorTemperature, normalize, radius, width, height, angle, length,
+// texture:file), missing when the host gave nothing.
+struct LightInput {
+    std::string name;
+    LightType type = LightType::Distant;
+    Matrix4d transform{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+    std::map<std::string, ParamValue> params;
+};
+
+struct LightResult {
+    LightDesc light;
+    std::vector<std::string> warnings;
+};
+
+LightResult translateLight(const LightInput& in);
+
+} // namespace dermis::hydra

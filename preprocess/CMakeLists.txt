@@ -1,0 +1,16 @@
+add_library(dermis_preprocess STATIC
+  filter.cpp
+  fusion.cpp
+  hashcache.cpp
+  imageset.cpp
+  jobs.cpp
+  manifest.cpp
+  normalmap.cpp
+  photometric.cpp
+  profile.cpp)
+target_include_directories(dermis_preprocess PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(dermis_preprocess PUBLIC dermis_core dermis_shading)
+
+add_executable(dermis-preprocess main.cpp)
+target_link_libraries(dermis-preprocess PRIVATE dermis_preprocess)
+install(TARGETS dermis-preprocess RUNTIME DESTINATION bin)

@@ -1,0 +1,390 @@
+#include "jobs.h"
+
+#include "core/log.h"
+#include "fusion.h"
+#include "hashcache.h"
+#include "manifest.h"
+#include "normalmap.h"
+#include "profile.h"
+
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+
+namespace dermis {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t0) {
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+enum class OutputKind { Normal, Color, Data };
+
+struct PlannedOutput {
+    std::string role, path;
+    OutputKind kind;
+};
+
+std::string encodingOf(OutputKind kind, bool png16) {
+    if (!png16) return kind == OutputKind::Color ? "float linear" : "float";
+    return kind == OutputKind::Normal  ? "0.5n+0.5 uint16"
+           : kind == OutputKind::Color ? "sRGB uint16"
+                                       : "uint16";
+}
+
+bool samePath(const std::string& a, const std::string& b) {
+    std::error_code ec;
+    if (fs::exists(a, ec) && fs::exists(b, ec)) return fs::equivalent(a, b, ec);
+    return fs::weakly_canonical(a, ec) == fs::weakly_canonical(b, ec);
+}
+
+// What every job shares: the plan of its run, then hashing and the skip test,
+// then (after its own work) the outputs and the manifest.
+class Job {
+  public:
+    Job(std::string command, std::string manifestPath, bool png16, JobOutcome& outcome)
+        : outcome_(outcome), png16_(png16) {
+        manifest_.command = std::move(command);
+        manifestPath_ = std::move(manifestPath);
+    }
+    void parameter(const std::string& key, const std::string& value) {
+        manifest_.parameters.emplace_back(key, value);
+    }
+    void input(const std::string& role, const std::string& path) {
+        if (!path.empty()) manifest_.inputs.push_back({role, path, ""});
+    }
+    void output(const std::string& role, const std::string& path, OutputKind kind) {
+        outputs_.push_back({role, path, kind});
+    }
+    void statistic(const std::string& key, double value) {
+        manifest_.statistics.emplace_back(key, value);
+    }
+    void timing(const std::string& key, double seconds) {
+        manifest_.timingsSeconds.emplace_back(key, seconds);
+    }
+    bool failed() const { return !outcome_.errors.empty(); }
+    void error(const std::string& line) { outcome_.errors.push_back(line); }
+    void errors(const std::vector<std::string>& lines) {
+        outcome_.errors.insert(outcome_.errors.end(), lines.begin(), lines.end());
+    }
+
+    // Refuses outputs over inputs, hashes, and tells whether the work can be
+    // skipped (then the outcome is final).
+    bool upToDate(bool force) {
+        std::vector<std::string> outPaths{manifestPath_};
+        for (const PlannedOutput& o : outputs_)
+            outPaths.push_back(o.path);
+        for (const std::string& out : outPaths)
+            for (const ManifestFile& in : manifest_.inputs)
+                if (samePath(out, in.path))
+                    error("output '" + out + "' is the input '" + in.path + "' (" + in.role +
+                          "): refusing to write over an input");
+        if (failed()) return false;
+        ContentHash hash;
+        hash.addString(kPreprocessAlgorithmVersion);
+        hash.addString(manifest_.command);
+        for (const auto& [k, v] : manifest_.parameters) {
+            hash.addString(k);
+            hash.addString(v);
+        }
+        for (const ManifestFile& in : manifest_.inputs) {
+            hash.addString(in.role);
+            const std::string err = hash.addFile(in.path);
+            if (!err.empty()) error(err);
+        }
+        if (failed()) return false;
+        manifest_.hash = hash.hex();
+        if (force || !manifestUpToDate(manifestPath_, manifest_.hash)) return false;
+        logInfo(manifest_.command + ": outputs in '" +
+                fs::path(manifestPath_).parent_path().string() + "' are up to date (" +
+                manifest_.hash + "), skipping; --force recomputes");
+        outcome_.ok = outcome_.skipped = true;
+        return true;
+    }
+
+    // Writes the image planned for `role` (skipped when absent from the plan).
+    void write(const std::string& role, const Image& image) {
+        if (failed()) return; // one failed write is enough: no manifest will be written
+        for (const PlannedOutput& o : outputs_) {
+            if (o.role != role) continue;
+            const std::string err =
+                o.kind == OutputKind::Normal  ? writeNormalMap(o.path, image, png16_)
+                : o.kind == OutputKind::Color ? writeColorMap(o.path, image, png16_)
+                                              : writeImageAtomic(o.path, image, png16_ ? 16 : 32);
+            if (!err.empty()) {
+                error(err);
+                return;
+            }
+            outcome_.written.push_back(o.path);
+            manifest_.outputs.push_back(
+                {o.role, fs::path(o.path).filename().string(), encodingOf(o.kind, png16_)});
+        }
+    }
+
+    // The manifest goes last: a run that died half-way is never taken as up to date.
+    void finish(Clock::time_point start) {
+        if (failed()) return;
+        timing("total", secondsSince(start));
+        const std::string err = writeManifest(manifestPath_, manifest_);
+        if (!err.empty()) {
+            error(err);
+            return;
+        }
+        outcome_.written.push_back(manifestPath_);
+        outcome_.ok = true;
+    }
+
+  private:
+    JobOutcome& outcome_;
+    bool png16_;
+    Manifest manifest_;
+    std::string manifestPath_;
+    std::vector<PlannedOutput> outputs_;
+};
+
+std::string imagePath(const std::string& dir, const std::string& stem, bool png16) {
+    return (fs::path(dir) / (stem + (png16 ? ".png" : ".exr"))).string();
+}
+
+std::string boolString(bool b) {
+    return b ? "true" : "false";
+}
+
+} // namespace
+
+JobOutcome runPhotometricJob(const PhotometricJob& spec, const ProgressFn& progress) {
+    const Clock::time_point start = Clock::now();
+    JobOutcome outcome;
+    if (spec.outputDir.empty()) outcome.errors.push_back("photometric: no output directory");
+    ImageSetPaths paths;
+    if (!spec.inputDir.empty()) paths = findImageSet(spec.inputDir, outcome.errors);
+    for (int p = 0; p < kPatternCount; ++p) {
+        if (!spec.paths.cross[p].empty()) paths.cross[p] = spec.paths.cross[p];
+        if (!spec.paths.parallel[p].empty()) paths.parallel[p] = spec.paths.parallel[p];
+    }
+    if (!spec.paths.view.empty()) paths.view = spec.paths.view;
+    const std::vector<std::string> missing = missingImages(paths, spec.inputDir);
+    outcome.errors.insert(outcome.errors.end(), missing.begin(), missing.end());
+    if (!outcome.errors.empty()) return outcome;
+
+    const std::string& dir = spec.outputDir;
+    Job job("photometric", (fs::path(dir) / "manifest.json").string(), spec.png16, outcome);
+    const PhotometricParams& pp = spec.params;
+    job.parameter("view", canonicalNumber(pp.view.x) + "," + canonicalNumber(pp.view.y) + "," +
+                              canonicalNumber(pp.view.z));
+    job.parameter("dark_threshold", canonicalNumber(pp.darkThreshold));
+    job.parameter("clip", spec.clipLevel ? canonicalNumber(*spec.clipLevel) : "auto");
+    job.parameter("robust_percentile", canonicalNumber(pp.robustPercentile));
+    job.parameter("color_space", spec.colorSpace.empty() ? "auto" : spec.colorSpace);
+    job.parameter("png16", boolString(spec.png16));
+    for (int p = 0; p < kPatternCount; ++p) {
+        job.input(std::string("cross_") + kPatternNames[p], paths.cross[p]);
+        job.input(std::string("parallel_") + kPatternNames[p], paths.parallel[p]);
+    }
+    job.input("view", paths.view);
+    const bool hasParallel = !paths.parallel[kPatternC].empty();
+    for (const char* stem : {"normal_r", "normal_g", "normal_b"})
+        job.output(stem, imagePath(dir, stem, spec.png16), OutputKind::Normal);
+    if (hasParallel)
+        job.output("normal_specular", imagePath(dir, "normal_specular", spec.png16),
+                   OutputKind::Normal);
+    job.output("albedo_diffuse", imagePath(dir, "albedo_diffuse", spec.png16), OutputKind::Color);
+    if (hasParallel)
+        job.output("albedo_specular", imagePath(dir, "albedo_specular", spec.png16),
+                   OutputKind::Color);
+    job.output("measured", imagePath(dir, "measured", spec.png16), OutputKind::Data);
+    if (job.upToDate(spec.force) || job.failed()) return outcome;
+
+    Clock::time_point t0 = Clock::now();
+    reportProgress(progress, "loading", 0.0);
+    ImageSet set;
+    std::vector<std::string> errors;
+    if (!loadImageSet(paths, spec.colorSpace, set, errors)) {
+        job.errors(errors);
+        return outcome;
+    }
+    reportProgress(progress, "loading", 1.0);
+    job.timing("load", secondsSince(t0));
+
+    t0 = Clock::now();
+    PhotometricParams params = pp;
+    params.clipLevel = spec.clipLevel ? *spec.clipLevel : set.integerSource ? 0.999f : kInfinity;
+    PhotometricResult res;
+    reportProgress(progress, "photometric stereo", 0.0);
+    if (!computePhotometricNormals(set, params, res, errors)) {
+        job.errors(errors);
+        return outcome;
+    }
+    reportProgress(progress, "photometric stereo", 1.0);
+    job.timing("compute", secondsSince(t0));
+
+    t0 = Clock::now();
+    const char* channelStems[3] = {"normal_r", "normal_g", "normal_b"};
+    for (int k = 0; k < 3; ++k)
+        job.write(channelStems[k], res.diffuseNormal[k]);
+    job.write("albedo_diffuse", res.diffuseAlbedo);
+    if (set.hasParallel()) {
+        job.write("normal_specular", res.specularNormal);
+        job.write("albedo_specular", res.specularAlbedo);
+        job.write("measured", res.measured);
+    } else {
+        // Without a specular normal the 4th channel says nothing.
+        Image measured(res.measured.width, res.measured.height, 3);
+        for (int y = 0; y < measured.height; ++y)
+            for (int x = 0; x < measured.width; ++x)
+                measured.setRgb(x, y, res.measured.rgb(x, y));
+        job.write("measured", measured);
+    }
+    job.timing("write", secondsSince(t0));
+
+    job.statistic("width", set.width());
+    job.statistic("height", set.height());
+    job.statistic("clip_level_used", params.clipLevel);
+    const char* names[4] = {"r", "g", "b", "specular"};
+    for (int c = 0; c < (set.hasParallel() ? 4 : 3); ++c)
+        job.statistic(std::string("masked_fraction_") + names[c], res.maskedFraction[c]);
+    job.statistic("mean_angle_deg_rg", res.angleRG);
+    job.statistic("mean_angle_deg_gb", res.angleGB);
+    job.statistic("mean_angle_deg_rb", res.angleRB);
+    if (set.hasParallel())
+        for (int k = 0; k < 3; ++k)
+            job.statistic(std::string("mean_angle_deg_") + names[k] + "_specular",
+                          res.angleToSpecular[k]);
+    job.finish(start);
+    return outcome;
+}
+
+JobOutcome runSynthesizeJob(const SynthesizeJob& spec, const ProgressFn& progress) {
+    const Clock::time_point start = Clock::now();
+    JobOutcome outcome;
+    if (spec.outputDir.empty()) outcome.errors.push_back("synthesize: no output directory");
+    if (spec.normalMap.empty()) outcome.errors.push_back("synthesize: no normal map");
+    if (!(spec.texelMm > 0.0f) || !std::isfinite(spec.texelMm))
+        outcome.errors.push_back("synthesize: texel size must be a positive number of mm");
+    if (!outcome.errors.empty()) return outcome;
+
+    const std::string& dir = spec.outputDir;
+    Job job("synthesize", (fs::path(dir) / "manifest.json").string(), spec.png16, outcome);
+    job.parameter("route", "convolution");
+    job.parameter("profile", "d'Eon & Luebke 2007 six Gaussians");
+    job.parameter("texel_mm", canonicalNumber(spec.texelMm));
+    job.parameter("png16", boolString(spec.png16));
+    job.input("normal", spec.normalMap);
+    job.input("charts", spec.chartMap);
+    const char* stems[3] = {"normal_r", "normal_g", "normal_b"};
+    for (const char* stem : stems)
+        job.output(stem, imagePath(dir, stem, spec.png16), OutputKind::Normal);
+    if (job.upToDate(spec.force) || job.failed()) return outcome;
+
+    Clock::time_point t0 = Clock::now();
+    Image normals;
+    ChartMap charts;
+    std::string err = loadNormalMap(spec.normalMap, normals);
+    if (!err.empty()) job.error(err);
+    if (!spec.chartMap.empty() && !(err = loadChartMap(spec.chartMap, charts)).empty())
+        job.error(err);
+    if (job.failed()) return outcome;
+    job.timing("load", secondsSince(t0));
+
+    t0 = Clock::now();
+    ChannelNormals res;
+    std::vector<std::string> errors;
+    if (!convolveWithProfile(normals, charts.empty() ? nullptr : &charts, spec.texelMm,
+                             skinProfile(), res, errors, progress)) {
+        for (std::string& e : errors)
+            e = "'" + spec.normalMap + "': " + e;
+        job.errors(errors);
+        return outcome;
+    }
+    job.timing("compute", secondsSince(t0));
+
+    t0 = Clock::now();
+    for (int k = 0; k < 3; ++k)
+        job.write(stems[k], res.normal[k]);
+    job.timing("write", secondsSince(t0));
+    job.statistic("width", normals.width);
+    job.statistic("height", normals.height);
+    job.statistic("hole_fraction", res.holeFraction);
+    const char* names[3] = {"r", "g", "b"};
+    for (int k = 0; k < 3; ++k)
+        job.statistic(std::string("mean_change_deg_") + names[k], res.meanChangeDeg[k]);
+    job.statistic("mean_angle_deg_rg", res.angleRG);
+    job.statistic("mean_angle_deg_gb", res.angleGB);
+    job.statistic("mean_angle_deg_rb", res.angleRB);
+    job.finish(start);
+    return outcome;
+}
+
+std::string fuseManifestPath(const std::string& output) {
+    return fs::path(output).replace_extension(".manifest.json").string();
+}
+
+JobOutcome runFuseJob(const FuseJob& spec, const ProgressFn& progress) {
+    const Clock::time_point start = Clock::now();
+    JobOutcome outcome;
+    std::string ext = fs::path(spec.output).extension().string();
+    for (char& c : ext)
+        c = char(std::tolower(static_cast<unsigned char>(c)));
+    if (spec.output.empty())
+        outcome.errors.push_back("fuse: no output path");
+    else if (ext != ".exr" && ext != ".png")
+        outcome.errors.push_back("fuse: output '" + spec.output + "' must end in .exr or .png");
+    if (spec.measured.empty()) outcome.errors.push_back("fuse: no measured normal map");
+    if (spec.meshNormals.empty()) outcome.errors.push_back("fuse: no mesh normal map");
+    if (!(spec.sigma > 0.0f) || !std::isfinite(spec.sigma))
+        outcome.errors.push_back("fuse: sigma must be a positive number of texels");
+    if (!outcome.errors.empty()) return outcome;
+
+    const bool png16 = ext == ".png";
+    Job job("fuse", fuseManifestPath(spec.output), png16, outcome);
+    job.parameter("sigma_texels", canonicalNumber(spec.sigma));
+    job.parameter("output", fs::path(spec.output).filename().string());
+    job.input("measured", spec.measured);
+    job.input("mesh_normals", spec.meshNormals);
+    job.input("charts", spec.chartMap);
+    job.output("fused", spec.output, OutputKind::Normal);
+    if (job.upToDate(spec.force) || job.failed()) return outcome;
+
+    Clock::time_point t0 = Clock::now();
+    Image measured, mesh;
+    ChartMap charts;
+    std::string err;
+    if (!(err = loadNormalMap(spec.measured, measured)).empty()) job.error(err);
+    if (!(err = loadNormalMap(spec.meshNormals, mesh)).empty()) job.error(err);
+    if (!spec.chartMap.empty() && !(err = loadChartMap(spec.chartMap, charts)).empty())
+        job.error(err);
+    if (job.failed()) return outcome;
+    job.timing("load", secondsSince(t0));
+
+    t0 = Clock::now();
+    FusionParams params;
+    params.sigma = spec.sigma;
+    FusionResult res;
+    std::vector<std::string> errors;
+    if (!fuseLowFrequency(measured, mesh, charts.empty() ? nullptr : &charts, params, res, errors,
+                          progress)) {
+        for (std::string& e : errors)
+            e = "fuse '" + spec.measured + "': " + e;
+        job.errors(errors);
+        return outcome;
+    }
+    job.timing("compute", secondsSince(t0));
+    t0 = Clock::now();
+    job.write("fused", res.normal);
+    job.timing("write", secondsSince(t0));
+    job.statistic("width", measured.width);
+    job.statistic("height", measured.height);
+    job.statistic("mean_correction_deg", res.meanCorrectionDeg);
+    job.statistic("max_correction_deg", res.maxCorrectionDeg);
+    job.statistic("fallback_fraction", res.fallbackFraction);
+    job.statistic("empty_fraction", res.emptyFraction);
+    job.finish(start);
+    return outcome;
+}
+
+} // namespace dermis

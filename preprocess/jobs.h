@@ -1,0 +1,67 @@
+// The preprocessor's commands as library calls (the CLI only parses
+// arguments): each resolves its inputs, refuses to write over them, skips the
+// work when a manifest says the outputs are up to date, validates everything
+// before writing anything, writes its outputs atomically and then its manifest.
+#pragma once
+
+#include "imageset.h"
+#include "photometric.h"
+#include "progress.h"
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace dermis {
+
+struct JobOutcome {
+    bool ok = false;
+    bool skipped = false;             // outputs were up to date
+    std::vector<std::string> errors;  // one line each
+    std::vector<std::string> written; // output paths, the manifest last
+};
+
+// Output names in the output folder (extension .exr, or .png with png16):
+//   normal_r, normal_g, normal_b, normal_specular, albedo_diffuse,
+//   albedo_specular, measured (R, G, B, specular: 1 measured, 0 fallback),
+//   manifest.json. The specular ones only with a parallel set.
+struct PhotometricJob {
+    std::string inputDir; // searched by the naming convention of imageset.h
+    ImageSetPaths paths;  // non-empty entries override what inputDir gives
+    std::string outputDir;
+    std::string colorSpace; // "" = sRGB for 8/16-bit files, linear for float
+    PhotometricParams params;
+    // Unset: 0.999 when a photograph came from an integer file (its ceiling
+    // after linearisation is 1), no clip test for float files.
+    std::optional<float> clipLevel;
+    bool png16 = false;
+    bool force = false; // ignore the manifest and recompute
+};
+JobOutcome runPhotometricJob(const PhotometricJob& job, const ProgressFn& progress = {});
+
+// The convolution route of TECHNIQUE section 3 with skinProfile(). Outputs
+// normal_r, normal_g, normal_b (.exr or .png) and manifest.json.
+struct SynthesizeJob {
+    std::string normalMap; // texture-space detail normals
+    std::string chartMap;  // optional
+    float texelMm = 0.0f;
+    std::string outputDir;
+    bool png16 = false;
+    bool force = false;
+};
+JobOutcome runSynthesizeJob(const SynthesizeJob& job, const ProgressFn& progress = {});
+
+// Low-frequency fusion. `output` ends in .exr (float) or .png (16-bit,
+// 0.5 n + 0.5); its manifest is written beside it as <stem>.manifest.json.
+struct FuseJob {
+    std::string measured, meshNormals, chartMap; // chartMap optional
+    float sigma = 0.0f;
+    std::string output;
+    bool force = false;
+};
+JobOutcome runFuseJob(const FuseJob& job, const ProgressFn& progress = {});
+
+// Path of the manifest that runFuseJob writes for `output`.
+std::string fuseManifestPath(const std::string& output);
+
+} // namespace dermis

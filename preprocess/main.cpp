@@ -1,0 +1,276 @@
+// dermis-preprocess: turns captures or detail normal maps into the maps the
+// renderer reads. Argument parsing only; the work is in jobs.h.
+#include "core/log.h"
+#include "jobs.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+using namespace dermis;
+
+namespace {
+
+constexpr int kExitOk = 0, kExitFailed = 1, kExitUsage = 2;
+
+const char* kUsage =
+    R"(usage: dermis-preprocess <command> [options]
+
+commands:
+  photometric --input DIR -o OUTDIR [--image ROLE=PATH]... [--view x,y,z]
+              [--dark-threshold f] [--clip f] [--color-space NAME] [--png16] [--force]
+      Per-channel diffuse normals, specular normal, albedo and specular albedo from
+      a polarised spherical-gradient capture. DIR holds cross_c, cross_x, cross_y,
+      cross_z (and optionally parallel_c..parallel_z, view) in any format
+      OpenImageIO reads; --image ROLE=PATH gives one image directly (ROLE as those
+      names). 8/16-bit images are read as sRGB unless --color-space says otherwise.
+      --dark-threshold: fraction of the robust maximum below which a pixel is
+      masked (default 0.02). --clip: value at which an input counts as clipped
+      (default 0.999 for 8/16-bit inputs, none for float).
+  synthesize --route convolution --normal MAP --texel-mm f [--charts MAP] -o OUTDIR
+             [--png16] [--force]
+      Per-channel normal maps from a detail normal map convolved with skin's
+      diffusion profile (d'Eon & Luebke 2007); texel size in mm.
+      --route simulate: not built yet.
+  fuse --measured MAP --mesh-normals MAP [--charts MAP] --sigma f -o OUT [--force]
+      Replaces the measured map's low frequencies by the mesh's (Nehab et al.
+      2005); sigma in texels; OUT ends in .exr (float) or .png (16-bit).
+  bake: not built yet.
+
+Normal maps in 8/16-bit files are 0.5 n + 0.5; chart maps hold a chart id per
+texel (float: -1 = empty; 8/16-bit: 0 = empty). Outputs are float EXR unless
+--png16 (normals 0.5 n + 0.5, colour sRGB). Each run writes a manifest and
+skips the work when its inputs and parameters are unchanged (--force recomputes).
+Exit status: 0 done or up to date, 1 failed, 2 bad arguments or not built yet.
+)";
+
+int usageError(const std::string& message) {
+    std::fprintf(stderr, "dermis-preprocess: %s\n(run 'dermis-preprocess --help' for usage)\n",
+                 message.c_str());
+    return kExitUsage;
+}
+
+int notBuiltYet(const std::string& what) {
+    std::fprintf(stderr, "dermis-preprocess: %s: not built yet\n", what.c_str());
+    return kExitUsage;
+}
+
+struct Args {
+    std::map<std::string, std::vector<std::string>> values;
+    std::set<std::string> flags;
+    bool has(const std::string& k) const { return values.count(k) > 0; }
+    std::string get(const std::string& k) const { return has(k) ? values.at(k).back() : ""; }
+};
+
+// --name value, --name=value, -o value. Unknown options are errors.
+bool parseArgs(int argc, char** argv, const std::set<std::string>& valueOptions,
+               const std::set<std::string>& flagOptions, Args& out, std::string& error) {
+    for (int i = 2; i < argc; ++i) {
+        std::string arg = argv[i], value;
+        if (arg == "-o") arg = "--output";
+        const size_t eq = arg.find('=');
+        const bool inlineValue = arg.rfind("--", 0) == 0 && eq != std::string::npos;
+        if (inlineValue) {
+            value = arg.substr(eq + 1);
+            arg = arg.substr(0, eq);
+        }
+        if (flagOptions.count(arg) && !inlineValue) {
+            out.flags.insert(arg);
+        } else if (valueOptions.count(arg)) {
+            if (!inlineValue) {
+                if (i + 1 >= argc) {
+                    error = "option " + arg + " needs a value";
+                    return false;
+                }
+                value = argv[++i];
+            }
+            out.values[arg].push_back(value);
+        } else {
+            error = "unknown argument '" + std::string(argv[i]) + "' for " + argv[1];
+            return false;
+        }
+    }
+    return true;
+}
+
+bool parseFloat(const std::string& s, float& out) {
+    if (s.empty()) return false;
+    char* end = nullptr;
+    const float v = std::strtof(s.c_str(), &end);
+    if (end != s.c_str() + s.size() || !std::isfinite(v)) return false;
+    out = v;
+    return true;
+}
+
+bool parseVec3(const std::string& s, Vec3& out) {
+    const size_t a = s.find(','), b = a == std::string::npos ? a : s.find(',', a + 1);
+    if (b == std::string::npos) return false;
+    return parseFloat(s.substr(0, a), out.x) && parseFloat(s.substr(a + 1, b - a - 1), out.y) &&
+           parseFloat(s.substr(b + 1), out.z);
+}
+
+// A float option; `error` is set when present but not a number.
+bool optionalFloat(const Args& args, const std::string& name, float& out, std::string& error) {
+    if (!args.has(name)) return false;
+    if (!parseFloat(args.get(name), out))
+        error = name + " needs a number, got '" + args.get(name) + "'";
+    return error.empty();
+}
+
+// One line rewritten in place while a stage runs, only on a terminal.
+ProgressFn terminalProgress() {
+    if (!isatty(STDERR_FILENO)) return {};
+    auto last = std::make_shared<std::pair<std::string, int>>("", -1);
+    return [last](const std::string& stage, double fraction) {
+        const int percent = int(std::lround(std::clamp(fraction, 0.0, 1.0) * 100.0));
+        if (stage == last->first && percent == last->second) return;
+        *last = {stage, percent};
+        std::fprintf(stderr, "\r\033[Kdermis-preprocess: %s %3d%%%s", stage.c_str(), percent,
+                     percent == 100 ? "\n" : "");
+    };
+}
+
+int report(const JobOutcome& outcome) {
+    for (const std::string& e : outcome.errors)
+        std::fprintf(stderr, "dermis-preprocess: error: %s\n", e.c_str());
+    if (!outcome.ok) {
+        std::fprintf(stderr, "dermis-preprocess: nothing written%s\n",
+                     outcome.written.empty() ? "" : " but partial outputs (no manifest)");
+        return kExitFailed;
+    }
+    if (!outcome.skipped)
+        for (const std::string& p : outcome.written)
+            std::printf("wrote %s\n", p.c_str());
+    return kExitOk;
+}
+
+int runPhotometric(int argc, char** argv) {
+    Args args;
+    std::string error;
+    if (!parseArgs(argc, argv,
+                   {"--input", "--output", "--image", "--view", "--dark-threshold", "--clip",
+                    "--color-space"},
+                   {"--png16", "--force"}, args, error))
+        return usageError(error);
+    PhotometricJob job;
+    job.inputDir = args.get("--input");
+    job.outputDir = args.get("--output");
+    job.colorSpace = args.get("--color-space");
+    job.png16 = args.flags.count("--png16") > 0;
+    job.force = args.flags.count("--force") > 0;
+    if (args.has("--image"))
+        for (const std::string& item : args.values.at("--image")) {
+            const size_t eq = item.find('=');
+            const std::string role = item.substr(0, eq == std::string::npos ? 0 : eq);
+            const std::string path = eq == std::string::npos ? "" : item.substr(eq + 1);
+            std::string* slot = role == "view" ? &job.paths.view : nullptr;
+            for (int p = 0; p < kPatternCount; ++p) {
+                if (role == std::string("cross_") + kPatternNames[p]) slot = &job.paths.cross[p];
+                if (role == std::string("parallel_") + kPatternNames[p])
+                    slot = &job.paths.parallel[p];
+            }
+            if (!slot || path.empty())
+                return usageError("--image needs ROLE=PATH with ROLE one of cross_c..cross_z, "
+                                  "parallel_c..parallel_z, view; got '" +
+                                  item + "'");
+            *slot = path;
+        }
+    if (job.inputDir.empty() && !args.has("--image"))
+        return usageError("photometric needs --input DIR (or --image ROLE=PATH)");
+    if (job.outputDir.empty()) return usageError("photometric needs -o OUTDIR");
+    if (args.has("--view") && !parseVec3(args.get("--view"), job.params.view))
+        return usageError("--view needs x,y,z, got '" + args.get("--view") + "'");
+    float clip = 0.0f;
+    optionalFloat(args, "--dark-threshold", job.params.darkThreshold, error);
+    if (optionalFloat(args, "--clip", clip, error)) job.clipLevel = clip;
+    if (!error.empty()) return usageError(error);
+    return report(runPhotometricJob(job, terminalProgress()));
+}
+
+int runSynthesize(int argc, char** argv) {
+    Args args;
+    std::string error;
+    if (!parseArgs(argc, argv, {"--route", "--normal", "--texel-mm", "--charts", "--output"},
+                   {"--png16", "--force"}, args, error))
+        return usageError(error);
+    const std::string route = args.has("--route") ? args.get("--route") : "convolution";
+    if (route == "simulate") return notBuiltYet("synthesize --route simulate");
+    if (route != "convolution")
+        return usageError("--route is 'convolution' or 'simulate', got '" + route + "'");
+    SynthesizeJob job;
+    job.normalMap = args.get("--normal");
+    job.chartMap = args.get("--charts");
+    job.outputDir = args.get("--output");
+    job.png16 = args.flags.count("--png16") > 0;
+    job.force = args.flags.count("--force") > 0;
+    if (job.normalMap.empty()) return usageError("synthesize needs --normal MAP");
+    if (job.outputDir.empty()) return usageError("synthesize needs -o OUTDIR");
+    if (!optionalFloat(args, "--texel-mm", job.texelMm, error) || !(job.texelMm > 0.0f))
+        return usageError(error.empty() ? "synthesize needs --texel-mm f (> 0)" : error);
+    return report(runSynthesizeJob(job, terminalProgress()));
+}
+
+int runFuse(int argc, char** argv) {
+    Args args;
+    std::string error;
+    if (!parseArgs(argc, argv, {"--measured", "--mesh-normals", "--charts", "--sigma", "--output"},
+                   {"--force"}, args, error))
+        return usageError(error);
+    FuseJob job;
+    job.measured = args.get("--measured");
+    job.meshNormals = args.get("--mesh-normals");
+    job.chartMap = args.get("--charts");
+    job.output = args.get("--output");
+    job.force = args.flags.count("--force") > 0;
+    if (job.measured.empty() || job.meshNormals.empty())
+        return usageError("fuse needs --measured MAP and --mesh-normals MAP");
+    if (job.output.empty()) return usageError("fuse needs -o OUT");
+    if (!optionalFloat(args, "--sigma", job.sigma, error) || !(job.sigma > 0.0f))
+        return usageError(error.empty() ? "fuse needs --sigma f (texels, > 0)" : error);
+    return report(runFuseJob(job, terminalProgress()));
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    setLogSink([](LogLevel level, const std::string& m) {
+        if (level == LogLevel::Debug) return;
+        std::fprintf(stderr, "dermis-preprocess: %s%s\n",
+                     level == LogLevel::Error     ? "error: "
+                     : level == LogLevel::Warning ? "warning: "
+                                                  : "",
+                     m.c_str());
+    });
+    if (argc < 2) {
+        std::fputs(kUsage, stderr);
+        return kExitUsage;
+    }
+    const std::string command = argv[1];
+    if (command == "-h" || command == "--help" || command == "help") {
+        std::fputs(kUsage, stdout);
+        return kExitOk;
+    }
+    for (int i = 2; i < argc; ++i)
+        if (std::string(argv[i]) == "-h" || std::string(argv[i]) == "--help") {
+            std::fputs(kUsage, stdout);
+            return kExitOk;
+        }
+    // Commands still to come hook in here.
+    const std::map<std::string, std::function<int(int, char**)>> commands = {
+        {"photometric", runPhotometric},
+        {"synthesize", runSynthesize},
+        {"fuse", runFuse},
+        {"bake", [](int, char**) { return notBuiltYet("bake"); }},
+    };
+    const auto it = commands.find(command);
+    if (it == commands.end()) return usageError("unknown command '" + command + "'");
+    return it->second(argc, argv);
+}

@@ -1,0 +1,82 @@
+// Shared test helpers: build a scene, render it, read pixels.
+#pragma once
+
+#include "render/framing.h"
+#include "render/primitives.h"
+#include "render/renderer.h"
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+namespace dermis::test {
+
+struct Rendered {
+    std::unique_ptr<World> world;
+    std::unique_ptr<Renderer> renderer;
+    Image color() const { return renderer->film().resolve(Aov::Color); }
+};
+
+inline Rendered render(const SceneDesc& scene, const CameraDesc& cam, RenderSettings s) {
+    Rendered r;
+    r.world = std::make_unique<World>();
+    std::string err;
+    EXPECT_TRUE(r.world->build(scene, WorldOptions(), &err)) << err;
+    r.renderer = std::make_unique<Renderer>(*r.world, Camera(cam, s.width, s.height), s);
+    r.renderer->renderAll([](int, int) {});
+    return r;
+}
+
+inline CameraDesc lookAtCamera(const Vec3& eye, const Vec3& target, float fov = 30) {
+    CameraDesc c;
+    c.cameraToWorld = lookAt(eye, target, std::abs(glm::normalize(target - eye).y) > 0.99f ? Vec3(0, 0, 1) : Vec3(0, 1, 0));
+    c.verticalFovDegrees = fov;
+    c.nearClip = 0;
+    return c;
+}
+
+inline int addMaterial(SceneDesc& s, const MaterialDesc& m) {
+    s.materials.push_back(m);
+    return int(s.materials.size() - 1);
+}
+
+inline void addMesh(SceneDesc& s, MeshDesc m, const Mat4& xf = Mat4(1), int material = -1, uint32_t primId = 0) {
+    m.material = material;
+    s.meshes.push_back(std::move(m));
+    InstanceDesc inst;
+    inst.mesh = int(s.meshes.size() - 1);
+    inst.transform = xf;
+    inst.primId = primId;
+    s.instances.push_back(inst);
+}
+
+inline MaterialDesc lambert(RGB albedo) {
+    MaterialDesc m;
+    m.type = MaterialType::Skin; // skin with no specular: a pure Lambertian
+    m.diffuseColor.value = albedo;
+    m.specularIntensity.value = 0;
+    return m;
+}
+
+inline std::string tempDir(const std::string& name) {
+    const auto p = std::filesystem::temp_directory_path() /
+                   ("dermis-test-" + name + "-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(p);
+    return p.string();
+}
+
+inline bool allFinite(const Image& img) {
+    for (float v : img.pixels)
+        if (!std::isfinite(v)) return false;
+    return true;
+}
+
+inline std::string sharedDir() { return DERMIS_SHARED_DIR; }
+inline std::string sourceDir() { return DERMIS_SOURCE_DIR; }
+
+} // namespace dermis::test

@@ -1,0 +1,13 @@
+dermis_add_test(dermis_preprocess_tests
+  SOURCES
+    test_photometric.cpp
+    test_profile.cpp
+    test_fusion.cpp
+    test_jobs.cpp
+    test_cli.cpp
+  LIBS dermis_preprocess
+  LABELS preprocess)
+# test_cli.cpp runs the real executable.
+target_compile_definitions(dermis_preprocess_tests PRIVATE
+  DERMIS_PREPROCESS_EXE="$<TARGET_FILE:dermis-preprocess>")
+add_dependencies(dermis_preprocess_tests dermis-preprocess)

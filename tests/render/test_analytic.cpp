@@ -1,0 +1,191 @@
+// Scenes with closed-form answers.
+#include "common/render_helpers.h"
+
+using namespace dermis;
+using namespace dermis::test;
+
+namespace {
+
+// Faceted sphere: per-corner face normals, so shading and geometry agree exactly.
+MeshDesc facetedSphere(float r) {
+    MeshDesc m = makeSphere(r, 48, 24);
+    m.normals.clear();
+    for (size_t f = 0; f < m.faceVertexCounts.size(); ++f) {
+        const int* i = &m.faceVertexIndices[3 * f];
+        const Vec3 n = glm::normalize(glm::cross(m.positions[i[1]] - m.positions[i[0]], m.positions[i[2]] - m.positions[i[0]]));
+        for (int k = 0; k < 3; ++k) m.normals.push_back(n);
+    }
+    m.uvs.clear();
+    m.normalsFaceVarying = true;
+    return m;
+}
+
+LightDesc dome(float radiance) {
+    LightDesc l;
+    l.type = LightType::Dome;
+    l.intensity = radiance;
+    return l;
+}
+
+LightDesc sun(const Vec3& towardsLight, float irradiance) {
+    LightDesc l;
+    l.type = LightType::Distant;
+    l.angleDegrees = 0;
+    l.intensity = irradiance;
+    const Vec3 z = glm::normalize(towardsLight);
+    const Frame f(z);
+    l.transform = Mat4(Vec4(f.t, 0), Vec4(f.b, 0), Vec4(z, 0), Vec4(0, 0, 0, 1));
+    return l;
+}
+
+// Mean colour over the pixels whose first hit, and their neighbours' (so that
+// jittered samples cannot miss), is prim `id`.
+RGB meanOverPrim(const Renderer& r, int id, int* count = nullptr) {
+    const Image c = r.film().resolve(Aov::Color), p = r.film().resolve(Aov::PrimId);
+    auto is = [&](int x, int y) {
+        return x >= 0 && y >= 0 && x < p.width && y < p.height && int(p.at(x, y)[0]) == id;
+    };
+    RGB sum(0);
+    int n = 0;
+    for (int y = 0; y < c.height; ++y)
+        for (int x = 0; x < c.width; ++x)
+            if (is(x, y) && is(x - 1, y) && is(x + 1, y) && is(x, y - 1) && is(x, y + 1)) {
+                sum += c.rgb(x, y);
+                ++n;
+            }
+    if (count) *count = n;
+    return n ? sum / float(n) : RGB(0);
+}
+
+} // namespace
+
+TEST(Analytic, WhiteFurnaceSphereReturnsItsAlbedo) {
+    for (float a : {0.5f, 0.8f}) {
+        SceneDesc s;
+        addMesh(s, facetedSphere(1), Mat4(1), addMaterial(s, lambert(RGB(a))), 7);
+        s.lights.push_back(dome(1));
+        RenderSettings rs;
+        rs.width = rs.height = 48;
+        rs.samplesPerPixel = 512;
+        const Rendered r = render(s, lookAtCamera(Vec3(0, 0, 6), Vec3(0)), rs);
+        int n = 0;
+        const RGB m = meanOverPrim(*r.renderer, 7, &n);
+        ASSERT_GT(n, 500);
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(m[c], a, a * 0.005f) << "albedo " << a;
+    }
+}
+
+TEST(Analytic, PlaneUnderADistantLightMatchesTheClosedForm) {
+    const float a = 0.6f, e = 3.0f;
+    for (float theta : {0.0f, 0.7f, 1.3f}) {
+        SceneDesc s;
+        addMesh(s, makePlane(4), Mat4(1), addMaterial(s, lambert(RGB(a))), 1);
+        s.lights.push_back(sun(Vec3(std::sin(theta), 0, std::cos(theta)), e));
+        RenderSettings rs;
+        rs.width = rs.height = 16;
+        rs.samplesPerPixel = 4;
+        const Rendered r = render(s, lookAtCamera(Vec3(0.3f, 0.2f, 5), Vec3(0)), rs);
+        const float expected = a * e * std::cos(theta) / kPi;
+        const Image c = r.color();
+        for (int y = 4; y < 12; ++y)
+            for (int x = 4; x < 12; ++x) EXPECT_NEAR(c.rgb(x, y).y, expected, expected * 1e-4f) << theta;
+    }
+}
+
+TEST(Analytic, DiskAndSphereLightsMatchTheirIrradiance) {
+    // Lambertian plane; a point straight below a disk of radius R at height h receives
+    // E = pi Le R^2 / (h^2 + R^2); below a sphere of radius R at distance d, E = pi Le (R/d)^2.
+    const float a = 0.5f, le = 2.0f, R = 0.5f, h = 2.0f;
+    for (LightType type : {LightType::Disk, LightType::Sphere, LightType::Rect}) {
+        SceneDesc s;
+        addMesh(s, makePlane(0.05f), Mat4(1), addMaterial(s, lambert(RGB(a))), 1);
+        LightDesc l;
+        l.type = type;
+        l.intensity = le;
+        l.radius = R;
+        l.width = l.height = 2 * R;
+        l.transform = glm::translate(Mat4(1), Vec3(0, 0, h)); // disk and rect emit along -z
+        l.visibleToCamera = false;
+        s.lights.push_back(l);
+        RenderSettings rs;
+        rs.width = rs.height = 8;
+        rs.samplesPerPixel = 4096;
+        CameraDesc cam = lookAtCamera(Vec3(0, -0.001f, 1.0f), Vec3(0), 1.0f);
+        const Rendered r = render(s, cam, rs);
+        float expected = type == LightType::Disk ? a * le * R * R / (h * h + R * R) : a * le * (R / h) * (R / h);
+        if (type == LightType::Rect) {
+            // Square of side 2R at height h, point below its centre (Sloan's closed form, 4 quarters).
+            const float x = R / h;
+            const float ff = 4 * (x / std::sqrt(1 + x * x) * std::atan(x / std::sqrt(1 + x * x))) / (2 * kPi);
+            expected = a * le * ff * 2; // E = pi Le F, L = a E / pi
+        }
+        const RGB m = meanOverPrim(*r.renderer, 1);
+        EXPECT_NEAR(m.x, expected, expected * 0.01f) << int(type);
+    }
+}
+
+TEST(Analytic, SameImageForAnyThreadCount) {
+    SceneDesc s;
+    addMesh(s, makeSphere(1), Mat4(1), addMaterial(s, MaterialDesc::defaultSkin()), 1);
+    addMesh(s, makePlane(6), glm::translate(Mat4(1), Vec3(0, 0, -1)), addMaterial(s, lambert(RGB(0.5f))), 2);
+    s.lights.push_back(dome(0.5f));
+    s.lights.push_back(sun(Vec3(1, 1, 2), 2));
+    RenderSettings rs;
+    rs.width = rs.height = 40;
+    rs.samplesPerPixel = 8;
+    rs.seed = 1234;
+    rs.threads = 1;
+    const Image one = render(s, lookAtCamera(Vec3(0, -4, 3), Vec3(0)), rs).color();
+    rs.threads = 2;
+    const Image two = render(s, lookAtCamera(Vec3(0, -4, 3), Vec3(0)), rs).color();
+    rs.seed = 99;
+    const Image other = render(s, lookAtCamera(Vec3(0, -4, 3), Vec3(0)), rs).color();
+    EXPECT_EQ(one.pixels, two.pixels);
+    EXPECT_NE(one.pixels, other.pixels);
+}
+
+TEST(Analytic, NoSelfIntersectionAcrossScales) {
+    // A sphere lit by a delta light: every pixel facing the light must be lit (shadow acne
+    // would make some black), at scene scales from 1e-4 to 1e4, placed far from the origin.
+    for (float scale : {1e-4f, 1e-2f, 1.0f, 1e2f, 1e4f}) {
+        SceneDesc s;
+        const Vec3 centre = Vec3(3, -2, 5) * scale;
+        addMesh(s, makeSphere(scale, 96, 48), glm::translate(Mat4(1), centre), addMaterial(s, lambert(RGB(0.8f))), 1);
+        const Vec3 l = glm::normalize(Vec3(0.3f, 0.4f, 1));
+        s.lights.push_back(sun(l, 1));
+        RenderSettings rs;
+        rs.width = rs.height = 64;
+        rs.samplesPerPixel = 1;
+        const Rendered r = render(s, lookAtCamera(centre + l * (4 * scale), centre), rs);
+        const Image c = r.color(), n = r.renderer->film().resolve(Aov::Normal), p = r.renderer->film().resolve(Aov::PrimId);
+        int lit = 0, acne = 0;
+        for (int y = 0; y < 64; ++y)
+            for (int x = 0; x < 64; ++x) {
+                if (int(p.at(x, y)[0]) != 1) continue;
+                if (glm::dot(n.rgb(x, y), l) < 0.2f) continue;
+                ++lit;
+                acne += c.rgb(x, y).x <= 0;
+            }
+        EXPECT_GT(lit, 500) << scale;
+        EXPECT_EQ(acne, 0) << "scale " << scale;
+    }
+}
+
+TEST(Analytic, NoLightLeaksIntoAClosedBox) {
+    for (float scale : {1e-4f, 1.0f, 1e4f}) {
+        SceneDesc s;
+        addMesh(s, makeBox(scale), Mat4(1), addMaterial(s, lambert(RGB(0.9f))), 1);
+        s.lights.push_back(sun(Vec3(0.2f, 0.5f, 1), 10));
+        LightDesc bright = dome(5);
+        bright.visibleToCamera = false;
+        s.lights.push_back(bright);
+        RenderSettings rs;
+        rs.width = rs.height = 32;
+        rs.samplesPerPixel = 16;
+        CameraDesc cam = lookAtCamera(Vec3(0.1f, 0.2f, 0.3f) * scale, Vec3(1, 1, -1) * scale, 100);
+        const Image c = render(s, cam, rs).color();
+        float maxV = 0;
+        for (float v : c.pixels) maxV = std::max(maxV, v);
+        EXPECT_EQ(maxV, 0.0f) << "scale " << scale;
+    }
+}

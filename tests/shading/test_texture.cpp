@@ -1,0 +1,108 @@
+#include "shading/texture.h"
+
+#include "core/image.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <unistd.h>
+
+using namespace dermis;
+namespace fs = std::filesystem;
+
+namespace {
+std::string tmp(const std::string& name) {
+    const fs::path d = fs::temp_directory_path() / ("dermis-tex-" + std::to_string(::getpid()));
+    fs::create_directories(d);
+    return (d / name).string();
+}
+struct CacheEnv {
+    CacheEnv() { setenv("DERMIS_TEXTURE_CACHE", tmp("cache").c_str(), 1); }
+} cacheEnv;
+} // namespace
+
+TEST(Texture, SrgbPngIsLinearisedBeforeFiltering) {
+    Image img(8, 8, 3, 0.5f);
+    const std::string path = tmp("grey.png");
+    ASSERT_EQ(writeImageAtomic(path, img, 8), "");
+    TextureStore store;
+    TextureRef ref;
+    ref.path = path; // 8-bit: "auto" means sRGB
+    const TextureHandle h = store.add(ref);
+    ASSERT_TRUE(store.isValid(h));
+    const Vec4 v = store.lookup(h, Vec2(0.5f), 0);
+    EXPECT_NEAR(v.x, 0.2158f, 0.01f); // sRGB 128/255 -> linear
+    TextureRef raw = ref;
+    raw.colorSpace = "raw";
+    const Vec4 r = store.lookup(store.add(raw), Vec2(0.5f), 0);
+    EXPECT_NEAR(r.x, 128.0f / 255.0f, 0.01f);
+}
+
+TEST(Texture, MissingFileGivesFallbackAndAWarning) {
+    TextureStore store;
+    TextureRef ref;
+    ref.path = tmp("does-not-exist.png");
+    ref.fallback = Vec4(0.25f, 0.5f, 0.75f, 1);
+    const TextureHandle h = store.add(ref);
+    EXPECT_FALSE(store.isValid(h));
+    EXPECT_EQ(store.lookup(h, Vec2(0.3f), 0), ref.fallback);
+}
+
+TEST(Texture, CorruptFileGivesFallback) {
+    const std::string path = tmp("corrupt.png");
+    {
+        FILE* f = std::fopen(path.c_str(), "wb");
+        std::fputs("\x89PNG\r\n\x1a\n this is not a png", f);
+        std::fclose(f);
+    }
+    TextureStore store;
+    TextureRef ref;
+    ref.path = path;
+    ref.fallback = Vec4(0.1f);
+    const TextureHandle h = store.add(ref);
+    const Vec4 v = store.lookup(h, Vec2(0.5f), 0);
+    EXPECT_TRUE(std::isfinite(v.x));
+    EXPECT_FALSE(store.isValid(h));
+}
+
+TEST(Texture, NaNTexelsAreReplaced) {
+    Image img(4, 4, 3, 0.5f);
+    for (float& p : img.pixels) p = NAN;
+    const std::string path = tmp("nan.exr");
+    ASSERT_EQ(writeImageAtomic(path, img, 32), "");
+    TextureStore store;
+    TextureRef ref;
+    ref.path = path;
+    ref.colorSpace = "raw";
+    ref.fallback = Vec4(0, 0, 1, 1);
+    const Vec4 v = store.lookup(store.add(ref), Vec2(0.5f), 0.1f);
+    EXPECT_TRUE(std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z));
+}
+
+TEST(Texture, UvTransformScalesRotatesTranslates) {
+    TextureRef r;
+    r.uvScale = Vec2(2, 3);
+    r.uvRotation = kPi / 2;
+    r.uvOffset = Vec2(0.1f, 0.2f);
+    const Vec2 p = applyUvTransform(r, Vec2(1, 0));
+    // (1,0) -> scale (2,0) -> rotate 90 deg (0,2) -> translate (0.1, 2.2)
+    EXPECT_NEAR(p.x, 0.1f, 1e-5f);
+    EXPECT_NEAR(p.y, 2.2f, 1e-5f);
+}
+
+TEST(Texture, FloatExrIsLinearAndMipmapFilteringAverages) {
+    // A checkerboard of 8-texel squares: a wide footprint returns its mean, a
+    // zero footprint at a square's centre its value.
+    Image img(64, 64, 3);
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x) img.setRgb(x, y, Vec3(((x / 8 + y / 8) & 1) ? 1.0f : 0.0f));
+    const std::string path = tmp("checker.exr");
+    ASSERT_EQ(writeImageAtomic(path, img, 32), "");
+    TextureStore store;
+    TextureRef ref;
+    ref.path = path;
+    const TextureHandle h = store.add(ref);
+    EXPECT_NEAR(store.lookup(h, Vec2(0.5f), 0.5f).x, 0.5f, 0.05f);
+    const float sharp = store.lookup(h, Vec2(12.0f / 64, 12.0f / 64), 0).x;
+    EXPECT_TRUE(sharp < 0.1f || sharp > 0.9f);
+}
