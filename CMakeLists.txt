@@ -1,4 +1,8 @@
 cmake_minimum_required(VERSION 3.20)
+# DERMIS_FUZZ needs clang (libFuzzer): it is the default compiler of a fresh fuzz build folder.
+if(DERMIS_FUZZ AND NOT DEFINED CMAKE_CXX_COMPILER AND NOT DEFINED ENV{CXX})
+  set(CMAKE_CXX_COMPILER clang++)
+endif()
 project(Dermis VERSION 0.1.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
@@ -19,8 +23,18 @@ if(DERMIS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
-# NaN checks (DERMIS_DCHECK) are on in Debug and sanitizer builds.
-if(CMAKE_BUILD_TYPE STREQUAL "Debug" OR DERMIS_SANITIZE)
+if(DERMIS_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "DERMIS_FUZZ needs clang (libFuzzer); configure a fresh build folder with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # Everything is built with the sanitizers and libFuzzer's coverage instrumentation; only the
+  # fuzz targets link libFuzzer itself (-fsanitize=fuzzer, in fuzz/CMakeLists.txt).
+  add_compile_options(-fsanitize=address,undefined,fuzzer-no-link -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+# NaN checks (DERMIS_DCHECK) are on in Debug, sanitizer and fuzz builds.
+if(CMAKE_BUILD_TYPE STREQUAL "Debug" OR DERMIS_SANITIZE OR DERMIS_FUZZ)
   add_compile_definitions(DERMIS_DEBUG_CHECKS=1)
 endif()
 
@@ -75,4 +89,11 @@ endif()
 if(DERMIS_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(DERMIS_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+if(DERMIS_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
 endif()

@@ -26,12 +26,32 @@ constexpr const char* kSkinExtension = "DERMIS_materials_skin";
 
 struct ImageBytes {
     std::map<int, std::vector<unsigned char>> bytes; // image index -> encoded file bytes
+    const tg::Model* model = nullptr;                // being loaded (its buffers come first)
 };
 
 // tinygltf hands us the encoded bytes; decoding is left to OpenImageIO later.
-bool keepImageBytes(tg::Image*, const int index, std::string*, std::string*, int, int,
+bool keepImageBytes(tg::Image* image, const int index, std::string* err, std::string*, int, int,
                     const unsigned char* data, int size, void* user) {
     auto* store = static_cast<ImageBytes*>(user);
+    // tinygltf 2.7 passes an image's buffer view without checking that it lies inside its
+    // buffer, so `data` may run past it (a heap over-read found by fuzz_gltf): check first.
+    if (image && image->bufferView >= 0 && store->model) {
+        const auto& views = store->model->bufferViews;
+        const auto& buffers = store->model->buffers;
+        bool inside = size_t(image->bufferView) < views.size();
+        if (inside) {
+            const tg::BufferView& bv = views[image->bufferView];
+            inside = bv.buffer >= 0 && size_t(bv.buffer) < buffers.size() &&
+                     bv.byteOffset <= buffers[bv.buffer].data.size() &&
+                     bv.byteLength <= buffers[bv.buffer].data.size() - bv.byteOffset;
+        }
+        if (!inside) {
+            if (err)
+                *err += "image " + std::to_string(index) +
+                        ": its buffer view lies outside its buffer\n";
+            return false;
+        }
+    }
     if (data && size > 0) store->bytes[index].assign(data, data + size);
     return true;
 }
@@ -589,6 +609,7 @@ std::string loadGltf(const std::string& path, const GltfLoadOptions& options, Sc
     ImageBytes images;
     gltf.SetImageLoader(keepImageBytes, &images);
     tg::Model model;
+    images.model = &model;
     std::string err, warn;
     std::string ext = fs::path(path).extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
@@ -604,6 +625,7 @@ std::string loadGltfFromMemory(const unsigned char* data, size_t size, const std
     ImageBytes images;
     gltf.SetImageLoader(keepImageBytes, &images);
     tg::Model model;
+    images.model = &model;
     std::string err, warn;
     const bool glb = size >= 4 && std::memcmp(data, "glTF", 4) == 0;
     const bool ok = glb ? gltf.LoadBinaryFromMemory(&model, &err, &warn, data, unsigned(size), baseDir)

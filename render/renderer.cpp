@@ -100,7 +100,8 @@ RGB Renderer::radiance(const Ray& cameraRay, Rng& rng, PixelFirstHit* first, RGB
         ctx.uv = hit.uv;
         ctx.uvFootprint = uvFootprint(hit, coneWidth);
         ShadedSurface surf;
-        shadeSurface(mat, world_.textures(), world_.textureHandles(), ctx, settings_.shading, &surf);
+        shadeSurface(mat, world_.textures(), world_.textureHandles(), ctx, settings_.shading, &surf,
+                     world_.materialRuntime(hit.material));
         if (hit.hasColor && mat.diffuseColor.texture < 0) {
             // displayColor tints materials that have no colour texture (UsdPreviewSurface fallback).
             surf.baseColor *= hit.color;

@@ -73,6 +73,8 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
                        &m.diffuseNormal[2].texture, &m.specularNormal.texture})
             fix(*t);
     }
+    for (const MaterialDesc& m : materials_)
+        runtimes_.push_back(prepareMaterial(m, *textures_, scene.textures, textureHandles_));
 
     // Validate placements first: how often each mesh is used decides instancing.
     std::vector<int> uses(scene.meshes.size(), 0);
@@ -105,7 +107,7 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
             d.refineLevel = options.refineLevelOverride;
         meshes_[i].tri = buildTriMesh(d);
         meshes_[i].material = d.material;
-        for (int c : d.faceVertexCounts) stats_.inputTriangles += size_t(std::max(c - 2, 0));
+        for (int c : d.faceVertexCounts) stats_.inputTriangles += c > 2 ? size_t(c - 2) : 0;
         stats_.outputTriangles += meshes_[i].tri.triangleCount() * size_t(uses[i]);
     }
     stats_.refineSeconds = secondsSince(tRefine);
@@ -184,12 +186,18 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
 }
 
 bool World::validRay(const Ray& r, uint64_t tag) const {
+    // Embree refuses origin and direction components beyond its FLT_LARGE (1.844e18): an
+    // assertion in Debian's build, undefined results in others (found by fuzz_scene).
+    constexpr float kEmbreeLarge = 1.844e18f;
+    const auto inRange = [](const Vec3& v) {
+        return glm::all(glm::lessThanEqual(glm::abs(v), Vec3(kEmbreeLarge)));
+    };
     const float len2 = glm::dot(r.d, r.d);
-    if (isFinite(r.o) && isFinite(r.d) && len2 > 0 && std::isfinite(len2) && r.tMin >= 0 &&
+    if (inRange(r.o) && inRange(r.d) && len2 > 0 && std::isfinite(len2) && r.tMin >= 0 &&
         !(r.tMax < r.tMin))
         return true;
     logOnce(LogLevel::Warning, "badray:" + std::to_string(tag),
-            "invalid ray (NaN/Inf origin or direction) from " +
+            "invalid ray (NaN/Inf or beyond 1.8e18 origin or direction) from " +
                 (tag == ~0ull ? std::string("the camera or a light") : "prim " + std::to_string(tag)) +
                 "; not traced");
     return false;

@@ -66,6 +66,9 @@ class World {
     bool occluded(const Ray& ray, uint64_t sourceTag = ~0ull) const;
 
     const MaterialDesc& material(int index) const;
+    const MaterialRuntime* materialRuntime(int index) const {
+        return index >= 0 && size_t(index) < runtimes_.size() ? &runtimes_[index] : nullptr;
+    }
     const TextureStore& textures() const { return *textures_; }
     const std::vector<TextureHandle>& textureHandles() const { return textureHandles_; }
     const LightSet& lights() const { return lights_; }
@@ -100,6 +103,7 @@ class World {
     std::vector<Instance> instances_;
     std::vector<int> geomToInstance_; // top-level geomID -> instance
     std::vector<MaterialDesc> materials_;
+    std::vector<MaterialRuntime> runtimes_;
     MaterialDesc fallbackMaterial_ = MaterialDesc::fallback();
     std::unique_ptr<TextureStore> textures_;
     std::vector<TextureHandle> textureHandles_;

@@ -1,5 +1,7 @@
 #include "material.h"
 
+#include "core/image.h"
+
 namespace dermis {
 
 bool parseShadingMode(const std::string& s, ShadingMode* out) {
@@ -88,11 +90,8 @@ RGB evalColor(const ColorInput& in, const TextureStore& store,
     return RGB(store.lookup(tex[in.texture], ctx.uv, ctx.uvFootprint));
 }
 
-// Normal from a normal map, or the interpolated mesh normal when absent.
-Vec3 evalNormal(const NormalInput& in, const TextureStore& store,
-                const std::vector<TextureHandle>& tex, const ShadingContext& ctx) {
-    if (in.texture < 0 || size_t(in.texture) >= tex.size()) return ctx.ns;
-    Vec3 v = Vec3(store.lookup(tex[in.texture], ctx.uv, ctx.uvFootprint));
+// A normal map's texel value (already scaled to [-1, 1]) as a world-space normal.
+Vec3 decodeNormal(Vec3 v, const NormalInput& in, const ShadingContext& ctx) {
     if (!isFinite(v)) return ctx.ns;
     Vec3 n;
     if (in.space == NormalSpace::Tangent) {
@@ -108,6 +107,13 @@ Vec3 evalNormal(const NormalInput& in, const TextureStore& store,
     return n;
 }
 
+// Normal from a normal map, or the interpolated mesh normal when absent.
+Vec3 evalNormal(const NormalInput& in, const TextureStore& store,
+                const std::vector<TextureHandle>& tex, const ShadingContext& ctx) {
+    if (in.texture < 0 || size_t(in.texture) >= tex.size()) return ctx.ns;
+    return decodeNormal(Vec3(store.lookup(tex[in.texture], ctx.uv, ctx.uvFootprint)), in, ctx);
+}
+
 float clampFinite(float v, float lo, float hi, float fallback) {
     return std::isfinite(v) ? std::clamp(v, lo, hi) : fallback;
 }
@@ -118,7 +124,7 @@ RGB clampColor(const RGB& c) {
 
 void shadeSkin(const MaterialDesc& m, const TextureStore& store,
                const std::vector<TextureHandle>& tex, const ShadingContext& ctx,
-               const ShadingOptions& o, ShadedSurface* out) {
+               const ShadingOptions& o, ShadedSurface* out, const MaterialRuntime* rt) {
     const RGB albedo = clampColor(evalColor(m.diffuseColor, store, tex, ctx));
     out->baseColor = albedo;
     Vec3 dn[3];
@@ -143,9 +149,22 @@ void shadeSkin(const MaterialDesc& m, const TextureStore& store,
         break;
     }
     default: {
+        Vec3 packed[4];
+        if (rt && rt->packedNormals >= 0) {
+            // One look-up for the whole set (see MaterialRuntime).
+            const int first = rt->packedHasSpecular ? 1 : 0;
+            if (store.lookupPacked(rt->packedNormals, ctx.uv, ctx.uvFootprint, packed, first + 3)) {
+                specN = rt->packedHasSpecular
+                            ? decodeNormal(packed[0], m.specularNormal, ctx)
+                            : evalNormal(m.normal, store, tex, ctx);
+                for (int k = 0; k < 3; ++k) dn[k] = decodeNormal(packed[first + k], m.diffuseNormal[k], ctx);
+                perChannel = true;
+                break;
+            }
+        }
         // The technique. A channel without its own map uses the ordinary map.
         specN = evalNormal(m.specularNormal.present() ? m.specularNormal : m.normal, store, tex, ctx);
-        perChannel = hasDistinctChannelNormals(m);
+        perChannel = hasDistinctChannelNormals(m) && !(rt && rt->identicalDiffuseMaps);
         const int channels = perChannel ? 3 : 1;
         for (int k = 0; k < channels; ++k) {
             const NormalInput& in = m.diffuseNormal[k].present() ? m.diffuseNormal[k] : m.normal;
@@ -213,13 +232,47 @@ float evalOpacity(const MaterialDesc& m, const TextureStore& store,
     return a;
 }
 
+MaterialRuntime prepareMaterial(const MaterialDesc& m, TextureStore& store,
+                                const std::vector<TextureRef>& refs,
+                                const std::vector<TextureHandle>& textures) {
+    MaterialRuntime rt;
+    if (m.type != MaterialType::Skin || !hasDistinctChannelNormals(m)) return rt;
+    std::vector<TextureRef> set;
+    const bool spec = m.specularNormal.present();
+    if (spec) set.push_back(refs[m.specularNormal.texture]);
+    for (const NormalInput& n : m.diffuseNormal) {
+        if (!n.present() || !store.isValid(textures[n.texture])) return rt;
+        set.push_back(refs[n.texture]);
+    }
+    if (spec && !store.isValid(textures[m.specularNormal.texture])) return rt;
+    // Distinct files with the same texels and the same decoding are one map.
+    auto same = [&](const NormalInput& a, const NormalInput& b) {
+        const TextureRef &ra = refs[a.texture], &rb = refs[b.texture];
+        if (a.space != b.space || a.strength != b.strength || ra.scale != rb.scale || ra.bias != rb.bias ||
+            applyUvTransform(ra, Vec2(0.3f, 0.7f)) != applyUvTransform(rb, Vec2(0.3f, 0.7f)) ||
+            ra.flipV != rb.flipV || ra.wrapS != rb.wrapS || ra.wrapT != rb.wrapT)
+            return false;
+        if (ra.path == rb.path) return true;
+        Image ia, ib;
+        return readImage(ra.path, ia).ok && readImage(rb.path, ib).ok && ia.width == ib.width &&
+               ia.height == ib.height && ia.channels == ib.channels && ia.pixels == ib.pixels;
+    };
+    if (same(m.diffuseNormal[0], m.diffuseNormal[1]) && same(m.diffuseNormal[1], m.diffuseNormal[2])) {
+        rt.identicalDiffuseMaps = true;
+        return rt;
+    }
+    rt.packedNormals = store.addPacked(set);
+    rt.packedHasSpecular = spec && rt.packedNormals >= 0;
+    return rt;
+}
+
 void shadeSurface(const MaterialDesc& m, const TextureStore& store,
                   const std::vector<TextureHandle>& textures, const ShadingContext& ctx,
-                  const ShadingOptions& options, ShadedSurface* out) {
+                  const ShadingOptions& options, ShadedSurface* out, const MaterialRuntime* rt) {
     out->bsdf = Bsdf();
     out->bsdf.setGeometry(ctx.ng, ctx.wo);
     if (m.type == MaterialType::Skin)
-        shadeSkin(m, store, textures, ctx, options, out);
+        shadeSkin(m, store, textures, ctx, options, out, rt);
     else
         shadePreview(m, store, textures, ctx, options, out);
     out->bsdf.finalize();

@@ -120,11 +120,27 @@ struct ShadedSurface {
     RGB baseColor{0}; // for the albedo AOV and the subsurface modes
 };
 
+// What the world prepares once per material (not part of the asset): the
+// wavelength-dependent normal set packed into one texture, so the technique
+// costs one look-up where the single-map baseline needs one too.
+struct MaterialRuntime {
+    TextureHandle packedNormals = -1; // specular (when packedHasSpecular), then red, green, blue
+    bool packedHasSpecular = false;
+    // The three diffuse maps hold the same texels: shade with one normal, no per-channel work.
+    bool identicalDiffuseMaps = false;
+};
+
+// Packs a skin material's normal maps when it has distinct per-channel maps.
+MaterialRuntime prepareMaterial(const MaterialDesc& m, TextureStore& store,
+                                const std::vector<TextureRef>& refs,
+                                const std::vector<TextureHandle>& textures);
+
 // Translates material inputs into a Bsdf at one point. `textures` maps the
 // material's texture indices to TextureStore handles.
 void shadeSurface(const MaterialDesc& m, const TextureStore& store,
                   const std::vector<TextureHandle>& textures, const ShadingContext& ctx,
-                  const ShadingOptions& options, ShadedSurface* out);
+                  const ShadingOptions& options, ShadedSurface* out,
+                  const MaterialRuntime* runtime = nullptr);
 
 // Opacity only (for shadow rays through cut-outs), without building a Bsdf.
 float evalOpacity(const MaterialDesc& m, const TextureStore& store,

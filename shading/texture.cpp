@@ -26,7 +26,7 @@ struct TextureEntry {
 };
 
 struct TextureStore::Impl {
-    std::shared_ptr<OIIO::TextureSystem> system;
+    OIIO::TextureSystem* system = nullptr;
     std::vector<TextureEntry> entries;
     mutable std::mutex mutex;
 };
@@ -127,13 +127,17 @@ std::string TextureStore::cacheDirectory() {
 }
 
 TextureStore::TextureStore() : impl_(new Impl) {
-    impl_->system = std::shared_ptr<OIIO::TextureSystem>(OIIO::TextureSystem::create(false),
-                                                         [](OIIO::TextureSystem* ts) {
-                                                             OIIO::TextureSystem::destroy(ts);
-                                                         });
-    impl_->system->attribute("automip", 1);
-    impl_->system->attribute("autotile", 64);
-    impl_->system->attribute("max_memory_MB", 2048.0f);
+    // One process-wide TextureSystem, never destroyed: OIIO 2.4's destroy()
+    // frees its implementation through the wrong type (AddressSanitizer reports
+    // it), and a shared cache serves every store (CLI, Hydra delegates) anyway.
+    static OIIO::TextureSystem* shared = [] {
+        OIIO::TextureSystem* ts = OIIO::TextureSystem::create(true);
+        ts->attribute("automip", 1);
+        ts->attribute("autotile", 64);
+        ts->attribute("max_memory_MB", 2048.0f);
+        return ts;
+    }();
+    impl_->system = shared;
 }
 
 TextureStore::~TextureStore() = default;
@@ -160,6 +164,8 @@ TextureHandle TextureStore::add(const TextureRef& ref) {
         std::string error;
         e.resolvedPath = prepareFile(ref, &error);
         if (!e.resolvedPath.empty()) {
+            // The cache is process-wide: forget what it knew of a file that may have changed.
+            impl_->system->invalidate(OIIO::ustring(e.resolvedPath), false);
             e.handle = impl_->system->get_texture_handle(OIIO::ustring(e.resolvedPath));
             const OIIO::ImageSpec* spec =
                 e.handle ? impl_->system->imagespec(e.handle, nullptr) : nullptr;
@@ -195,31 +201,126 @@ Vec2 applyUvTransform(const TextureRef& ref, Vec2 uv) {
     return p + ref.uvOffset;
 }
 
-Vec4 TextureStore::lookup(TextureHandle h, Vec2 uv, float width) const {
+// One filtered OIIO look-up of `nc` channels; false when it fails or yields a non-finite value.
+bool TextureStore::sampleRaw(TextureHandle h, Vec2 uv, float width, int nc, float* out) const {
     const TextureEntry& e = impl_->entries[h];
     const TextureRef& r = e.ref;
-    Vec4 texel = r.fallback;
-    if (e.valid && isFinite(uv)) {
-        const Vec2 st = applyUvTransform(r, uv);
-        OIIO::TextureOpt opt;
-        opt.swrap = toOiio(r.wrapS);
-        opt.twrap = toOiio(r.wrapT);
-        opt.fill = 0.0f;
-        const float w = std::isfinite(width) ? std::min(std::max(width, 0.0f), 1.0f) : 0.0f;
-        float out[4] = {0, 0, 0, 1};
-        const int nc = std::min(e.channels, 4);
-        const float t = r.flipV ? 1.0f - st.y : st.y;
-        if (impl_->system->texture(e.handle, nullptr, opt, st.x, t, w, 0, 0, w, nc, out)) {
-            if (nc == 1) out[1] = out[2] = out[0];
-            if (nc == 2) { out[3] = out[1]; out[1] = out[2] = out[0]; }
-            bool finite = true;
-            for (float v : out) finite = finite && std::isfinite(v);
-            if (finite) return Vec4(out[0], out[1], out[2], out[3]) * r.scale + r.bias;
+    if (!e.valid || !isFinite(uv)) return false;
+    const Vec2 st = applyUvTransform(r, uv);
+    OIIO::TextureOpt opt;
+    opt.swrap = toOiio(r.wrapS);
+    opt.twrap = toOiio(r.wrapT);
+    opt.fill = 0.0f;
+    // Trilinear, bilinear within a level: a path tracer filters over many samples
+    // anyway, and this is several times cheaper than OIIO's anisotropic bicubic default.
+    opt.mipmode = OIIO::TextureOpt::MipModeTrilinear;
+    opt.interpmode = OIIO::TextureOpt::InterpBilinear;
+    const float w = std::isfinite(width) ? std::min(std::max(width, 0.0f), 1.0f) : 0.0f;
+    const float t = r.flipV ? 1.0f - st.y : st.y;
+    if (!impl_->system->texture(e.handle, nullptr, opt, st.x, t, w, 0, 0, w, nc, out)) return false;
+    for (int c = 0; c < nc; ++c)
+        if (!std::isfinite(out[c])) {
             logOnce(LogLevel::Warning, "texnan:" + r.path,
                     "texture '" + r.path + "': NaN or Inf texels; replaced by the fallback");
+            return false;
         }
+    return true;
+}
+
+Vec4 TextureStore::lookup(TextureHandle h, Vec2 uv, float width) const {
+    const TextureEntry& e = impl_->entries[h];
+    float out[4] = {0, 0, 0, 1};
+    const int nc = std::min(e.channels, 4);
+    if (!sampleRaw(h, uv, width, nc, out)) return e.ref.fallback;
+    if (nc == 1) out[1] = out[2] = out[0];
+    if (nc == 2) {
+        out[3] = out[1];
+        out[1] = out[2] = out[0];
     }
-    return texel;
+    return Vec4(out[0], out[1], out[2], out[3]) * e.ref.scale + e.ref.bias;
+}
+
+TextureHandle TextureStore::addPacked(const std::vector<TextureRef>& refs) {
+    if (refs.empty() || refs.size() > 4) return -1;
+    for (const TextureRef& r : refs)
+        if (r.uvScale != refs[0].uvScale || r.uvOffset != refs[0].uvOffset ||
+            r.uvRotation != refs[0].uvRotation || r.wrapS != refs[0].wrapS ||
+            r.wrapT != refs[0].wrapT || r.flipV != refs[0].flipV)
+            return -1; // different look-up coordinates: cannot share one look-up
+    ColorManager& cm = ColorManager::instance();
+    std::string key;
+    std::error_code ec;
+    std::vector<Image> images(refs.size());
+    for (size_t i = 0; i < refs.size(); ++i) {
+        const TextureRef& r = refs[i];
+        if (!(r.colorSpace == "raw" || cm.isData(r.colorSpace))) return -1; // only data maps
+        key += r.path + "|" + std::to_string(fs::file_size(r.path, ec)) + "|" +
+               std::to_string(fs::last_write_time(r.path, ec).time_since_epoch().count()) + "|";
+        for (int c = 0; c < 4; ++c)
+            key += std::to_string(r.scale[c]) + "," + std::to_string(r.bias[c]) + "," +
+                   std::to_string(r.fallback[c]) + ";";
+    }
+    const fs::path dir = cacheDirectory();
+    const fs::path cached = dir / ("packed-" + hexHash(key) + ".exr");
+    if (!fs::exists(cached, ec)) {
+        int w = 0, h = 0;
+        for (size_t i = 0; i < refs.size(); ++i) {
+            if (!readImage(refs[i].path, images[i]).ok || images[i].channels < 3) return -1;
+            if (i == 0) {
+                w = images[0].width;
+                h = images[0].height;
+            } else if (images[i].width != w || images[i].height != h) {
+                return -1; // different resolutions: look them up one by one
+            }
+        }
+        const int nc = int(3 * refs.size());
+        Image packed(w, h, nc);
+        for (size_t i = 0; i < refs.size(); ++i)
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x)
+                    for (int c = 0; c < 3; ++c) {
+                        float v = images[i].at(x, y)[c] * refs[i].scale[c] + refs[i].bias[c];
+                        if (!std::isfinite(v)) v = refs[i].fallback[c];
+                        packed.at(x, y)[3 * i + c] = v;
+                    }
+        OIIO::ImageSpec pspec(w, h, nc, OIIO::TypeDesc::FLOAT);
+        // OpenEXR stores channels sorted by name: names that sort in packing order.
+        pspec.channelnames.clear();
+        for (int c = 0; c < nc; ++c) pspec.channelnames.push_back("n" + std::string(c < 10 ? "0" : "") + std::to_string(c));
+        pspec.alpha_channel = -1;
+        OIIO::ImageBuf buf(pspec, packed.pixels.data());
+        fs::create_directories(dir, ec);
+        const fs::path tmp = dir / (".tmp-packed-" + hexHash(key) + "-" + std::to_string(::getpid()) + ".exr");
+        OIIO::ImageSpec config;
+        config.set_format(OIIO::TypeDesc::HALF);
+        config.tile_width = config.tile_height = 64;
+        if (!OIIO::ImageBufAlgo::make_texture(OIIO::ImageBufAlgo::MakeTxTexture, buf, tmp.string(), config)) {
+            fs::remove(tmp, ec);
+            return -1;
+        }
+        fs::rename(tmp, cached, ec);
+        if (ec) return -1;
+    }
+    TextureEntry e;
+    e.ref = refs[0];
+    e.ref.scale = Vec4(1);
+    e.ref.bias = Vec4(0);
+    e.resolvedPath = cached.string();
+    e.handle = impl_->system->get_texture_handle(OIIO::ustring(e.resolvedPath));
+    const OIIO::ImageSpec* spec = e.handle ? impl_->system->imagespec(e.handle, nullptr) : nullptr;
+    if (!spec || spec->nchannels != int(3 * refs.size())) return -1;
+    e.channels = spec->nchannels;
+    e.valid = true;
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    impl_->entries.push_back(std::move(e));
+    return TextureHandle(impl_->entries.size() - 1);
+}
+
+bool TextureStore::lookupPacked(TextureHandle h, Vec2 uv, float width, Vec3* out, int count) const {
+    float v[12];
+    if (count < 1 || count > 4 || !sampleRaw(h, uv, width, 3 * count, v)) return false;
+    for (int i = 0; i < count; ++i) out[i] = Vec3(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
+    return true;
 }
 
 } // namespace dermis

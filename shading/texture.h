@@ -51,6 +51,15 @@ class TextureStore {
     // Non-finite texels come back replaced by the fallback. Thread-safe.
     Vec4 lookup(TextureHandle h, Vec2 uv, float width) const;
 
+    // Several data maps with the same look-up coordinates (the wavelength-dependent
+    // normal set) packed into one multi-channel mipmapped texture (3 channels each,
+    // scale and bias applied), so shading needs one look-up instead of four.
+    // Returns -1 when they cannot be packed (not data, different sizes or uv
+    // transforms, unreadable): then look them up one by one.
+    TextureHandle addPacked(const std::vector<TextureRef>& refs);
+    // The `count` packed vectors at uv; false (use the fallbacks) on failure.
+    bool lookupPacked(TextureHandle h, Vec2 uv, float width, Vec3* out, int count) const;
+
     size_t size() const;
 
     // Folder for converted textures: $DERMIS_TEXTURE_CACHE, else
@@ -58,6 +67,7 @@ class TextureStore {
     static std::string cacheDirectory();
 
   private:
+    bool sampleRaw(TextureHandle h, Vec2 uv, float width, int nc, float* out) const;
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };

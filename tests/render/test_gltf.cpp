@@ -19,7 +19,8 @@ json triangleGltf() {
     bytes.append(reinterpret_cast<const char*>(uv), sizeof(uv));
     static const char* b64 = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     std::string enc;
-    int val = 0, bits = -6;
+    unsigned val = 0;
+    int bits = -6;
     for (unsigned char c : bytes) {
         val = (val << 8) + c;
         bits += 8;

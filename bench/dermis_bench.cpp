@@ -1,0 +1,230 @@
+// dermis-bench: figures for the engine, compared as ratios within one run.
+//   dermis-bench trace  [--head PATH] [--size N]   engine tracing vs a bare Embree loop
+//   dermis-bench subdiv [--head PATH]              refinement and BVH build per million triangles
+//   dermis-bench modes  [--head PATH] [--size N] [--spp N]   shading modes at equal spp
+// The head is the shared Lee Perry-Smith scan ("Infinite, 3D Head Scan" by Lee
+// Perry-Smith, Infinite Realities, CC BY 3.0); a render of it carries that attribution.
+#include "head_maps.h"
+
+#include "core/log.h"
+#include "render/framing.h"
+#include "render/gltf_loader.h"
+#include "render/output.h"
+#include "render/renderer.h"
+
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+
+using namespace dermis;
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double peakRssMb() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return u.ru_maxrss / 1024.0;
+}
+
+struct Options {
+    std::string head = std::string(DERMIS_SHARED_DIR) + "/data/lee-perry-smith/LeePerrySmith.glb";
+    int size = 1024, spp = 8;
+};
+
+bool loadHead(const Options& o, SceneDesc* s) {
+    if (!fs::exists(o.head)) {
+        std::printf("skipped: the head scan is absent (%s)\n", o.head.c_str());
+        return false;
+    }
+    const std::string err = loadGltf(o.head, GltfLoadOptions(), s);
+    if (!err.empty()) {
+        std::fprintf(stderr, "%s\n", err.c_str());
+        return false;
+    }
+    return true;
+}
+
+int benchTrace(const Options& o) {
+    SceneDesc scene;
+    if (!loadHead(o, &scene)) return 0;
+    World world;
+    std::string err;
+    world.build(scene, WorldOptions(), &err);
+    const int n = o.size;
+    const CameraDesc cd = frameBounds(world.boundsMin(), world.boundsMax(), 30, 1);
+    const Camera cam(cd, n, n);
+    std::vector<Ray> rays;
+    rays.reserve(size_t(n) * n);
+    for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) rays.push_back(cam.generateRay(x + 0.5f, y + 0.5f, Vec2(0.5f)));
+    const Vec3 toLight = glm::normalize(Vec3(0.4f, 0.7f, 0.6f));
+    RTCScene rtc = world.embreeScene();
+
+    // Bare loop: the same camera rays, closest hit, then a shadow ray from o + t d nudged
+    // by a fixed epsilon (what a minimal renderer does).
+    auto bare = [&](size_t* hits) {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        size_t h = 0;
+        for (const Ray& r : rays) {
+            RTCRayHit rh{};
+            rh.ray.org_x = r.o.x, rh.ray.org_y = r.o.y, rh.ray.org_z = r.o.z;
+            rh.ray.dir_x = r.d.x, rh.ray.dir_y = r.d.y, rh.ray.dir_z = r.d.z;
+            rh.ray.tnear = r.tMin;
+            rh.ray.tfar = std::isfinite(r.tMax) ? r.tMax : 3e38f;
+            rh.ray.mask = ~0u;
+            rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+            rtcIntersect1(rtc, &ctx, &rh);
+            if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
+            ++h;
+            const Vec3 ng = glm::normalize(Vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+            const Vec3 p = r.o + rh.ray.tfar * r.d + ng * (glm::dot(ng, toLight) > 0 ? 1e-4f : -1e-4f);
+            RTCRay s{};
+            s.org_x = p.x, s.org_y = p.y, s.org_z = p.z;
+            s.dir_x = toLight.x, s.dir_y = toLight.y, s.dir_z = toLight.z;
+            s.tnear = 0;
+            s.tfar = 3e38f;
+            s.mask = ~0u;
+            rtcOccluded1(rtc, &ctx, &s);
+        }
+        *hits = h;
+    };
+    // Engine: World::intersect (validation, hit point from barycentrics with its error bound,
+    // interpolated normal, tangent, uv) and World::occluded from the error-bound offset origin.
+    auto engine = [&](size_t* hits) {
+        size_t h = 0;
+        for (const Ray& r : rays) {
+            SurfaceHit hit;
+            if (!world.intersect(r, &hit)) continue;
+            ++h;
+            Ray s;
+            s.o = offsetRayOrigin(hit.p, hit.pError, hit.ng, toLight);
+            s.d = toLight;
+            world.occluded(s);
+        }
+        *hits = h;
+    };
+    double tBare = 1e30, tEngine = 1e30;
+    size_t hb = 0, he = 0;
+    for (int rep = 0; rep < 3; ++rep) {
+        auto t0 = Clock::now();
+        bare(&hb);
+        tBare = std::min(tBare, since(t0));
+        t0 = Clock::now();
+        engine(&he);
+        tEngine = std::min(tEngine, since(t0));
+    }
+    const double raysTotal = double(rays.size() + hb);
+    std::printf("trace: head %zu triangles, %dx%d primary rays (%zu hits) + shadow rays, single thread, best of 3\n",
+                world.stats().outputTriangles, n, n, he);
+    std::printf("  bare Embree loop : %.3f s  %.2f Mrays/s\n", tBare, raysTotal / tBare * 1e-6);
+    std::printf("  engine           : %.3f s  %.2f Mrays/s\n", tEngine, raysTotal / tEngine * 1e-6);
+    std::printf("  overhead ratio   : %.3fx (target <= 1.3x)\n", tEngine / tBare);
+    if (hb != he) std::printf("  note: hit counts differ (bare %zu, engine %zu)\n", hb, he);
+    return 0;
+}
+
+int benchSubdiv(const Options& o) {
+    SceneDesc scene;
+    if (!loadHead(o, &scene)) return 0;
+    std::printf("subdiv: head, Loop scheme (after welding UV seams)\n");
+    std::printf("  level  triangles   refine s   per Mtri   BVH s   per Mtri   peak RSS MB\n");
+    for (int level = 0; level <= 3; ++level) {
+        SceneDesc s = scene;
+        for (MeshDesc& m : s.meshes) {
+            m.scheme = level > 0 ? SubdivScheme::Loop : SubdivScheme::None;
+            m.refineLevel = level;
+        }
+        World world;
+        std::string err;
+        world.build(s, WorldOptions(), &err);
+        const WorldStats& st = world.stats();
+        const double mt = st.outputTriangles * 1e-6;
+        std::printf("  %5d  %9zu   %8.3f   %8.3f   %5.3f   %8.3f   %8.1f\n", level, st.outputTriangles,
+                    st.refineSeconds, st.refineSeconds / mt, st.bvhSeconds, st.bvhSeconds / mt, peakRssMb());
+    }
+    return 0;
+}
+
+int benchModes(const Options& o) {
+    SceneDesc scene;
+    if (!loadHead(o, &scene)) return 0;
+    const std::string dir = (fs::temp_directory_path() / "dermis-bench-maps").string();
+    const std::string err = bench::attachHeadMaps(scene, dir);
+    if (!err.empty()) {
+        std::fprintf(stderr, "maps: %s\n", err.c_str());
+        return 1;
+    }
+    LightDesc sun;
+    sun.type = LightType::Distant;
+    sun.intensity = 3;
+    sun.angleDegrees = 1;
+    sun.transform = lookAt(Vec3(0), Vec3(-0.5f, -0.6f, -0.7f), Vec3(0, 1, 0));
+    scene.lights.push_back(sun);
+    LightDesc dome;
+    dome.type = LightType::Dome;
+    dome.intensity = 0.3f;
+    scene.lights.push_back(dome);
+    World world;
+    std::string e;
+    world.build(scene, WorldOptions(), &e);
+    const CameraDesc cd = frameBounds(world.boundsMin(), world.boundsMax(), 30, 1);
+    RenderSettings rs;
+    rs.width = rs.height = o.size;
+    rs.samplesPerPixel = o.spp;
+    std::printf("modes: head with generated maps, %dx%d, %d spp, %s threads\n", o.size, o.size, o.spp, "all");
+    double times[3];
+    const ShadingMode modes[3] = {ShadingMode::Wavelength, ShadingMode::NormalMap, ShadingMode::Geometry};
+    for (int i = 0; i < 3; ++i) {
+        rs.shading.mode = modes[i];
+        Renderer warm(world, Camera(cd, 64, 64), rs); // texture cache warm-up
+        warm.renderPass(1);
+        double best = 1e30;
+        for (int rep = 0; rep < 2; ++rep) {
+            Renderer r(world, Camera(cd, rs.width, rs.height), rs);
+            const auto t0 = Clock::now();
+            r.renderAll([](int, int) {});
+            best = std::min(best, since(t0));
+            if (rep == 0 && std::getenv("DERMIS_BENCH_IMAGES"))
+                writeAov(r.film(), Aov::Color, std::string("bench-head-") + shadingModeName(modes[i]) + ".png");
+        }
+        times[i] = best;
+        std::printf("  %-11s %.3f s\n", shadingModeName(modes[i]), best);
+    }
+    std::printf("  wavelength / normal-map : %.3fx (target <= 1.10x)\n", times[0] / times[1]);
+    std::printf("  normal-map / geometry   : %.3fx\n", times[1] / times[2]);
+    return 0;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    setLogSink([](LogLevel l, const std::string& m) {
+        if (l >= LogLevel::Warning) std::fprintf(stderr, "dermis: %s\n", m.c_str());
+    });
+    if (argc < 2) {
+        std::fprintf(stderr, "usage: dermis-bench trace|subdiv|modes [--head PATH] [--size N] [--spp N]\n");
+        return 2;
+    }
+    Options o;
+    for (int i = 2; i + 1 < argc; i += 2) {
+        if (!std::strcmp(argv[i], "--head")) o.head = argv[i + 1];
+        else if (!std::strcmp(argv[i], "--size")) o.size = std::max(8, std::atoi(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--spp")) o.spp = std::max(1, std::atoi(argv[i + 1]));
+    }
+    const std::string cmd = argv[1];
+    if (cmd == "trace") return benchTrace(o);
+    if (cmd == "subdiv") return benchSubdiv(o);
+    if (cmd == "modes") {
+        if (argc == 2) o.size = 512;
+        return benchModes(o);
+    }
+    std::fprintf(stderr, "unknown benchmark '%s'\n", cmd.c_str());
+    return 2;
+}

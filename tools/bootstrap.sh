@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Quick start, step 1: install the dependencies, build, and render the built-in
+# demo (a procedural skin patch, in the three shading modes).
+set -euo pipefail
+source "$(dirname "$0")/common.sh"
+"$DERMIS_ROOT/tools/deps.sh"
+configure "$DERMIS_ROOT/build"
+cmake --build "$DERMIS_ROOT/build" -j "$JOBS" --target dermis dermis-preprocess
+"$DERMIS_ROOT/build/apps/dermis" demo -o "${1:-$DERMIS_ROOT/dermis-demo}" --spp "${DERMIS_DEMO_SPP:-64}"
