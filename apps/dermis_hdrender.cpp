@@ -18,6 +18,8 @@
 #include "pxr/imaging/cameraUtil/framing.h"
 #include "pxr/imaging/hd/camera.h"
 #include "pxr/imaging/hd/engine.h"
+#include "pxr/imaging/hd/perfLog.h"
+#include "pxr/imaging/hd/pluginRenderDelegateUniqueHandle.h"
 #include "pxr/imaging/hd/renderBuffer.h"
 #include "pxr/imaging/hd/renderDelegate.h"
 #include "pxr/imaging/hd/renderIndex.h"
@@ -29,6 +31,8 @@
 #include "pxr/imaging/hd/tokens.h"
 #include "pxr/imaging/hdsi/legacyDisplayStyleOverrideSceneIndex.h"
 #include "pxr/imaging/hf/pluginDesc.h"
+#include "pxr/usd/sdf/layer.h"
+#include "pxr/usd/usd/editContext.h"
 #include "pxr/usd/usd/primRange.h"
 #include "pxr/usd/usd/stage.h"
 #include "pxr/usd/usdGeom/bboxCache.h"
@@ -57,7 +61,8 @@ const char* kUsage =
     "  --camera PATH          camera prim (default: the first camera; none: framed automatically)\n"
     "  --width W --height H   image size (default 512; height follows the camera's aspect)\n"
     "  --spp N                samples per pixel (convergedSamplesPerPixel)\n"
-    "  --aov LIST             color|depth|normal|primId|instanceId|elementId|albedo, comma-separated\n"
+    "  --aov LIST             color|depth|normal|primId|instanceId|elementId|albedo, "
+    "comma-separated\n"
     "                         (first to OUT, others to OUT's name + .AOV); default color\n"
     "  --renderer NAME        render delegate display name or plugin id (default Dermis)\n"
     "  --setting KEY=VALUE    a render setting (bool, int, float or string), repeatable\n"
@@ -104,13 +109,17 @@ std::string parseArgs(int argc, char** argv, Options* o) {
             if (!value()) return "--camera needs a prim path";
             o->camera = v;
         } else if (k == "--width" || k == "--height") {
-            if (!value() || !dermis::parseInt(v, 1, 16384, &n)) return k + " needs a whole number from 1 to 16384";
+            if (!value() || !dermis::parseInt(v, 1, 16384, &n))
+                return k + " needs a whole number from 1 to 16384";
             (k == "--width" ? o->width : o->height) = int(n);
         } else if (k == "--spp") {
-            if (!value() || !dermis::parseInt(v, 1, 1 << 24, &n)) return "--spp needs a whole number >= 1";
-            o->settings.emplace_back(HdRenderSettingsTokens->convergedSamplesPerPixel.GetString(), v);
+            if (!value() || !dermis::parseInt(v, 1, 1 << 24, &n))
+                return "--spp needs a whole number >= 1";
+            o->settings.emplace_back(HdRenderSettingsTokens->convergedSamplesPerPixel.GetString(),
+                                     v);
         } else if (k == "--seed" || k == "--threads") {
-            if (!value() || !dermis::parseInt(v, 0, 1 << 30, &n)) return k + " needs a whole number >= 0";
+            if (!value() || !dermis::parseInt(v, 0, 1 << 30, &n))
+                return k + " needs a whole number >= 0";
             o->settings.emplace_back(k == "--seed" ? "dermis:seed" : "dermis:threads", v);
         } else if (k == "--aov") {
             if (!value()) return "--aov needs a list";
@@ -124,10 +133,12 @@ std::string parseArgs(int argc, char** argv, Options* o) {
             if (!value()) return "--renderer needs a name";
             o->renderer = v;
         } else if (k == "--setting") {
-            if (!value() || v.find('=') == std::string::npos || v.front() == '=') return "--setting needs KEY=VALUE";
+            if (!value() || v.find('=') == std::string::npos || v.front() == '=')
+                return "--setting needs KEY=VALUE";
             o->settings.emplace_back(v.substr(0, v.find('=')), v.substr(v.find('=') + 1));
         } else if (k == "--refine") {
-            if (!value() || !dermis::parseInt(v, 0, 8, &n)) return "--refine needs a level from 0 to 8";
+            if (!value() || !dermis::parseInt(v, 0, 8, &n))
+                return "--refine needs a level from 0 to 8";
             o->refine = int(n);
         } else if (k == "--edit") {
             if (!value()) return "--edit needs a layer";
@@ -168,9 +179,11 @@ VtValue settingValue(const std::string& s) {
 }
 
 // "out.png" + "edited" -> "out.edited.png".
-std::string withSuffix(const std::string& path, const std::string& suffix, const std::string& ext = "") {
+std::string withSuffix(const std::string& path, const std::string& suffix,
+                       const std::string& ext = "") {
     const fs::path p(path);
-    return (p.parent_path() / (p.stem().string() + "." + suffix + (ext.empty() ? p.extension().string() : ext)))
+    return (p.parent_path() /
+            (p.stem().string() + "." + suffix + (ext.empty() ? p.extension().string() : ext)))
         .string();
 }
 
@@ -208,7 +221,8 @@ class RenderTask final : public HdTask {
     }
     void Prepare(HdTaskContext*, HdRenderIndex* index) override {
         if (!camera.IsEmpty())
-            state->SetCamera(static_cast<const HdCamera*>(index->GetSprim(HdPrimTypeTokens->camera, camera)));
+            state->SetCamera(
+                static_cast<const HdCamera*>(index->GetSprim(HdPrimTypeTokens->camera, camera)));
         state->Prepare(index->GetResourceRegistry());
     }
     void Execute(HdTaskContext*) override { _pass->Execute(state, GetRenderTags()); }
@@ -234,18 +248,34 @@ dermis::Image readBuffer(HdRenderBuffer* rb) {
     const size_t pixelSize = HdDataSizeOfFormat(f);
     for (int y = 0; y < h && data; ++y)
         for (int x = 0; x < w; ++x) {
-            const uint8_t* px = data + (size_t(h - 1 - y) * w + x) * pixelSize; // row 0 is the bottom
+            const uint8_t* px =
+                data + (size_t(h - 1 - y) * w + x) * pixelSize; // row 0 is the bottom
             for (int k = 0; k < n; ++k) {
                 float v = 0;
                 switch (c) {
-                case HdFormatUNorm8: v = px[k] / 255.0f; break;
-                case HdFormatSNorm8: v = std::max(reinterpret_cast<const int8_t*>(px)[k] / 127.0f, -1.0f); break;
-                case HdFormatFloat16: v = float(reinterpret_cast<const GfHalf*>(px)[k]); break;
-                case HdFormatFloat32: v = reinterpret_cast<const float*>(px)[k]; break;
-                case HdFormatInt16: v = reinterpret_cast<const int16_t*>(px)[k]; break;
-                case HdFormatUInt16: v = reinterpret_cast<const uint16_t*>(px)[k]; break;
-                case HdFormatInt32: v = float(reinterpret_cast<const int32_t*>(px)[k]); break;
-                default: break;
+                case HdFormatUNorm8:
+                    v = px[k] / 255.0f;
+                    break;
+                case HdFormatSNorm8:
+                    v = std::max(reinterpret_cast<const int8_t*>(px)[k] / 127.0f, -1.0f);
+                    break;
+                case HdFormatFloat16:
+                    v = float(reinterpret_cast<const GfHalf*>(px)[k]);
+                    break;
+                case HdFormatFloat32:
+                    v = reinterpret_cast<const float*>(px)[k];
+                    break;
+                case HdFormatInt16:
+                    v = reinterpret_cast<const int16_t*>(px)[k];
+                    break;
+                case HdFormatUInt16:
+                    v = reinterpret_cast<const uint16_t*>(px)[k];
+                    break;
+                case HdFormatInt32:
+                    v = float(reinterpret_cast<const int32_t*>(px)[k]);
+                    break;
+                default:
+                    break;
                 }
                 img.at(x, y)[k] = v;
             }
@@ -256,25 +286,42 @@ dermis::Image readBuffer(HdRenderBuffer* rb) {
 
 // Writes an AOV: EXR as the buffer holds it; PNG and other display formats
 // through the engine's own AOV writer (display transform, id colours).
-std::string writeOutput(const dermis::Image& img, const std::string& aovName, const std::string& path) {
+std::string writeOutput(const dermis::Image& img, const std::string& aovName,
+                        const std::string& path) {
     dermis::Aov aov;
-    if (!dermis::isDisplayFormat(path) || !dermis::parseAov(aovName, &aov)) return dermis::writeImageAtomic(path, img, 32);
+    if (!dermis::isDisplayFormat(path) || !dermis::parseAov(aovName, &aov))
+        return dermis::writeImageAtomic(path, img, 32);
     dermis::Film film(img.width, img.height);
     film.setSamplesPerPixel(1);
     for (int y = 0; y < img.height; ++y)
         for (int x = 0; x < img.width; ++x) {
             const size_t i = size_t(y) * img.width + x;
             const float* p = img.at(x, y);
-            const dermis::Vec3 rgb = img.channels >= 3 ? dermis::Vec3(p[0], p[1], p[2]) : dermis::Vec3(p[0]);
+            const dermis::Vec3 rgb =
+                img.channels >= 3 ? dermis::Vec3(p[0], p[1], p[2]) : dermis::Vec3(p[0]);
             dermis::PixelFirstHit& hit = film.firstHits()[i];
             switch (aov) {
-            case dermis::Aov::Color: film.colorSum()[i] = rgb; break;
-            case dermis::Aov::Albedo: film.albedoSum()[i] = rgb; break;
-            case dermis::Aov::Normal: hit.normal = rgb; break;
-            case dermis::Aov::Depth: hit.depth = p[0] >= 1.0f ? dermis::kInfinity : p[0]; break;
-            case dermis::Aov::PrimId: hit.primId = int32_t(p[0]); break;
-            case dermis::Aov::InstanceId: hit.instanceId = int32_t(p[0]); break;
-            case dermis::Aov::ElementId: hit.elementId = int32_t(p[0]); break;
+            case dermis::Aov::Color:
+                film.colorSum()[i] = rgb;
+                break;
+            case dermis::Aov::Albedo:
+                film.albedoSum()[i] = rgb;
+                break;
+            case dermis::Aov::Normal:
+                hit.normal = rgb;
+                break;
+            case dermis::Aov::Depth:
+                hit.depth = p[0] >= 1.0f ? dermis::kInfinity : p[0];
+                break;
+            case dermis::Aov::PrimId:
+                hit.primId = int32_t(p[0]);
+                break;
+            case dermis::Aov::InstanceId:
+                hit.instanceId = int32_t(p[0]);
+                break;
+            case dermis::Aov::ElementId:
+                hit.elementId = int32_t(p[0]);
+                break;
             }
         }
     return dermis::writeAov(film, aov, path);
@@ -283,14 +330,16 @@ std::string writeOutput(const dermis::Image& img, const std::string& aovName, co
 // Camera framing the stage's bounds from +Z (the stage's up axis kept up).
 void frameStage(const UsdStageRefPtr& stage, double aspect, GfMatrix4d* view, GfMatrix4d* proj) {
     UsdGeomBBoxCache cache(UsdTimeCode::Default(),
-                           {UsdGeomTokens->default_, UsdGeomTokens->render, UsdGeomTokens->proxy}, true);
+                           {UsdGeomTokens->default_, UsdGeomTokens->render, UsdGeomTokens->proxy},
+                           true);
     GfRange3d box = cache.ComputeWorldBound(stage->GetPseudoRoot()).ComputeAlignedRange();
     if (box.IsEmpty()) box = GfRange3d(GfVec3d(-1), GfVec3d(1));
     const GfVec3d center = box.GetMidpoint();
     const double radius = std::max(0.5 * box.GetSize().GetLength(), 1e-6);
     const bool zUp = UsdGeomGetStageUpAxis(stage) == UsdGeomTokens->z;
     const GfVec3d up = zUp ? GfVec3d(0, 0, 1) : GfVec3d(0, 1, 0);
-    const GfVec3d dir = zUp ? GfVec3d(0, -1, 0.15).GetNormalized() : GfVec3d(0, 0.15, 1).GetNormalized();
+    const GfVec3d dir =
+        zUp ? GfVec3d(0, -1, 0.15).GetNormalized() : GfVec3d(0, 0.15, 1).GetNormalized();
     const double fov = 30, dist = radius / std::sin(0.5 * fov * M_PI / 180) * 1.05;
     view->SetLookAt(center + dir * dist, center, up);
     GfFrustum f;
@@ -315,6 +364,7 @@ double rmse(const dermis::Image& a, const dermis::Image& b, dermis::Image* diff)
 struct Harness {
     Options opt;
     UsdStageRefPtr stage;
+    SdfLayerRefPtr edits;
     HdPluginRenderDelegateUniqueHandle delegate;
     std::unique_ptr<HdRenderIndex> index;
     std::unique_ptr<UsdImagingDelegate> sceneDelegate;
@@ -329,7 +379,8 @@ struct Harness {
         sceneDelegate.reset();
         if (index && terminal) index->RemoveSceneIndex(terminal);
         index.reset();
-        for (HdRenderBuffer* b : buffers) delegate->DestroyBprim(b);
+        for (HdRenderBuffer* b : buffers)
+            delegate->DestroyBprim(b);
     }
 
     std::string pluginId() const {
@@ -337,27 +388,37 @@ struct Harness {
         HdRendererPluginRegistry::GetInstance().GetPluginDescs(&descs);
         std::string names;
         for (const HfPluginDesc& d : descs) {
-            if (d.displayName == opt.renderer || d.id.GetString() == opt.renderer) return d.id.GetString();
+            if (d.displayName == opt.renderer || d.id.GetString() == opt.renderer)
+                return d.id.GetString();
             names += (names.empty() ? "" : ", ") + d.displayName;
         }
-        std::fprintf(stderr, "dermis-hdrender: no renderer '%s' (installed: %s; is PXR_PLUGINPATH_NAME set?)\n",
-                     opt.renderer.c_str(), names.empty() ? "none" : names.c_str());
+        std::fprintf(
+            stderr,
+            "dermis-hdrender: no renderer '%s' (installed: %s; is PXR_PLUGINPATH_NAME set?)\n",
+            opt.renderer.c_str(), names.empty() ? "none" : names.c_str());
         return {};
     }
 
     std::string setUp() {
         stage = UsdStage::Open(opt.stage);
         if (!stage) return "cannot open stage '" + opt.stage + "'";
+        // Inserted before population so that edits made into it later only
+        // dirty what they touch.
+        edits = SdfLayer::CreateAnonymous("dermis_hdrender_edits.usda");
+        stage->GetSessionLayer()->InsertSubLayerPath(edits->GetIdentifier(), 0);
         const std::string id = pluginId();
         if (id.empty()) return "renderer not found";
         HdRenderSettingsMap settings;
-        for (const auto& [k, v] : opt.settings) settings[TfToken(k)] = settingValue(v);
+        for (const auto& [k, v] : opt.settings)
+            settings[TfToken(k)] = settingValue(v);
         settings[HdRenderSettingsTokens->enableInteractive] = VtValue(false);
-        delegate = HdRendererPluginRegistry::GetInstance().CreateRenderDelegate(TfToken(id), settings);
+        delegate =
+            HdRendererPluginRegistry::GetInstance().CreateRenderDelegate(TfToken(id), settings);
         if (!delegate) return "renderer '" + opt.renderer + "' could not create a render delegate";
         // The settings map given at creation is not applied by every
         // delegate (hdEmbree ignores it): set each one as well.
-        for (const auto& [k, v] : settings) delegate->SetRenderSetting(k, v);
+        for (const auto& [k, v] : settings)
+            delegate->SetRenderSetting(k, v);
         index.reset(HdRenderIndex::New(delegate.Get(), HdDriverVector()));
         if (!index) return "cannot create a render index";
         if (opt.sceneIndex) {
@@ -370,7 +431,8 @@ struct Harness {
             index->InsertSceneIndex(terminal, SdfPath::AbsoluteRootPath());
             sceneIndices.stageSceneIndex->SetTime(UsdTimeCode::Default());
         } else {
-            sceneDelegate = std::make_unique<UsdImagingDelegate>(index.get(), SdfPath::AbsoluteRootPath());
+            sceneDelegate =
+                std::make_unique<UsdImagingDelegate>(index.get(), SdfPath::AbsoluteRootPath());
             sceneDelegate->Populate(stage->GetPseudoRoot());
             sceneDelegate->SetRefineLevelFallback(opt.refine);
             sceneDelegate->SetTime(UsdTimeCode::Default());
@@ -405,16 +467,19 @@ struct Harness {
         task->state->SetOverrideWindowPolicy(CameraUtilFit);
         if (!cam) {
             task->state->freeCamera = true;
-            frameStage(stage, double(opt.width) / opt.height, &task->state->view, &task->state->proj);
+            frameStage(stage, double(opt.width) / opt.height, &task->state->view,
+                       &task->state->proj);
         }
         HdRenderPassAovBindingVector bindings;
         for (const std::string& name : opt.aovs) {
             const TfToken aov(name);
             const HdAovDescriptor desc = delegate->GetDefaultAovDescriptor(aov);
-            if (desc.format == HdFormatInvalid) return "renderer '" + opt.renderer + "' has no AOV '" + name + "'";
-            auto* rb = static_cast<HdRenderBuffer*>(
-                delegate->CreateBprim(HdPrimTypeTokens->renderBuffer, SdfPath("/dermis_hdrender/aov_" + name)));
-            if (!rb || !rb->Allocate(GfVec3i(opt.width, opt.height, 1), desc.format, desc.multiSampled))
+            if (desc.format == HdFormatInvalid)
+                return "renderer '" + opt.renderer + "' has no AOV '" + name + "'";
+            auto* rb = static_cast<HdRenderBuffer*>(delegate->CreateBprim(
+                HdPrimTypeTokens->renderBuffer, SdfPath("/dermis_hdrender/aov_" + name)));
+            if (!rb ||
+                !rb->Allocate(GfVec3i(opt.width, opt.height, 1), desc.format, desc.multiSampled))
                 return "cannot allocate the '" + name + "' render buffer";
             buffers.push_back(rb);
             HdRenderPassAovBinding b;
@@ -432,7 +497,9 @@ struct Harness {
     // Executes until converged; returns false on timeout.
     bool render(double* firstImage, double* total) {
         const auto t0 = std::chrono::steady_clock::now();
-        auto since = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+        auto since = [&] {
+            return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        };
         *firstImage = -1;
         HdTaskSharedPtrVector tasks{task};
         for (int wait = 1;; wait = std::min(wait * 2, 50)) {
@@ -440,7 +507,8 @@ struct Harness {
             if (*firstImage < 0) {
                 const VtDictionary stats = delegate->GetRenderStats();
                 auto it = stats.find(HdPerfTokens->numCompletedSamples.GetString());
-                if (it != stats.end() && it->second.Cast<int>().GetWithDefault<int>(0) > 0) *firstImage = since();
+                if (it != stats.end() && VtValue::Cast<int>(it->second).GetWithDefault<int>(0) > 0)
+                    *firstImage = since();
             }
             if (task->IsConverged()) break;
             if (since() > opt.timeout) return false;
@@ -452,11 +520,13 @@ struct Harness {
     }
 
     // Renders and writes every AOV (first to `out`). Returns "" or an error.
-    std::string renderAndWrite(const std::string& out, const std::string& label, dermis::Image* first) {
+    std::string renderAndWrite(const std::string& out, const std::string& label,
+                               dermis::Image* first) {
         double ttfi = 0, total = 0;
-        if (!render(&ttfi, &total)) return "render did not converge within " + std::to_string(opt.timeout) + " s";
-        std::printf("%s: time to first image %.3f s, total %.3f s (%s, %dx%d)\n", label.c_str(), ttfi, total,
-                    opt.renderer.c_str(), opt.width, opt.height);
+        if (!render(&ttfi, &total))
+            return "render did not converge within " + std::to_string(opt.timeout) + " s";
+        std::printf("%s: time to first image %.3f s, total %.3f s (%s, %dx%d)\n", label.c_str(),
+                    ttfi, total, opt.renderer.c_str(), opt.width, opt.height);
         for (size_t i = 0; i < buffers.size(); ++i) {
             const dermis::Image img = readBuffer(buffers[i]);
             const std::string path = i == 0 ? out : withSuffix(out, opt.aovs[i]);
@@ -468,11 +538,50 @@ struct Harness {
         return {};
     }
 
+    // Applies the edit layer as the strongest opinion. When it only sets
+    // values of existing attributes (the common "delta"), they are authored
+    // through Usd into an anonymous layer inserted before population, so
+    // only the prims concerned are dirtied and change tracking itself is
+    // tested; anything else (new prims, arcs, time samples) is inserted as a
+    // sublayer, which resyncs the stage.
     std::string applyEdit() {
-        if (!SdfLayer::FindOrOpen(opt.edit)) return "cannot open edit layer '" + opt.edit + "'";
-        stage->GetSessionLayer()->InsertSubLayerPath(fs::absolute(opt.edit).string(), 0);
-        if (sceneDelegate) sceneDelegate->ApplyPendingUpdates();
-        else sceneIndices.stageSceneIndex->ApplyPendingUpdates();
+        SdfLayerRefPtr layer = SdfLayer::FindOrOpen(opt.edit);
+        if (!layer) return "cannot open edit layer '" + opt.edit + "'";
+        std::vector<std::pair<UsdAttribute, VtValue>> values;
+        bool replayable = layer->GetSubLayerPaths().empty();
+        layer->Traverse(SdfPath::AbsoluteRootPath(), [&](const SdfPath& path) {
+            if (!replayable || path == SdfPath::AbsoluteRootPath()) return;
+            const SdfSpecHandle spec = layer->GetObjectAtPath(path);
+            if (path.IsPrimPath()) {
+                const SdfPrimSpecHandle prim = layer->GetPrimAtPath(path);
+                for (const TfToken& key : prim->ListInfoKeys())
+                    if (key != SdfFieldKeys->Specifier) replayable = false;
+                replayable = replayable && prim->GetSpecifier() == SdfSpecifierOver;
+            } else if (path.IsPrimPropertyPath()) {
+                const SdfAttributeSpecHandle attr = layer->GetAttributeAtPath(path);
+                UsdAttribute target = stage->GetAttributeAtPath(path);
+                if (!attr || !target || !attr->HasDefaultValue() ||
+                    attr->HasInfo(SdfFieldKeys->TimeSamples))
+                    replayable = false;
+                else
+                    values.emplace_back(target, attr->GetDefaultValue());
+            } else {
+                replayable = false;
+            }
+        });
+        if (replayable) {
+            UsdEditContext context(stage, edits);
+            for (auto& [attr, value] : values)
+                attr.Set(value);
+            std::printf("edit: %zu attribute value(s) from %s\n", values.size(), opt.edit.c_str());
+        } else {
+            stage->GetSessionLayer()->InsertSubLayerPath(layer->GetIdentifier(), 0);
+            std::printf("edit: %s inserted as a sublayer\n", opt.edit.c_str());
+        }
+        if (sceneDelegate)
+            sceneDelegate->ApplyPendingUpdates();
+        else
+            sceneIndices.stageSceneIndex->ApplyPendingUpdates();
         return {};
     }
 };
@@ -489,25 +598,27 @@ int main(int argc, char** argv) {
     if (!err.empty()) return fail(err + "\n" + kUsage);
     if (const std::string e = h.setUp(); !e.empty()) return fail(e);
     dermis::Image first;
-    if (const std::string e = h.renderAndWrite(h.opt.out, "render", &first); !e.empty()) return fail(e);
+    if (const std::string e = h.renderAndWrite(h.opt.out, "render", &first); !e.empty())
+        return fail(e);
     int rc = 0;
     if (!h.opt.compare.empty()) {
         dermis::Image ref;
         const dermis::ImageReadResult r = dermis::readImage(h.opt.compare, ref);
         if (!r.ok) return fail(r.error);
         if (ref.width != first.width || ref.height != first.height) {
-            std::printf("compare: %s is %dx%d, the render %dx%d\n", h.opt.compare.c_str(), ref.width,
-                        ref.height, first.width, first.height);
+            std::printf("compare: %s is %dx%d, the render %dx%d\n", h.opt.compare.c_str(),
+                        ref.width, ref.height, first.width, first.height);
             rc = 1;
         } else {
             dermis::Image diff;
             const double e = rmse(first, ref, &diff);
             const bool ok = e <= h.opt.tolerance;
-            std::printf("compare: RMSE %.6g against %s (tolerance %.6g): %s\n", e, h.opt.compare.c_str(),
-                        h.opt.tolerance, ok ? "ok" : "DIFFERENT");
+            std::printf("compare: RMSE %.6g against %s (tolerance %.6g): %s\n", e,
+                        h.opt.compare.c_str(), h.opt.tolerance, ok ? "ok" : "DIFFERENT");
             if (!ok) {
                 const std::string path = withSuffix(h.opt.out, "diff", ".exr");
-                if (const std::string we = dermis::writeImageAtomic(path, diff, 32); !we.empty()) return fail(we);
+                if (const std::string we = dermis::writeImageAtomic(path, diff, 32); !we.empty())
+                    return fail(we);
                 std::printf("wrote %s\n", path.c_str());
                 rc = 1;
             }
@@ -515,7 +626,9 @@ int main(int argc, char** argv) {
     }
     if (!h.opt.edit.empty()) {
         if (const std::string e = h.applyEdit(); !e.empty()) return fail(e);
-        if (const std::string e = h.renderAndWrite(withSuffix(h.opt.out, "edited"), "edited", &first); !e.empty())
+        if (const std::string e =
+                h.renderAndWrite(withSuffix(h.opt.out, "edited"), "edited", &first);
+            !e.empty())
             return fail(e);
     }
     return rc;

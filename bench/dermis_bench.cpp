@@ -2,6 +2,7 @@
 //   dermis-bench trace  [--head PATH] [--size N]   engine tracing vs a bare Embree loop
 //   dermis-bench subdiv [--head PATH]              refinement and BVH build per million triangles
 //   dermis-bench modes  [--head PATH] [--size N] [--spp N]   shading modes at equal spp
+//   dermis-bench texture                            cost of one normal-map look-up
 // The head is the shared Lee Perry-Smith scan ("Infinite, 3D Head Scan" by Lee
 // Perry-Smith, Infinite Realities, CC BY 3.0); a render of it carries that attribution.
 #include "head_maps.h"
@@ -197,8 +198,66 @@ int benchModes(const Options& o) {
         times[i] = best;
         std::printf("  %-11s %.3f s\n", shadingModeName(modes[i]), best);
     }
+    // A plain UsdPreviewSurface material on the same mesh: what a scene without skin pays.
+    SceneDesc plainScene = scene;
+    plainScene.materials.assign(1, MaterialDesc::fallback());
+    for (MeshDesc& m : plainScene.meshes) m.material = 0;
+    World plainWorld;
+    plainWorld.build(plainScene, WorldOptions(), &e);
+    double plain = 1e30;
+    for (int rep = 0; rep < 2; ++rep) {
+        Renderer r(plainWorld, Camera(cd, rs.width, rs.height), rs);
+        const auto t0 = Clock::now();
+        r.renderAll([](int, int) {});
+        plain = std::min(plain, since(t0));
+    }
+    std::printf("  plain UsdPreviewSurface %.3f s\n", plain);
     std::printf("  wavelength / normal-map : %.3fx (target <= 1.10x)\n", times[0] / times[1]);
     std::printf("  normal-map / geometry   : %.3fx\n", times[1] / times[2]);
+    std::printf("  plain / skin geometry   : %.3fx\n", plain / times[2]);
+    return 0;
+}
+
+// Cost of one normal-map look-up: OIIO TextureSystem (3 channels), and the
+// packed in-memory set (3 and 12 channels), on the head's generated maps.
+int benchTexture(const Options&) {
+    SceneDesc scene;
+    const std::string dir = (fs::temp_directory_path() / "dermis-bench-maps").string();
+    const std::string err = bench::attachHeadMaps(scene, dir);
+    if (!err.empty()) {
+        std::fprintf(stderr, "maps: %s\n", err.c_str());
+        return 1;
+    }
+    TextureStore store;
+    std::vector<TextureHandle> h;
+    for (const TextureRef& r : scene.textures) h.push_back(store.add(r));
+    const TextureHandle packed = store.addPacked(scene.textures);
+    const int n = 2000000;
+    auto uvAt = [](int i) {
+        float s = i * 0.618034f, t = i * 0.7548777f;
+        return Vec2(s - std::floor(s), t - std::floor(t));
+    };
+    double acc = 0;
+    auto t0 = Clock::now();
+    for (int i = 0; i < n; ++i) acc += store.lookup(h[0], uvAt(i), 0.001f).x;
+    const double oiio = since(t0) / n * 1e9;
+    Vec3 v[4];
+    t0 = Clock::now();
+    for (int i = 0; i < n; ++i) {
+        store.lookupPacked(packed, uvAt(i), 0.001f, 0, 1, v);
+        acc += v[0].x;
+    }
+    const double one = since(t0) / n * 1e9;
+    t0 = Clock::now();
+    for (int i = 0; i < n; ++i) {
+        store.lookupPacked(packed, uvAt(i), 0.001f, 0, 4, v);
+        acc += v[3].x;
+    }
+    const double four = since(t0) / n * 1e9;
+    std::printf("texture: 1024^2 normal maps, random uv, trilinear, single thread (checksum %.1f)\n", acc);
+    std::printf("  OIIO TextureSystem, 1 map (3 ch) : %7.1f ns\n", oiio);
+    std::printf("  packed set, 1 map (3 ch)         : %7.1f ns\n", one);
+    std::printf("  packed set, 4 maps (12 ch)       : %7.1f ns\n", four);
     return 0;
 }
 
@@ -209,7 +268,7 @@ int main(int argc, char** argv) {
         if (l >= LogLevel::Warning) std::fprintf(stderr, "dermis: %s\n", m.c_str());
     });
     if (argc < 2) {
-        std::fprintf(stderr, "usage: dermis-bench trace|subdiv|modes [--head PATH] [--size N] [--spp N]\n");
+        std::fprintf(stderr, "usage: dermis-bench trace|subdiv|modes|texture [--head PATH] [--size N] [--spp N]\n");
         return 2;
     }
     Options o;
@@ -221,6 +280,7 @@ int main(int argc, char** argv) {
     const std::string cmd = argv[1];
     if (cmd == "trace") return benchTrace(o);
     if (cmd == "subdiv") return benchSubdiv(o);
+    if (cmd == "texture") return benchTexture(o);
     if (cmd == "modes") {
         if (argc == 2) o.size = 512;
         return benchModes(o);

@@ -114,7 +114,7 @@ RGB Renderer::radiance(const Ray& cameraRay, Rng& rng, PixelFirstHit* first, RGB
             first->normal = ctx.ns;
             first->primId = int32_t(inst.primId);
             first->instanceId = int32_t(inst.instanceId);
-            first->elementId = int32_t(world_.instance(hit.instance).mesh >= 0 ? hit.triangle : 0);
+            first->elementId = int32_t(world_.instance(hit.instance).mesh >= 0 ? hit.face : 0);
         }
         // Cut-outs and partial opacity: continue straight through with probability 1 - opacity.
         if (surf.opacity < 1 && transparentSteps < kMaxTransparentSteps) {

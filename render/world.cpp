@@ -15,6 +15,10 @@ void embreeError(void*, RTCError code, const char* str) {
             std::string("Embree: ") + (str ? str : "unknown error"));
 }
 
+// Embree refuses ray origin and direction components beyond its FLT_LARGE: an assertion in
+// Debian's build, undefined results in others (found by fuzz_scene).
+constexpr float kEmbreeLarge = 1.844e18f;
+
 double secondsSince(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -147,6 +151,23 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
             in.xf = Mat4(1);
             in.normalXf = Mat3(1);
         } else {
+            // Embree intersects an instance with the ray in its object space, where
+            // ||inverse(A)|| * (|o| + |t|) must stay within range: lower the ray limit to
+            // match (with a factor 2 for rounding), or drop a transform too small to trace.
+            const glm::dmat3 inv = glm::inverse(glm::dmat3(Mat3(in.xf)));
+            double invNorm = 0, shift = 0;
+            for (int r = 0; r < 3; ++r) {
+                invNorm = std::max(invNorm, std::abs(inv[0][r]) + std::abs(inv[1][r]) +
+                                                std::abs(inv[2][r]));
+                shift = std::max(shift, double(std::abs(in.xf[3][r])));
+            }
+            const double limit = 0.5 * kEmbreeLarge / std::max(invNorm, 1.0) - shift;
+            if (!(limit >= 1.0)) {
+                logWarning("mesh '" + scene.meshes[inst.mesh].name +
+                           "': transform too small or too far out to trace; instance ignored");
+                continue;
+            }
+            rayLimit_ = std::min(rayLimit_, float(limit));
             if (!mesh.scene) {
                 mesh.tri.positions.reserve(mesh.tri.positions.size() + 2);
                 mesh.scene = rtcNewScene(device_);
@@ -186,18 +207,15 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
 }
 
 bool World::validRay(const Ray& r, uint64_t tag) const {
-    // Embree refuses origin and direction components beyond its FLT_LARGE (1.844e18): an
-    // assertion in Debian's build, undefined results in others (found by fuzz_scene).
-    constexpr float kEmbreeLarge = 1.844e18f;
-    const auto inRange = [](const Vec3& v) {
-        return glm::all(glm::lessThanEqual(glm::abs(v), Vec3(kEmbreeLarge)));
+    const auto inRange = [this](const Vec3& v) {
+        return glm::all(glm::lessThanEqual(glm::abs(v), Vec3(rayLimit_)));
     };
     const float len2 = glm::dot(r.d, r.d);
     if (inRange(r.o) && inRange(r.d) && len2 > 0 && std::isfinite(len2) && r.tMin >= 0 &&
         !(r.tMax < r.tMin))
         return true;
     logOnce(LogLevel::Warning, "badray:" + std::to_string(tag),
-            "invalid ray (NaN/Inf or beyond 1.8e18 origin or direction) from " +
+            "invalid ray (NaN/Inf, or beyond the traceable range, origin or direction) from " +
                 (tag == ~0ull ? std::string("the camera or a light") : "prim " + std::to_string(tag)) +
                 "; not traced");
     return false;
@@ -264,6 +282,7 @@ bool World::intersect(const Ray& ray, SurfaceHit* hit, uint64_t tag) const {
     if (hit->hasColor) hit->color = b0 * m.colors[c] + b1 * m.colors[c + 1] + b2 * m.colors[c + 2];
     hit->instance = ii;
     hit->triangle = tri;
+    hit->face = tri < m.sourceFace.size() ? m.sourceFace[tri] : tri;
     hit->material = inst.material;
     return true;
 }

@@ -34,6 +34,7 @@ struct SurfaceHit {
     float uvPerWorld = 0; // sqrt(uv area / world area) of the triangle, for texture footprints
     int instance = -1;
     uint32_t triangle = 0;
+    uint32_t face = 0; // the input (authored) face the triangle comes from: elementId
     int material = -1;
 };
 
@@ -110,6 +111,9 @@ class World {
     LightSet lights_;
     WorldStats stats_;
     Vec3 bmin_{0}, bmax_{0};
+    // Largest ray coordinate that stays within Embree's range (its FLT_LARGE, 1.844e18) in
+    // world space and in every instance's object space (build() lowers it per instance).
+    float rayLimit_ = 1.844e18f;
 };
 
 } // namespace dermis

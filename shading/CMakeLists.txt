@@ -1,4 +1,4 @@
-add_library(dermis_shading STATIC color.cpp texture.cpp bsdf.cpp material.cpp)
+add_library(dermis_shading STATIC color.cpp texture.cpp packed_texture.cpp bsdf.cpp material.cpp)
 target_link_libraries(dermis_shading PUBLIC dermis_core PkgConfig::OCIO OpenImageIO::OpenImageIO)
 target_compile_definitions(dermis_shading PRIVATE
   DERMIS_OCIO_DEFAULT_CONFIG="${DERMIS_OCIO_CONFIG_DIR}/config.ocio"

@@ -107,10 +107,18 @@ Vec3 decodeNormal(Vec3 v, const NormalInput& in, const ShadingContext& ctx) {
     return n;
 }
 
-// Normal from a normal map, or the interpolated mesh normal when absent.
+// Normal from a normal map, or the interpolated mesh normal when absent. Maps
+// of the material's packed set are looked up there (the same path in every mode).
 Vec3 evalNormal(const NormalInput& in, const TextureStore& store,
-                const std::vector<TextureHandle>& tex, const ShadingContext& ctx) {
+                const std::vector<TextureHandle>& tex, const ShadingContext& ctx,
+                const MaterialDesc* m = nullptr, const MaterialRuntime* rt = nullptr) {
     if (in.texture < 0 || size_t(in.texture) >= tex.size()) return ctx.ns;
+    if (rt && m && rt->packedNormals >= 0) {
+        const int slot = rt->slot(*m, &in);
+        Vec3 v;
+        if (slot >= 0 && store.lookupPacked(rt->packedNormals, ctx.uv, ctx.uvFootprint, slot, 1, &v))
+            return decodeNormal(v, in, ctx);
+    }
     return decodeNormal(Vec3(store.lookup(tex[in.texture], ctx.uv, ctx.uvFootprint)), in, ctx);
 }
 
@@ -144,7 +152,7 @@ void shadeSkin(const MaterialDesc& m, const TextureStore& store,
         case NormalMapChoice::Specular: break;
         }
         if (!choice->present()) choice = m.specularNormal.present() ? &m.specularNormal : &m.normal;
-        dn[0] = evalNormal(*choice, store, tex, ctx);
+        dn[0] = evalNormal(*choice, store, tex, ctx, &m, rt);
         specN = dn[0];
         break;
     }
@@ -153,7 +161,7 @@ void shadeSkin(const MaterialDesc& m, const TextureStore& store,
         if (rt && rt->packedNormals >= 0) {
             // One look-up for the whole set (see MaterialRuntime).
             const int first = rt->packedHasSpecular ? 1 : 0;
-            if (store.lookupPacked(rt->packedNormals, ctx.uv, ctx.uvFootprint, packed, first + 3)) {
+            if (store.lookupPacked(rt->packedNormals, ctx.uv, ctx.uvFootprint, 0, first + 3, packed)) {
                 specN = rt->packedHasSpecular
                             ? decodeNormal(packed[0], m.specularNormal, ctx)
                             : evalNormal(m.normal, store, tex, ctx);
@@ -163,12 +171,12 @@ void shadeSkin(const MaterialDesc& m, const TextureStore& store,
             }
         }
         // The technique. A channel without its own map uses the ordinary map.
-        specN = evalNormal(m.specularNormal.present() ? m.specularNormal : m.normal, store, tex, ctx);
+        specN = evalNormal(m.specularNormal.present() ? m.specularNormal : m.normal, store, tex, ctx, &m, rt);
         perChannel = hasDistinctChannelNormals(m) && !(rt && rt->identicalDiffuseMaps);
         const int channels = perChannel ? 3 : 1;
         for (int k = 0; k < channels; ++k) {
             const NormalInput& in = m.diffuseNormal[k].present() ? m.diffuseNormal[k] : m.normal;
-            dn[k] = evalNormal(in, store, tex, ctx);
+            dn[k] = evalNormal(in, store, tex, ctx, &m, rt);
         }
         break;
     }
@@ -230,6 +238,15 @@ float evalOpacity(const MaterialDesc& m, const TextureStore& store,
     float a = clampFinite(evalFloat(m.opacity, store, textures, ctx), 0, 1, 1);
     if (m.opacityThreshold > 0) a = a < m.opacityThreshold ? 0.0f : 1.0f;
     return a;
+}
+
+int MaterialRuntime::slot(const MaterialDesc& m, const NormalInput* in) const {
+    if (packedNormals < 0) return -1;
+    const int first = packedHasSpecular ? 1 : 0;
+    if (packedHasSpecular && in == &m.specularNormal) return 0;
+    for (int k = 0; k < 3; ++k)
+        if (in == &m.diffuseNormal[k]) return first + k;
+    return -1;
 }
 
 MaterialRuntime prepareMaterial(const MaterialDesc& m, TextureStore& store,

@@ -126,6 +126,8 @@ struct ShadedSurface {
 struct MaterialRuntime {
     TextureHandle packedNormals = -1; // specular (when packedHasSpecular), then red, green, blue
     bool packedHasSpecular = false;
+    // Slot of each normal input in the packed set (-1: not in it): specular, red, green, blue.
+    int slot(const MaterialDesc& m, const NormalInput* in) const;
     // The three diffuse maps hold the same texels: shade with one normal, no per-channel work.
     bool identicalDiffuseMaps = false;
 };

@@ -1,6 +1,7 @@
 #include "texture.h"
 
 #include "color.h"
+#include "packed_texture.h"
 #include "core/log.h"
 
 #include <OpenImageIO/imagebuf.h>
@@ -19,6 +20,7 @@ namespace fs = std::filesystem;
 
 struct TextureEntry {
     TextureRef ref;
+    std::shared_ptr<PackedTexture> packed; // in-memory set (addPacked), else null
     std::string resolvedPath; // the file the TextureSystem reads
     OIIO::TextureSystem::TextureHandle* handle = nullptr;
     int channels = 0;
@@ -242,83 +244,49 @@ Vec4 TextureStore::lookup(TextureHandle h, Vec2 uv, float width) const {
 
 TextureHandle TextureStore::addPacked(const std::vector<TextureRef>& refs) {
     if (refs.empty() || refs.size() > 4) return -1;
+    ColorManager& cm = ColorManager::instance();
     for (const TextureRef& r : refs)
         if (r.uvScale != refs[0].uvScale || r.uvOffset != refs[0].uvOffset ||
             r.uvRotation != refs[0].uvRotation || r.wrapS != refs[0].wrapS ||
-            r.wrapT != refs[0].wrapT || r.flipV != refs[0].flipV)
-            return -1; // different look-up coordinates: cannot share one look-up
-    ColorManager& cm = ColorManager::instance();
-    std::string key;
-    std::error_code ec;
+            r.wrapT != refs[0].wrapT || r.flipV != refs[0].flipV ||
+            !(r.colorSpace == "raw" || cm.isData(r.colorSpace)))
+            return -1; // different look-up coordinates, or colour data: look up one by one
     std::vector<Image> images(refs.size());
     for (size_t i = 0; i < refs.size(); ++i) {
-        const TextureRef& r = refs[i];
-        if (!(r.colorSpace == "raw" || cm.isData(r.colorSpace))) return -1; // only data maps
-        key += r.path + "|" + std::to_string(fs::file_size(r.path, ec)) + "|" +
-               std::to_string(fs::last_write_time(r.path, ec).time_since_epoch().count()) + "|";
-        for (int c = 0; c < 4; ++c)
-            key += std::to_string(r.scale[c]) + "," + std::to_string(r.bias[c]) + "," +
-                   std::to_string(r.fallback[c]) + ";";
+        if (!readImage(refs[i].path, images[i]).ok || images[i].channels < 3) return -1;
+        if (images[i].width != images[0].width || images[i].height != images[0].height) return -1;
     }
-    const fs::path dir = cacheDirectory();
-    const fs::path cached = dir / ("packed-" + hexHash(key) + ".exr");
-    if (!fs::exists(cached, ec)) {
-        int w = 0, h = 0;
-        for (size_t i = 0; i < refs.size(); ++i) {
-            if (!readImage(refs[i].path, images[i]).ok || images[i].channels < 3) return -1;
-            if (i == 0) {
-                w = images[0].width;
-                h = images[0].height;
-            } else if (images[i].width != w || images[i].height != h) {
-                return -1; // different resolutions: look them up one by one
-            }
-        }
-        const int nc = int(3 * refs.size());
-        Image packed(w, h, nc);
-        for (size_t i = 0; i < refs.size(); ++i)
-            for (int y = 0; y < h; ++y)
-                for (int x = 0; x < w; ++x)
-                    for (int c = 0; c < 3; ++c) {
-                        float v = images[i].at(x, y)[c] * refs[i].scale[c] + refs[i].bias[c];
-                        if (!std::isfinite(v)) v = refs[i].fallback[c];
-                        packed.at(x, y)[3 * i + c] = v;
-                    }
-        OIIO::ImageSpec pspec(w, h, nc, OIIO::TypeDesc::FLOAT);
-        // OpenEXR stores channels sorted by name: names that sort in packing order.
-        pspec.channelnames.clear();
-        for (int c = 0; c < nc; ++c) pspec.channelnames.push_back("n" + std::string(c < 10 ? "0" : "") + std::to_string(c));
-        pspec.alpha_channel = -1;
-        OIIO::ImageBuf buf(pspec, packed.pixels.data());
-        fs::create_directories(dir, ec);
-        const fs::path tmp = dir / (".tmp-packed-" + hexHash(key) + "-" + std::to_string(::getpid()) + ".exr");
-        OIIO::ImageSpec config;
-        config.set_format(OIIO::TypeDesc::HALF);
-        config.tile_width = config.tile_height = 64;
-        if (!OIIO::ImageBufAlgo::make_texture(OIIO::ImageBufAlgo::MakeTxTexture, buf, tmp.string(), config)) {
-            fs::remove(tmp, ec);
-            return -1;
-        }
-        fs::rename(tmp, cached, ec);
-        if (ec) return -1;
-    }
+    const int w = images[0].width, h = images[0].height, nc = int(3 * refs.size());
+    Image packed(w, h, nc);
+    for (size_t i = 0; i < refs.size(); ++i)
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                for (int c = 0; c < 3; ++c) {
+                    float v = images[i].at(x, y)[c] * refs[i].scale[c] + refs[i].bias[c];
+                    if (!std::isfinite(v)) v = refs[i].fallback[c];
+                    packed.at(x, y)[3 * i + c] = v;
+                }
     TextureEntry e;
     e.ref = refs[0];
     e.ref.scale = Vec4(1);
     e.ref.bias = Vec4(0);
-    e.resolvedPath = cached.string();
-    e.handle = impl_->system->get_texture_handle(OIIO::ustring(e.resolvedPath));
-    const OIIO::ImageSpec* spec = e.handle ? impl_->system->imagespec(e.handle, nullptr) : nullptr;
-    if (!spec || spec->nchannels != int(3 * refs.size())) return -1;
-    e.channels = spec->nchannels;
+    e.channels = nc;
     e.valid = true;
+    e.packed = std::make_shared<PackedTexture>(std::move(packed), refs[0].wrapS, refs[0].wrapT);
     std::lock_guard<std::mutex> lock(impl_->mutex);
     impl_->entries.push_back(std::move(e));
     return TextureHandle(impl_->entries.size() - 1);
 }
 
-bool TextureStore::lookupPacked(TextureHandle h, Vec2 uv, float width, Vec3* out, int count) const {
+bool TextureStore::lookupPacked(TextureHandle h, Vec2 uv, float width, int first, int count,
+                                Vec3* out) const {
+    const TextureEntry& e = impl_->entries[h];
+    if (!e.packed || count < 1 || 3 * (first + count) > e.channels || !isFinite(uv)) return false;
+    Vec2 st = applyUvTransform(e.ref, uv);
+    if (e.ref.flipV) st.y = 1 - st.y;
+    if (!isFinite(st)) return false;
     float v[12];
-    if (count < 1 || count > 4 || !sampleRaw(h, uv, width, 3 * count, v)) return false;
+    e.packed->lookup(st, width, 3 * first, 3 * count, v);
     for (int i = 0; i < count; ++i) out[i] = Vec3(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
     return true;
 }

@@ -51,14 +51,15 @@ class TextureStore {
     // Non-finite texels come back replaced by the fallback. Thread-safe.
     Vec4 lookup(TextureHandle h, Vec2 uv, float width) const;
 
-    // Several data maps with the same look-up coordinates (the wavelength-dependent
-    // normal set) packed into one multi-channel mipmapped texture (3 channels each,
-    // scale and bias applied), so shading needs one look-up instead of four.
-    // Returns -1 when they cannot be packed (not data, different sizes or uv
-    // transforms, unreadable): then look them up one by one.
+    // Up to four data maps with the same look-up coordinates (the wavelength-
+    // dependent normal set) packed into one in-memory mipmapped texture (3
+    // channels each, scale and bias applied; see packed_texture.h). Returns -1
+    // when they cannot be packed (colour data, different sizes or uv
+    // transforms, unreadable): then they are looked up one by one.
     TextureHandle addPacked(const std::vector<TextureRef>& refs);
-    // The `count` packed vectors at uv; false (use the fallbacks) on failure.
-    bool lookupPacked(TextureHandle h, Vec2 uv, float width, Vec3* out, int count) const;
+    // Maps [first, first + count) of a packed set at uv; false (use the
+    // fallbacks) on failure.
+    bool lookupPacked(TextureHandle h, Vec2 uv, float width, int first, int count, Vec3* out) const;
 
     size_t size() const;
 

@@ -189,3 +189,40 @@ TEST(Analytic, NoLightLeaksIntoAClosedBox) {
         EXPECT_EQ(maxV, 0.0f) << "scale " << scale;
     }
 }
+
+TEST(Analytic, TexturedDomeIsImportanceSampledWithoutBias) {
+    // A plane under a lat-long dome with a bright patch: its radiance must equal
+    // albedo / pi times the irradiance summed directly over the image's texels.
+    const std::string dir = tempDir("dome");
+    const int w = 64, h = 32;
+    Image env(w, h, 3, 0.2f);
+    for (int y = 4; y < 9; ++y)
+        for (int x = 40; x < 46; ++x) env.setRgb(x, y, Vec3(30, 20, 10));
+    ASSERT_EQ(writeImageAtomic(dir + "/env.exr", env, 32), "");
+    SceneDesc s;
+    // The plane faces +y (the dome's pole) so that the whole upper hemisphere is seen.
+    Mat4 faceUp = glm::rotate(Mat4(1), -kPi / 2, Vec3(1, 0, 0));
+    const float a = 0.5f;
+    addMesh(s, makePlane(0.02f), faceUp, addMaterial(s, lambert(RGB(a))), 1);
+    LightDesc dome;
+    dome.type = LightType::Dome;
+    dome.texture.path = dir + "/env.exr";
+    dome.visibleToCamera = false;
+    s.lights.push_back(dome);
+    RGB irradiance(0);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const float theta = (y + 0.5f) / h * kPi;
+            const float cosT = std::cos(theta);
+            if (cosT <= 0) continue;
+            const float dOmega = (kTwoPi / w) * (kPi / h) * std::sin(theta);
+            irradiance += env.rgb(x, y) * cosT * dOmega;
+        }
+    const RGB expected = a / kPi * irradiance;
+    RenderSettings rs;
+    rs.width = rs.height = 8;
+    rs.samplesPerPixel = 2048;
+    const Rendered r = render(s, lookAtCamera(Vec3(0, 0.5f, 0.001f), Vec3(0), 1.0f), rs);
+    const RGB m = meanOverPrim(*r.renderer, 1);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(m[c], expected[c], expected[c] * 0.02f) << c;
+}

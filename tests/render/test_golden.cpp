@@ -94,6 +94,28 @@ std::vector<GoldenScene> scenes() {
         s.lights.push_back(sph);
         out.push_back(std::move(g));
     }
+    {
+        // The technique's three modes on a sphere with procedural bumps under a distant light.
+        const std::string dir = tempDir("golden-skin");
+        const BumpMapPaths maps = writeBumpMaps(dir);
+        SceneDesc s;
+        MaterialDesc skin = MaterialDesc::defaultSkin();
+        skin.specularNormal.texture = addNormalTexture(s, maps.specular);
+        for (int k = 0; k < 3; ++k) skin.diffuseNormal[k].texture = addNormalTexture(s, maps.channel[k]);
+        MeshDesc sphere = makeSphere(1, 96, 48);
+        for (Vec2& uv : sphere.uvs) uv *= Vec2(4, 2);
+        addMesh(s, sphere, Mat4(1), addMaterial(s, skin), 1);
+        LightDesc sun;
+        sun.type = LightType::Distant;
+        sun.intensity = 3;
+        sun.transform = sunFrame(Vec3(1, 0.5f, 0.6f));
+        s.lights.push_back(sun);
+        for (ShadingMode mode : {ShadingMode::Wavelength, ShadingMode::NormalMap, ShadingMode::Geometry}) {
+            GoldenScene g{std::string("skin_") + shadingModeName(mode), s, lookAtCamera(Vec3(0, 0, 3.2f), Vec3(0), 40), rs};
+            g.settings.shading.mode = mode;
+            out.push_back(std::move(g));
+        }
+    }
     return out;
 }
 
