@@ -186,8 +186,10 @@ std::string generateDemoScene(const std::string& directory, DemoScene* out, cons
     json skin;
     skin["diffuseNormalTextures"] = json::array({{{"index", 2}}, {{"index", 3}}, {{"index", 4}}});
     skin["specularNormalTexture"] = {{"index", 1}};
-    skin["specularIntensity"] = 0.18;
-    skin["roughness"] = 0.3;
+    // A slightly oily skin (rho_s 0.4, m 0.22 rather than the 0.18, 0.3 defaults) so that
+    // the highlight, which carries the pores in every mode, is visible at a glance.
+    skin["specularIntensity"] = 0.4;
+    skin["roughness"] = 0.22;
     skin["ior"] = 1.4;
     skin["scattering"] = {{"unitsPerMm", 0.1}};
     json material;
@@ -202,14 +204,14 @@ std::string generateDemoScene(const std::string& directory, DemoScene* out, cons
     prim["indices"] = 3;
     prim["material"] = 0;
     j["meshes"] = json::array({{{"name", "skin_patch"}, {"primitives", json::array({prim})}}});
-    // Camera: oblique, about 3.5 cm away; sun low and to the side so pores cast shading.
-    const float camDist = 3.6f, camTilt = 0.6f;
+    // Camera: oblique, about 2.3 cm away, the patch filling the frame.
+    const float camDist = 2.3f, camTilt = 0.6f;
     const Vec3 eye(0, -std::sin(camTilt) * camDist, std::cos(camTilt) * camDist);
     const Vec3 f = glm::normalize(-eye), r = glm::normalize(glm::cross(f, Vec3(0, 1, 0))), up = glm::cross(r, f);
     // Camera-to-world as a column-major matrix: columns r, up, -f, eye.
     j["cameras"] = {{{"name", "closeup"}, {"type", "perspective"},
                      {"perspective", {{"yfov", 0.55}, {"znear", 0.01}, {"zfar", 100}, {"aspectRatio", 1.0}}}}};
-    const Vec3 sun = glm::normalize(Vec3(-0.8f, 0.3f, 0.45f));
+    const Vec3 sun = glm::normalize(Vec3(0.35f, 0.55f, 0.75f)); // near the mirror direction: highlights show the pores
     const Vec3 sz = sun, sx = glm::normalize(glm::cross(Vec3(0, 1, 0), sz)), sy = glm::cross(sz, sx);
     j["extensions"] = {{"KHR_lights_punctual", {{"lights", {{{"name", "sun"}, {"type", "directional"}, {"color", {1.0, 0.92, 0.82}}, {"intensity", 2.5}}}}}}};
     j["nodes"] = {{{"name", "skin_patch"}, {"mesh", 0}},

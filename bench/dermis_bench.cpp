@@ -58,7 +58,8 @@ int benchTrace(const Options& o) {
     std::string err;
     world.build(scene, WorldOptions(), &err);
     const int n = o.size;
-    const CameraDesc cd = frameBounds(world.boundsMin(), world.boundsMax(), 30, 1);
+    CameraDesc cd = frameBounds(world.boundsMin(), world.boundsMax(), 30, 1);
+    cd.verticalFovDegrees = 16; // the bounding sphere is loose: zoom so the face fills the frame
     const Camera cam(cd, n, n);
     std::vector<Ray> rays;
     rays.reserve(size_t(n) * n);
