@@ -226,3 +226,42 @@ TEST(Analytic, TexturedDomeIsImportanceSampledWithoutBias) {
     const RGB m = meanOverPrim(*r.renderer, 1);
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(m[c], expected[c], expected[c] * 0.02f) << c;
 }
+
+TEST(Analytic, DepthOfFieldBlursOnlyWhatIsOutOfFocus) {
+    // Two planes with a black/white edge, one at the focus distance, one twice as far.
+    auto edgeScene = [](float z) {
+        SceneDesc s;
+        MeshDesc left = makePlane(2), right = makePlane(2);
+        addMesh(s, left, glm::translate(Mat4(1), Vec3(-1, 0, z)), addMaterial(s, lambert(RGB(0))), 1);
+        addMesh(s, right, glm::translate(Mat4(1), Vec3(1, 0, z)), addMaterial(s, lambert(RGB(1))), 2);
+        LightDesc d;
+        d.type = LightType::Dome;
+        d.visibleToCamera = false;
+        s.lights.push_back(d);
+        return s;
+    };
+    auto edgeWidth = [](const Image& img) {
+        // Pixels along the middle row strictly between 10% and 90% of white.
+        int n = 0;
+        for (int x = 0; x < img.width; ++x) {
+            const float v = img.rgb(x, img.height / 2).x;
+            n += v > 0.1f && v < 0.9f;
+        }
+        return n;
+    };
+    CameraDesc cam = lookAtCamera(Vec3(0, 0, 5), Vec3(0, 0, 0), 8);
+    cam.fStop = 2;
+    cam.focalLength = 2; // aperture radius 0.5: a circle of confusion of ~5 pixels at twice the focus distance
+    cam.focusDistance = 5;
+    RenderSettings rs;
+    rs.width = 64;
+    rs.height = 8;
+    rs.samplesPerPixel = 64;
+    const int sharp = edgeWidth(render(edgeScene(0), cam, rs).color());
+    const int blurred = edgeWidth(render(edgeScene(-5), cam, rs).color());
+    cam.fStop = 0; // pinhole: both sharp
+    const int pinhole = edgeWidth(render(edgeScene(-5), cam, rs).color());
+    EXPECT_LE(sharp, 2);
+    EXPECT_LE(pinhole, 2);
+    EXPECT_GE(blurred, 4);
+}

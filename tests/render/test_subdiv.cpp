@@ -141,3 +141,40 @@ TEST(Subdiv, BadTopologyIsDroppedOrRenderedUnrefined) {
     EXPECT_GT(n.triangleCount(), 0u);
     for (const Vec3& p : n.positions) EXPECT_TRUE(isFinite(p));
 }
+
+TEST(Subdiv, NastyTopologiesRefineOrFallBackCleanly) {
+    // Repeated vertices in a face, a bow-tie vertex, opposite windings on a shared edge,
+    // and a face using one vertex three times: each either refines or is rendered unrefined.
+    std::vector<MeshDesc> cases;
+    MeshDesc repeated;
+    repeated.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+    repeated.faceVertexCounts = {4, 3};
+    repeated.faceVertexIndices = {0, 1, 1, 2, 0, 2, 3};
+    cases.push_back(repeated);
+    MeshDesc bowtie;
+    bowtie.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -1, 0}};
+    bowtie.faceVertexCounts = {3, 3};
+    bowtie.faceVertexIndices = {0, 1, 2, 0, 3, 4};
+    cases.push_back(bowtie);
+    MeshDesc flipped;
+    flipped.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}};
+    flipped.faceVertexCounts = {3, 3};
+    flipped.faceVertexIndices = {0, 1, 2, 1, 2, 3};
+    cases.push_back(flipped);
+    MeshDesc same;
+    same.positions = {{0, 0, 0}, {1, 0, 0}};
+    same.faceVertexCounts = {3};
+    same.faceVertexIndices = {0, 0, 0};
+    cases.push_back(same);
+    for (SubdivScheme scheme : {SubdivScheme::CatmullClark, SubdivScheme::Loop})
+        for (MeshDesc m : cases) {
+            m.scheme = scheme;
+            m.refineLevel = 2;
+            RefineStats st;
+            const TriMesh t = buildTriMesh(m, &st);
+            EXPECT_TRUE(st.refined || st.fellBack || t.triangleCount() == 0);
+            for (const Vec3& p : t.positions) EXPECT_TRUE(isFinite(p));
+            for (const Vec3& n : t.normals) EXPECT_TRUE(isFinite(n));
+            for (uint32_t i : t.indices) EXPECT_LT(i, t.positions.size());
+        }
+}
