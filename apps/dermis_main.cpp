@@ -31,7 +31,7 @@ const char* kUsage =
     "  --camera NAME|INDEX  camera of the scene (default: the first; none: framed automatically)\n"
     "  --aov LIST           comma-separated: color,albedo,normal,depth,primId,instanceId,elementId\n"
     "                       (first to OUT, others to OUT's name + .AOV)\n"
-    "  --mode MODE          wavelength | normal-map | geometry (default wavelength)\n"
+    "  --mode MODE          wavelength | normal-map | geometry | sss-randomwalk (default wavelength)\n"
     "  --normal-map MAP     map used by normal-map mode: specular|red|green|blue|base\n"
     "  --seed S             random seed (default 0); same seed, same image, any thread count\n"
     "  --threads T          worker threads (default: all cores)\n"
@@ -90,9 +90,9 @@ std::string parseOptions(int argc, char** argv, int first, Args& a) {
             }
             if (a.aovs.empty()) return "--aov needs at least one AOV";
         } else if (k == "--mode") {
-            if (!value(&v) || !parseShadingMode(v, &a.settings.shading.mode)) return "--mode needs wavelength, normal-map or geometry";
-            if (a.settings.shading.mode == ShadingMode::SssRandomWalk || a.settings.shading.mode == ShadingMode::SssDipole)
-                return "mode '" + v + "' is not built yet";
+            if (!value(&v) || !parseShadingMode(v, &a.settings.shading.mode))
+                return "--mode needs wavelength, normal-map, geometry or sss-randomwalk";
+            if (a.settings.shading.mode == ShadingMode::SssDipole) return "mode 'sss-dipole' is not built yet";
         } else if (k == "--normal-map") {
             if (!value(&v) || !parseNormalMapChoice(v, &a.settings.shading.normalMapChoice))
                 return "--normal-map needs specular, red, green, blue or base";

@@ -33,21 +33,33 @@ template <> constexpr int kDim<double> = 1;
 template <> constexpr int kDim<GfHalf> = 1;
 template <> constexpr int kDim<int> = 1;
 
-template <class V> float component(const V& v, int c) { return float(v[size_t(c)]); }
-template <> float component<float>(const float& v, int) { return v; }
-template <> float component<double>(const double& v, int) { return float(v); }
-template <> float component<GfHalf>(const GfHalf& v, int) { return float(v); }
-template <> float component<int>(const int& v, int) { return float(v); }
+template <class V> float component(const V& v, int c) {
+    return float(v[size_t(c)]);
+}
+template <> float component<float>(const float& v, int) {
+    return v;
+}
+template <> float component<double>(const double& v, int) {
+    return float(v);
+}
+template <> float component<GfHalf>(const GfHalf& v, int) {
+    return float(v);
+}
+template <> float component<int>(const int& v, int) {
+    return float(v);
+}
 
 // Fills `out` when `v` holds a VtArray<T> or a single T.
 template <class T> bool fromArray(const VtValue& v, dh::PrimvarInput* out) {
     auto append = [&](const T& e) {
-        for (int c = 0; c < kDim<T>; ++c) out->values.push_back(component(e, c));
+        for (int c = 0; c < kDim<T>; ++c)
+            out->values.push_back(component(e, c));
     };
     if (v.IsHolding<VtArray<T>>()) {
         const VtArray<T>& a = v.UncheckedGet<VtArray<T>>();
         out->values.reserve(a.size() * size_t(kDim<T>));
-        for (const T& e : a) append(e);
+        for (const T& e : a)
+            append(e);
     } else if (v.IsHolding<T>()) {
         append(v.UncheckedGet<T>());
     } else {
@@ -102,12 +114,24 @@ dh::ParamValue ToParamValue(const VtValue& v) {
 dh::PrimvarInput ToPrimvar(const VtValue& v, HdInterpolation interpolation) {
     dh::PrimvarInput p;
     switch (interpolation) {
-    case HdInterpolationConstant: p.interpolation = dh::Interpolation::Constant; break;
-    case HdInterpolationUniform: p.interpolation = dh::Interpolation::Uniform; break;
-    case HdInterpolationVarying: p.interpolation = dh::Interpolation::Varying; break;
-    case HdInterpolationVertex: p.interpolation = dh::Interpolation::Vertex; break;
-    case HdInterpolationFaceVarying: p.interpolation = dh::Interpolation::FaceVarying; break;
-    default: p.interpolation = dh::Interpolation::Instance; break;
+    case HdInterpolationConstant:
+        p.interpolation = dh::Interpolation::Constant;
+        break;
+    case HdInterpolationUniform:
+        p.interpolation = dh::Interpolation::Uniform;
+        break;
+    case HdInterpolationVarying:
+        p.interpolation = dh::Interpolation::Varying;
+        break;
+    case HdInterpolationVertex:
+        p.interpolation = dh::Interpolation::Vertex;
+        break;
+    case HdInterpolationFaceVarying:
+        p.interpolation = dh::Interpolation::FaceVarying;
+        break;
+    default:
+        p.interpolation = dh::Interpolation::Instance;
+        break;
     }
     p.typeName = v.GetTypeName();
     const bool ok = fromArray<float>(v, &p) || fromArray<GfVec2f>(v, &p) ||
@@ -115,8 +139,7 @@ dh::PrimvarInput ToPrimvar(const VtValue& v, HdInterpolation interpolation) {
                     fromArray<double>(v, &p) || fromArray<GfVec2d>(v, &p) ||
                     fromArray<GfVec3d>(v, &p) || fromArray<GfVec4d>(v, &p) ||
                     fromArray<GfHalf>(v, &p) || fromArray<GfVec2h>(v, &p) ||
-                    fromArray<GfVec3h>(v, &p) || fromArray<GfVec4h>(v, &p) ||
-                    fromArray<int>(v, &p);
+                    fromArray<GfVec3h>(v, &p) || fromArray<GfVec4h>(v, &p) || fromArray<int>(v, &p);
     if (!ok) {
         p.components = 0;
         p.values.clear();
@@ -127,12 +150,14 @@ dh::PrimvarInput ToPrimvar(const VtValue& v, HdInterpolation interpolation) {
 dh::Matrix4d ToMatrix(const GfMatrix4d& m) {
     dh::Matrix4d out;
     const double* d = m.GetArray();
-    for (size_t i = 0; i < 16; ++i) out[i] = d[i];
+    for (size_t i = 0; i < 16; ++i)
+        out[i] = d[i];
     return out;
 }
 
 void Warn(const std::vector<std::string>& messages) {
-    for (const std::string& m : messages) TF_WARN("Dermis: %s", m.c_str());
+    for (const std::string& m : messages)
+        TF_WARN("Dermis: %s", m.c_str());
 }
 
 } // namespace HdDermis

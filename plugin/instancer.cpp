@@ -55,7 +55,8 @@ void HdDermisInstancer::Sync(HdSceneDelegate* delegate, HdRenderParam*, HdDirtyB
     _UpdateInstancer(delegate, dirtyBits);
     const SdfPath& id = GetId();
     if (!HdChangeTracker::IsAnyPrimvarDirty(*dirtyBits, id)) return;
-    for (const HdPrimvarDescriptor& pv : delegate->GetPrimvarDescriptors(id, HdInterpolationInstance))
+    for (const HdPrimvarDescriptor& pv :
+         delegate->GetPrimvarDescriptors(id, HdInterpolationInstance))
         if (HdChangeTracker::IsPrimvarDirty(*dirtyBits, id, pv.name))
             _primvars[pv.name] = delegate->Get(id, pv.name);
 }
@@ -94,12 +95,14 @@ VtMatrix4dArray HdDermisInstancer::ComputeInstanceTransforms(SdfPath const& prot
         xfs[k] = xf;
     }
     if (GetParentId().IsEmpty()) return xfs;
-    auto* parent = dynamic_cast<HdDermisInstancer*>(GetDelegate()->GetRenderIndex().GetInstancer(GetParentId()));
+    auto* parent = dynamic_cast<HdDermisInstancer*>(
+        GetDelegate()->GetRenderIndex().GetInstancer(GetParentId()));
     if (!TF_VERIFY(parent)) return xfs;
     const VtMatrix4dArray parentXfs = parent->ComputeInstanceTransforms(GetId());
     VtMatrix4dArray out(parentXfs.size() * xfs.size());
     for (size_t p = 0; p < parentXfs.size(); ++p)
-        for (size_t n = 0; n < xfs.size(); ++n) out[p * xfs.size() + n] = xfs[n] * parentXfs[p];
+        for (size_t n = 0; n < xfs.size(); ++n)
+            out[p * xfs.size() + n] = xfs[n] * parentXfs[p];
     return out;
 }
 

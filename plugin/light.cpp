@@ -20,12 +20,18 @@ void HdDermisLight::Sync(HdSceneDelegate* sceneDelegate, HdRenderParam* renderPa
     in.name = id.GetString();
     in.type = _type;
     in.transform = HdDermis::ToMatrix(sceneDelegate->GetTransform(id));
-    static const TfToken params[] = {
-        HdLightTokens->intensity, HdLightTokens->exposure, HdLightTokens->color,
-        HdLightTokens->colorTemperature, HdLightTokens->enableColorTemperature,
-        HdLightTokens->normalize, HdLightTokens->radius, HdLightTokens->width,
-        HdLightTokens->height, HdLightTokens->angle, HdLightTokens->length,
-        HdLightTokens->textureFile};
+    static const TfToken params[] = {HdLightTokens->intensity,
+                                     HdLightTokens->exposure,
+                                     HdLightTokens->color,
+                                     HdLightTokens->colorTemperature,
+                                     HdLightTokens->enableColorTemperature,
+                                     HdLightTokens->normalize,
+                                     HdLightTokens->radius,
+                                     HdLightTokens->width,
+                                     HdLightTokens->height,
+                                     HdLightTokens->angle,
+                                     HdLightTokens->length,
+                                     HdLightTokens->textureFile};
     for (const TfToken& p : params) {
         const VtValue v = sceneDelegate->GetLightParamValue(id, p);
         if (!v.IsEmpty()) in.params[p.GetString()] = HdDermis::ToParamValue(v);
@@ -33,15 +39,18 @@ void HdDermisLight::Sync(HdSceneDelegate* sceneDelegate, HdRenderParam* renderPa
     dermis::hydra::LightResult result = dermis::hydra::translateLight(in);
     if (visible) HdDermis::Warn(result.warnings);
     static_cast<HdDermisRenderParam*>(renderParam)->EditScene([&](HdDermisSceneMirror& scene) {
-        if (visible) scene.lights[id] = result.light;
-        else scene.lights.erase(id); // invisible lights are not in the scene
+        if (visible)
+            scene.lights[id] = result.light;
+        else
+            scene.lights.erase(id); // invisible lights are not in the scene
     });
     *dirtyBits = Clean;
 }
 
 void HdDermisLight::Finalize(HdRenderParam* renderParam) {
-    static_cast<HdDermisRenderParam*>(renderParam)->EditScene(
-        [&](HdDermisSceneMirror& scene) { scene.lights.erase(GetId()); });
+    static_cast<HdDermisRenderParam*>(renderParam)->EditScene([&](HdDermisSceneMirror& scene) {
+        scene.lights.erase(GetId());
+    });
 }
 
 PXR_NAMESPACE_CLOSE_SCOPE

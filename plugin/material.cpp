@@ -18,8 +18,9 @@ dermis::hydra::NetworkDesc HdDermisDescribeNetwork(const HdMaterialNetwork2& net
             n.params[name.GetString()] = HdDermis::ToParamValue(value);
         for (const auto& [input, connections] : node.inputConnections)
             if (!connections.empty())
-                n.connections[input.GetString()] = {connections.front().upstreamNode.GetString(),
-                                                    connections.front().upstreamOutputName.GetString()};
+                n.connections[input.GetString()] = {
+                    connections.front().upstreamNode.GetString(),
+                    connections.front().upstreamOutputName.GetString()};
     }
     auto surface = network.terminals.find(HdMaterialTerminalTokens->surface);
     if (surface != network.terminals.end()) desc.surface = surface->second.upstreamNode.GetString();
@@ -48,8 +49,9 @@ void HdDermisMaterial::Sync(HdSceneDelegate* sceneDelegate, HdRenderParam* rende
 }
 
 void HdDermisMaterial::Finalize(HdRenderParam* renderParam) {
-    static_cast<HdDermisRenderParam*>(renderParam)->EditScene(
-        [&](HdDermisSceneMirror& scene) { scene.materials.erase(GetId()); });
+    static_cast<HdDermisRenderParam*>(renderParam)->EditScene([&](HdDermisSceneMirror& scene) {
+        scene.materials.erase(GetId());
+    });
 }
 
 PXR_NAMESPACE_CLOSE_SCOPE

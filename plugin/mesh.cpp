@@ -19,8 +19,12 @@ PXR_NAMESPACE_OPEN_SCOPE
 
 namespace {
 
-std::vector<int> _Ints(const VtIntArray& a) { return std::vector<int>(a.begin(), a.end()); }
-std::vector<float> _Floats(const VtFloatArray& a) { return std::vector<float>(a.begin(), a.end()); }
+std::vector<int> _Ints(const VtIntArray& a) {
+    return std::vector<int>(a.begin(), a.end());
+}
+std::vector<float> _Floats(const VtFloatArray& a) {
+    return std::vector<float>(a.begin(), a.end());
+}
 
 } // namespace
 
@@ -50,7 +54,8 @@ bool HdDermisMesh::_ReadGeometry(HdSceneDelegate* delegate, HdDirtyBits bits) {
         if (p.components == 3) {
             _input.points.resize(p.values.size() / 3);
             for (size_t i = 0; i < _input.points.size(); ++i)
-                _input.points[i] = dermis::Vec3(p.values[3 * i], p.values[3 * i + 1], p.values[3 * i + 2]);
+                _input.points[i] =
+                    dermis::Vec3(p.values[3 * i], p.values[3 * i + 1], p.values[3 * i + 2]);
         } else if (!v.IsEmpty()) {
             TF_WARN("Dermis: mesh '%s': points are %s, not point3f[]; not rendered", id.GetText(),
                     v.GetTypeName().c_str());
@@ -62,7 +67,8 @@ bool HdDermisMesh::_ReadGeometry(HdSceneDelegate* delegate, HdDirtyBits bits) {
     HdExtComputationPrimvarDescriptorVector computed;
     std::set<TfToken> computedNames;
     for (size_t i = 0; i < HdInterpolationCount; ++i)
-        for (const auto& pv : delegate->GetExtComputationPrimvarDescriptors(id, HdInterpolation(i))) {
+        for (const auto& pv :
+             delegate->GetExtComputationPrimvarDescriptors(id, HdInterpolation(i))) {
             computedNames.insert(pv.name);
             if (HdChangeTracker::IsPrimvarDirty(bits, id, pv.name)) computed.push_back(pv);
         }
@@ -72,12 +78,16 @@ bool HdDermisMesh::_ReadGeometry(HdSceneDelegate* delegate, HdDirtyBits bits) {
         for (const auto& pv : computed) {
             auto it = values.find(pv.name);
             if (it == values.end()) continue;
-            if (pv.name == HdTokens->points) setPoints(it->second);
-            else _input.primvars[pv.name.GetString()] = HdDermis::ToPrimvar(it->second, pv.interpolation);
+            if (pv.name == HdTokens->points)
+                setPoints(it->second);
+            else
+                _input.primvars[pv.name.GetString()] =
+                    HdDermis::ToPrimvar(it->second, pv.interpolation);
             changed = true;
         }
     }
-    if (HdChangeTracker::IsPrimvarDirty(bits, id, HdTokens->points) && !computedNames.count(HdTokens->points))
+    if (HdChangeTracker::IsPrimvarDirty(bits, id, HdTokens->points) &&
+        !computedNames.count(HdTokens->points))
         setPoints(GetPoints(delegate));
 
     if (HdChangeTracker::IsTopologyDirty(bits, id)) {
@@ -112,7 +122,8 @@ bool HdDermisMesh::_ReadGeometry(HdSceneDelegate* delegate, HdDirtyBits bits) {
                 if (pv.name == HdTokens->points || computedNames.count(pv.name)) continue;
                 present.insert(pv.name.GetString());
                 if (HdChangeTracker::IsPrimvarDirty(bits, id, pv.name)) {
-                    _input.primvars[pv.name.GetString()] = HdDermis::ToPrimvar(GetPrimvar(delegate, pv.name), interp);
+                    _input.primvars[pv.name.GetString()] =
+                        HdDermis::ToPrimvar(GetPrimvar(delegate, pv.name), interp);
                     changed = true;
                 }
             }
@@ -126,14 +137,15 @@ bool HdDermisMesh::_ReadGeometry(HdSceneDelegate* delegate, HdDirtyBits bits) {
     return changed;
 }
 
-void HdDermisMesh::Sync(HdSceneDelegate* delegate, HdRenderParam* renderParam, HdDirtyBits* dirtyBits,
-                        TfToken const&) {
+void HdDermisMesh::Sync(HdSceneDelegate* delegate, HdRenderParam* renderParam,
+                        HdDirtyBits* dirtyBits, TfToken const&) {
     const SdfPath& id = GetId();
     const HdDirtyBits bits = *dirtyBits;
     _input.name = id.GetString();
     const bool geometry = _ReadGeometry(delegate, bits);
     if (geometry || !_mesh) {
-        auto mesh = std::make_shared<dermis::hydra::MeshResult>(dermis::hydra::translateMesh(_input));
+        auto mesh =
+            std::make_shared<dermis::hydra::MeshResult>(dermis::hydra::translateMesh(_input));
         HdDermis::Warn(mesh->warnings);
         _mesh = std::move(mesh);
     }
@@ -144,7 +156,8 @@ void HdDermisMesh::Sync(HdSceneDelegate* delegate, HdRenderParam* renderParam, H
 
     _UpdateInstancer(delegate, dirtyBits);
     HdInstancer::_SyncInstancerAndParents(delegate->GetRenderIndex(), GetInstancerId());
-    if (HdChangeTracker::IsInstancerDirty(bits, id) || HdChangeTracker::IsInstanceIndexDirty(bits, id) ||
+    if (HdChangeTracker::IsInstancerDirty(bits, id) ||
+        HdChangeTracker::IsInstanceIndexDirty(bits, id) ||
         HdChangeTracker::IsTransformDirty(bits, id)) {
         _instanceTransforms = VtMatrix4dArray(1, GfMatrix4d(1.0));
         if (!GetInstancerId().IsEmpty()) {
@@ -163,17 +176,20 @@ void HdDermisMesh::Sync(HdSceneDelegate* delegate, HdRenderParam* renderParam, H
         rec.visible = IsVisible();
         rec.doubleSided = _doubleSided;
         rec.transforms.reserve(_instanceTransforms.size());
-        for (const GfMatrix4d& inst : _instanceTransforms) // row vectors: the prim's own transform first
+        for (const GfMatrix4d& inst :
+             _instanceTransforms) // row vectors: the prim's own transform first
             rec.transforms.push_back(dermis::hydra::toMat4(HdDermis::ToMatrix(_transform * inst)));
-        static_cast<HdDermisRenderParam*>(renderParam)->EditScene(
-            [&](HdDermisSceneMirror& scene) { scene.meshes[id] = std::move(rec); });
+        static_cast<HdDermisRenderParam*>(renderParam)->EditScene([&](HdDermisSceneMirror& scene) {
+            scene.meshes[id] = std::move(rec);
+        });
     }
     *dirtyBits &= ~HdChangeTracker::AllSceneDirtyBits;
 }
 
 void HdDermisMesh::Finalize(HdRenderParam* renderParam) {
-    static_cast<HdDermisRenderParam*>(renderParam)->EditScene(
-        [&](HdDermisSceneMirror& scene) { scene.meshes.erase(GetId()); });
+    static_cast<HdDermisRenderParam*>(renderParam)->EditScene([&](HdDermisSceneMirror& scene) {
+        scene.meshes.erase(GetId());
+    });
 }
 
 PXR_NAMESPACE_CLOSE_SCOPE

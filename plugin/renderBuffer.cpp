@@ -39,7 +39,8 @@ bool HdDermisRenderBuffer::Allocate(GfVec3i const& dimensions, HdFormat format, 
     }
     if (dimensions[0] < 0 || dimensions[1] < 0 || format == HdFormatInvalid) return false;
     if (format == HdFormatFloat32UInt8) {
-        TF_WARN("Dermis: render buffer '%s': format Float32UInt8 is not supported", GetId().GetText());
+        TF_WARN("Dermis: render buffer '%s': format Float32UInt8 is not supported",
+                GetId().GetText());
         return false;
     }
     _width = unsigned(dimensions[0]);
@@ -66,20 +67,31 @@ void HdDermisRenderBuffer::_WritePixel(size_t index, const float* values, int co
         float v = c < count ? values[c] : (c == 3 ? fill : 0.0f);
         if (!std::isfinite(v)) v = 0; // never hand NaN to a viewer
         switch (component) {
-        case HdFormatUNorm8: px[c] = uint8_t(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); break;
-        case HdFormatSNorm8:
-            reinterpret_cast<int8_t*>(px)[c] = int8_t(std::lround(std::clamp(v, -1.0f, 1.0f) * 127.0f));
+        case HdFormatUNorm8:
+            px[c] = uint8_t(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
             break;
-        case HdFormatFloat16: reinterpret_cast<GfHalf*>(px)[c] = GfHalf(v); break;
-        case HdFormatFloat32: reinterpret_cast<float*>(px)[c] = v; break;
+        case HdFormatSNorm8:
+            reinterpret_cast<int8_t*>(px)[c] =
+                int8_t(std::lround(std::clamp(v, -1.0f, 1.0f) * 127.0f));
+            break;
+        case HdFormatFloat16:
+            reinterpret_cast<GfHalf*>(px)[c] = GfHalf(v);
+            break;
+        case HdFormatFloat32:
+            reinterpret_cast<float*>(px)[c] = v;
+            break;
         case HdFormatInt16:
-            reinterpret_cast<int16_t*>(px)[c] = int16_t(std::clamp(std::lround(v), -32768l, 32767l));
+            reinterpret_cast<int16_t*>(px)[c] =
+                int16_t(std::clamp(std::lround(v), -32768l, 32767l));
             break;
         case HdFormatUInt16:
             reinterpret_cast<uint16_t*>(px)[c] = uint16_t(std::clamp(std::lround(v), 0l, 65535l));
             break;
-        case HdFormatInt32: reinterpret_cast<int32_t*>(px)[c] = int32_t(std::lround(v)); break;
-        default: break;
+        case HdFormatInt32:
+            reinterpret_cast<int32_t*>(px)[c] = int32_t(std::lround(v));
+            break;
+        default:
+            break;
         }
     }
 }
@@ -89,7 +101,8 @@ void HdDermisRenderBuffer::Clear(const VtValue& value) {
     const dermis::hydra::PrimvarInput v = HdDermis::ToPrimvar(value, HdInterpolationConstant);
     if (v.components == 0 || v.values.empty()) return;
     const size_t n = size_t(_width) * _height;
-    for (size_t i = 0; i < n; ++i) _WritePixel(i, v.values.data(), v.components, 1.0f);
+    for (size_t i = 0; i < n; ++i)
+        _WritePixel(i, v.values.data(), v.components, 1.0f);
 }
 
 void HdDermisRenderBuffer::WriteImage(const dermis::Image& image, int x0, int y0, float fill) {

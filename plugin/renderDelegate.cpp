@@ -26,11 +26,12 @@ TF_DEFINE_PUBLIC_TOKENS(HdDermisRenderSettingsTokens, HDDERMIS_RENDER_SETTINGS_T
 namespace {
 
 const TfTokenVector kRprimTypes = {HdPrimTypeTokens->mesh};
-const TfTokenVector kSprimTypes = {HdPrimTypeTokens->camera,        HdPrimTypeTokens->material,
-                                   HdPrimTypeTokens->extComputation, HdPrimTypeTokens->distantLight,
-                                   HdPrimTypeTokens->sphereLight,   HdPrimTypeTokens->rectLight,
-                                   HdPrimTypeTokens->diskLight,     HdPrimTypeTokens->cylinderLight,
-                                   HdPrimTypeTokens->domeLight};
+const TfTokenVector kSprimTypes = {
+    HdPrimTypeTokens->camera,         HdPrimTypeTokens->material,
+    HdPrimTypeTokens->extComputation, HdPrimTypeTokens->distantLight,
+    HdPrimTypeTokens->sphereLight,    HdPrimTypeTokens->rectLight,
+    HdPrimTypeTokens->diskLight,      HdPrimTypeTokens->cylinderLight,
+    HdPrimTypeTokens->domeLight};
 const TfTokenVector kBprimTypes = {HdPrimTypeTokens->renderBuffer};
 
 const TfToken kAlbedoAov("albedo");
@@ -43,8 +44,12 @@ void _InstallLogSink() {
         const bool verbose = TfGetenvBool("HDDERMIS_VERBOSE", false);
         dermis::setLogSink([verbose](dermis::LogLevel level, const std::string& msg) {
             switch (level) {
-            case dermis::LogLevel::Error: TF_RUNTIME_ERROR("Dermis: %s", msg.c_str()); break;
-            case dermis::LogLevel::Warning: TF_WARN("Dermis: %s", msg.c_str()); break;
+            case dermis::LogLevel::Error:
+                TF_RUNTIME_ERROR("Dermis: %s", msg.c_str());
+                break;
+            case dermis::LogLevel::Warning:
+                TF_WARN("Dermis: %s", msg.c_str());
+                break;
             default:
                 if (verbose) TF_STATUS("Dermis: %s", msg.c_str());
                 break;
@@ -78,7 +83,9 @@ std::optional<dermis::LightType> _LightType(const TfToken& t) {
 
 } // namespace
 
-HdDermisRenderDelegate::HdDermisRenderDelegate() : HdRenderDelegate() { _Initialize(); }
+HdDermisRenderDelegate::HdDermisRenderDelegate() : HdRenderDelegate() {
+    _Initialize();
+}
 
 HdDermisRenderDelegate::HdDermisRenderDelegate(HdRenderSettingsMap const& settings)
     : HdRenderDelegate(settings) {
@@ -92,8 +99,8 @@ void HdDermisRenderDelegate::_Initialize() {
         {"Samples per pixel", HdRenderSettingsTokens->convergedSamplesPerPixel, VtValue(64)},
         {"Samples per pixel (Dermis)", HdDermisRenderSettingsTokens->spp, VtValue(64)},
         {"Maximum path depth", HdDermisRenderSettingsTokens->maxDepth, VtValue(d.maxDepth)},
-        {"Shading mode (wavelength, normal-map, geometry)", HdDermisRenderSettingsTokens->shadingMode,
-         VtValue(std::string("wavelength"))},
+        {"Shading mode (wavelength, normal-map, geometry)",
+         HdDermisRenderSettingsTokens->shadingMode, VtValue(std::string("wavelength"))},
         {"Normal map in normal-map mode (specular, red, green, blue, base)",
          HdDermisRenderSettingsTokens->normalMapChoice, VtValue(std::string("specular"))},
         {"Random seed", HdDermisRenderSettingsTokens->seed, VtValue(0)},
@@ -103,8 +110,8 @@ void HdDermisRenderDelegate::_Initialize() {
     };
     // dermis:spp and convergedSamplesPerPixel are one setting: a value given
     // for either at construction sets both.
-    for (const TfToken& k : {HdDermisRenderSettingsTokens->spp,
-                             HdRenderSettingsTokens->convergedSamplesPerPixel}) {
+    for (const TfToken& k :
+         {HdDermisRenderSettingsTokens->spp, HdRenderSettingsTokens->convergedSamplesPerPixel}) {
         auto it = _settingsMap.find(k);
         if (it != _settingsMap.end()) {
             const VtValue v = it->second;
@@ -125,9 +132,15 @@ HdDermisRenderDelegate::~HdDermisRenderDelegate() {
     _renderThread.StopThread();
 }
 
-const TfTokenVector& HdDermisRenderDelegate::GetSupportedRprimTypes() const { return kRprimTypes; }
-const TfTokenVector& HdDermisRenderDelegate::GetSupportedSprimTypes() const { return kSprimTypes; }
-const TfTokenVector& HdDermisRenderDelegate::GetSupportedBprimTypes() const { return kBprimTypes; }
+const TfTokenVector& HdDermisRenderDelegate::GetSupportedRprimTypes() const {
+    return kRprimTypes;
+}
+const TfTokenVector& HdDermisRenderDelegate::GetSupportedSprimTypes() const {
+    return kSprimTypes;
+}
+const TfTokenVector& HdDermisRenderDelegate::GetSupportedBprimTypes() const {
+    return kBprimTypes;
+}
 
 HdResourceRegistrySharedPtr HdDermisRenderDelegate::GetResourceRegistry() const {
     static HdResourceRegistrySharedPtr registry = _SharedResourceRegistry();
@@ -149,7 +162,8 @@ HdRenderSettingDescriptorList HdDermisRenderDelegate::GetRenderSettingDescriptor
 }
 
 void HdDermisRenderDelegate::ReadSettings(dermis::RenderSettings* s, bool* dome) const {
-    s->samplesPerPixel = GetRenderSetting<int>(HdRenderSettingsTokens->convergedSamplesPerPixel, 64);
+    s->samplesPerPixel =
+        GetRenderSetting<int>(HdRenderSettingsTokens->convergedSamplesPerPixel, 64);
     s->maxDepth = GetRenderSetting<int>(HdDermisRenderSettingsTokens->maxDepth, 8);
     s->seed = uint64_t(std::max(0, GetRenderSetting<int>(HdDermisRenderSettingsTokens->seed, 0)));
     s->threads = GetRenderSetting<int>(HdDermisRenderSettingsTokens->threads, 0);
@@ -161,8 +175,9 @@ void HdDermisRenderDelegate::ReadSettings(dermis::RenderSettings* s, bool* dome)
          m == dermis::ShadingMode::Geometry))
         s->shading.mode = m;
     else
-        TF_WARN("Dermis: dermis:shadingMode '%s' is not wavelength, normal-map or geometry; keeping %s",
-                mode.c_str(), dermis::shadingModeName(s->shading.mode));
+        TF_WARN(
+            "Dermis: dermis:shadingMode '%s' is not wavelength, normal-map or geometry; keeping %s",
+            mode.c_str(), dermis::shadingModeName(s->shading.mode));
     const std::string choice =
         GetRenderSetting<std::string>(HdDermisRenderSettingsTokens->normalMapChoice, "specular");
     if (!dermis::parseNormalMapChoice(choice, &s->shading.normalMapChoice))
@@ -190,7 +205,9 @@ HdAovDescriptor HdDermisRenderDelegate::GetDefaultAovDescriptor(TfToken const& n
     return HdAovDescriptor(); // invalid: hosts drop the AOV
 }
 
-TfToken HdDermisRenderDelegate::GetMaterialBindingPurpose() const { return HdTokens->full; }
+TfToken HdDermisRenderDelegate::GetMaterialBindingPurpose() const {
+    return HdTokens->full;
+}
 
 bool HdDermisRenderDelegate::Pause() {
     _renderThread.PauseRender();
@@ -217,8 +234,9 @@ bool HdDermisRenderDelegate::Restart() {
     return true;
 }
 
-HdRenderPassSharedPtr HdDermisRenderDelegate::CreateRenderPass(HdRenderIndex* index,
-                                                               HdRprimCollection const& collection) {
+HdRenderPassSharedPtr
+HdDermisRenderDelegate::CreateRenderPass(HdRenderIndex* index,
+                                         HdRprimCollection const& collection) {
     return std::make_shared<HdDermisRenderPass>(index, collection, this);
 }
 
@@ -226,7 +244,9 @@ HdInstancer* HdDermisRenderDelegate::CreateInstancer(HdSceneDelegate* delegate, 
     return new HdDermisInstancer(delegate, id);
 }
 
-void HdDermisRenderDelegate::DestroyInstancer(HdInstancer* instancer) { delete instancer; }
+void HdDermisRenderDelegate::DestroyInstancer(HdInstancer* instancer) {
+    delete instancer;
+}
 
 HdRprim* HdDermisRenderDelegate::CreateRprim(TfToken const& typeId, SdfPath const& rprimId) {
     if (typeId == HdPrimTypeTokens->mesh) return new HdDermisMesh(rprimId);
@@ -234,7 +254,9 @@ HdRprim* HdDermisRenderDelegate::CreateRprim(TfToken const& typeId, SdfPath cons
     return nullptr;
 }
 
-void HdDermisRenderDelegate::DestroyRprim(HdRprim* rprim) { delete rprim; }
+void HdDermisRenderDelegate::DestroyRprim(HdRprim* rprim) {
+    delete rprim;
+}
 
 HdSprim* HdDermisRenderDelegate::CreateSprim(TfToken const& typeId, SdfPath const& sprimId) {
     if (typeId == HdPrimTypeTokens->camera) return new HdCamera(sprimId);
@@ -249,7 +271,9 @@ HdSprim* HdDermisRenderDelegate::CreateFallbackSprim(TfToken const& typeId) {
     return CreateSprim(typeId, SdfPath::EmptyPath());
 }
 
-void HdDermisRenderDelegate::DestroySprim(HdSprim* sprim) { delete sprim; }
+void HdDermisRenderDelegate::DestroySprim(HdSprim* sprim) {
+    delete sprim;
+}
 
 HdBprim* HdDermisRenderDelegate::CreateBprim(TfToken const& typeId, SdfPath const& bprimId) {
     if (typeId == HdPrimTypeTokens->renderBuffer) return new HdDermisRenderBuffer(bprimId);
@@ -261,7 +285,9 @@ HdBprim* HdDermisRenderDelegate::CreateFallbackBprim(TfToken const& typeId) {
     return CreateBprim(typeId, SdfPath::EmptyPath());
 }
 
-void HdDermisRenderDelegate::DestroyBprim(HdBprim* bprim) { delete bprim; }
+void HdDermisRenderDelegate::DestroyBprim(HdBprim* bprim) {
+    delete bprim;
+}
 
 void HdDermisRenderDelegate::CommitResources(HdChangeTracker*) {}
 

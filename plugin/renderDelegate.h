@@ -16,7 +16,7 @@
 PXR_NAMESPACE_OPEN_SCOPE
 
 #define HDDERMIS_RENDER_SETTINGS_TOKENS                                                            \
-    ((spp, "dermis:spp"))((maxDepth, "dermis:maxDepth"))((shadingMode, "dermis:shadingMode"))(   \
+    ((spp, "dermis:spp"))((maxDepth, "dermis:maxDepth"))((shadingMode, "dermis:shadingMode"))(     \
         (normalMapChoice, "dermis:normalMapChoice"))((seed, "dermis:seed"))(                       \
         (threads, "dermis:threads"))
 

@@ -38,7 +38,10 @@ dermis::SceneDesc HdDermisRenderParam::BuildScene(const TfTokenVector& renderTag
             }
             desc.material = fi->second;
         }
-        if (const std::vector<dermis::Vec2>* uv = dh::chooseUvSet(*rec.mesh, uvSet)) desc.uvs = *uv;
+        if (const dh::UvSet* uv = dh::chooseUvSet(*rec.mesh, uvSet)) {
+            desc.uvs = uv->uvs;
+            desc.uvsFaceVarying = uv->faceVarying;
+        }
         const int meshIndex = int(scene.meshes.size());
         scene.meshes.push_back(std::move(desc));
         for (size_t i = 0; i < rec.transforms.size(); ++i) {
@@ -52,7 +55,8 @@ dermis::SceneDesc HdDermisRenderParam::BuildScene(const TfTokenVector& renderTag
     }
     for (const auto& [path, light] : _mirror.lights) {
         scene.lights.push_back(light);
-        if (light.type == dermis::LightType::Dome) scene.lights.back().visibleToCamera = domeVisibleToCamera;
+        if (light.type == dermis::LightType::Dome)
+            scene.lights.back().visibleToCamera = domeVisibleToCamera;
     }
     return scene;
 }

@@ -20,8 +20,9 @@
 PXR_NAMESPACE_OPEN_SCOPE
 
 struct HdDermisMeshRecord {
-    std::shared_ptr<const dermis::hydra::MeshResult> mesh; // shared: transform edits copy no geometry
-    std::vector<dermis::Mat4> transforms;                  // object to world, one per instance
+    std::shared_ptr<const dermis::hydra::MeshResult>
+        mesh;                             // shared: transform edits copy no geometry
+    std::vector<dermis::Mat4> transforms; // object to world, one per instance
     uint32_t primId = 0;
     SdfPath material;
     TfToken renderTag;
@@ -50,15 +51,16 @@ class HdDermisRenderParam final : public HdRenderParam {
     }
 
     // Stops the render thread: the engine's passes poll the cancel flag, so
-    // this returns within one tile of work (or one World build).
+    // this returns within one tile of work (or one World build). The flag is
+    // cleared only once the thread has stopped, so a render whose callback
+    // was just starting still sees it.
     void StopRender() {
         _cancel = true;
         _thread->StopRender();
+        _cancel = false;
     }
     // Asks the next render pass Execute to start again from zero samples.
     void RequestRestart() { ++_restartVersion; }
-    // Called by the render thread when it starts: edits are done.
-    void BeginRender() { _cancel = false; }
     const std::atomic<bool>* CancelFlag() const { return &_cancel; }
 
     int GetSceneVersion() const { return _sceneVersion.load(); }

@@ -84,8 +84,8 @@ void HdDermisRenderPass::_Execute(HdRenderPassStateSharedPtr const& state,
         _focusDistance = focus;
         _focalLength = focal;
         _config.projection = HdDermis::ToMatrix(proj);
-        _config.camera = dermis::hydra::cameraFromHydra(HdDermis::ToMatrix(view), _config.projection,
-                                                        fStop, focus, focal);
+        _config.camera = dermis::hydra::cameraFromHydra(HdDermis::ToMatrix(view),
+                                                        _config.projection, fStop, focus, focal);
         restart = true;
     }
     const GfRect2i dataWindow = _DataWindow(state);

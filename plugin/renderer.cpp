@@ -17,14 +17,22 @@ namespace {
 
 bool _AovOf(const TfToken& name, dermis::Aov* aov) {
     static const TfToken albedo("albedo");
-    if (name == HdAovTokens->color) *aov = dermis::Aov::Color;
-    else if (name == HdAovTokens->depth) *aov = dermis::Aov::Depth;
-    else if (name == HdAovTokens->normal) *aov = dermis::Aov::Normal;
-    else if (name == HdAovTokens->primId) *aov = dermis::Aov::PrimId;
-    else if (name == HdAovTokens->instanceId) *aov = dermis::Aov::InstanceId;
-    else if (name == HdAovTokens->elementId) *aov = dermis::Aov::ElementId;
-    else if (name == albedo) *aov = dermis::Aov::Albedo;
-    else return false;
+    if (name == HdAovTokens->color)
+        *aov = dermis::Aov::Color;
+    else if (name == HdAovTokens->depth)
+        *aov = dermis::Aov::Depth;
+    else if (name == HdAovTokens->normal)
+        *aov = dermis::Aov::Normal;
+    else if (name == HdAovTokens->primId)
+        *aov = dermis::Aov::PrimId;
+    else if (name == HdAovTokens->instanceId)
+        *aov = dermis::Aov::InstanceId;
+    else if (name == HdAovTokens->elementId)
+        *aov = dermis::Aov::ElementId;
+    else if (name == albedo)
+        *aov = dermis::Aov::Albedo;
+    else
+        return false;
     return true;
 }
 
@@ -59,13 +67,13 @@ void HdDermisRenderer::_WriteAovs(const dermis::Film& film) const {
         if (!buffer || !_AovOf(b.aovName, &aov)) continue;
         dermis::Image image = film.resolve(aov);
         if (aov == dermis::Aov::Depth)
-            for (float& d : image.pixels) d = dermis::hydra::hydraDepth(_config.projection, d);
+            for (float& d : image.pixels)
+                d = dermis::hydra::hydraDepth(_config.projection, d);
         buffer->WriteImage(image, x0, y0);
     }
 }
 
 void HdDermisRenderer::Render(HdRenderThread* thread) {
-    _param->BeginRender();
     _completedSamples = 0;
     _converged = false;
     const int w = _config.dataWindow.GetWidth(), h = _config.dataWindow.GetHeight();
@@ -91,7 +99,8 @@ void HdDermisRenderer::Render(HdRenderThread* thread) {
         _param->CancelFlag());
     if (!finished) return;
     for (const HdRenderPassAovBinding& b : _config.bindings)
-        if (auto* buffer = dynamic_cast<HdDermisRenderBuffer*>(b.renderBuffer)) buffer->SetConverged(true);
+        if (auto* buffer = dynamic_cast<HdDermisRenderBuffer*>(b.renderBuffer))
+            buffer->SetConverged(true);
     _converged = true;
 }
 

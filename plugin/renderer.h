@@ -23,7 +23,7 @@ struct HdDermisRenderConfig {
     dermis::RenderSettings settings;
     dermis::CameraDesc camera;
     dermis::hydra::Matrix4d projection{}; // for the depth AOV
-    GfRect2i dataWindow;                   // y-down, inside the buffers
+    GfRect2i dataWindow;                  // y-down, inside the buffers
     HdRenderPassAovBindingVector bindings;
     TfTokenVector renderTags;
     bool domeVisibleToCamera = true;
@@ -42,7 +42,10 @@ class HdDermisRenderer {
 
     int GetCompletedSamples() const { return _completedSamples.load(); }
     bool IsConverged() const { return _converged.load(); }
-    void MarkUnconverged() { _converged = false; }
+    void MarkUnconverged() {
+        _converged = false;
+        _completedSamples = 0;
+    }
 
   private:
     bool _UpdateWorld();

@@ -6,13 +6,16 @@
 
 PXR_NAMESPACE_OPEN_SCOPE
 
-TF_REGISTRY_FUNCTION(TfType) { HdRendererPluginRegistry::Define<HdDermisRendererPlugin>(); }
+TF_REGISTRY_FUNCTION(TfType) {
+    HdRendererPluginRegistry::Define<HdDermisRendererPlugin>();
+}
 
 HdRenderDelegate* HdDermisRendererPlugin::CreateRenderDelegate() {
     return new HdDermisRenderDelegate();
 }
 
-HdRenderDelegate* HdDermisRendererPlugin::CreateRenderDelegate(HdRenderSettingsMap const& settings) {
+HdRenderDelegate*
+HdDermisRendererPlugin::CreateRenderDelegate(HdRenderSettingsMap const& settings) {
     return new HdDermisRenderDelegate(settings);
 }
 
@@ -20,6 +23,8 @@ void HdDermisRendererPlugin::DeleteRenderDelegate(HdRenderDelegate* renderDelega
     delete renderDelegate;
 }
 
-bool HdDermisRendererPlugin::IsSupported(bool) const { return true; }
+bool HdDermisRendererPlugin::IsSupported(bool) const {
+    return true;
+}
 
 PXR_NAMESPACE_CLOSE_SCOPE

@@ -51,9 +51,9 @@ TF_REGISTRY_FUNCTION(HdSceneIndexPlugin) {
         toMesh, HdPrimTypeTokens->cylinder, toMesh, HdPrimTypeTokens->capsule, toMesh,
         HdPrimTypeTokens->plane, toMesh);
     auto& registry = HdSceneIndexPluginRegistry::GetInstance();
-    registry.RegisterSceneIndexForRenderer(kRendererDisplayName,
-                                           TfToken("HdDermis_ImplicitSurfaceSceneIndexPlugin"), args,
-                                           0, HdSceneIndexPluginRegistry::InsertionOrderAtStart);
+    registry.RegisterSceneIndexForRenderer(
+        kRendererDisplayName, TfToken("HdDermis_ImplicitSurfaceSceneIndexPlugin"), args, 0,
+        HdSceneIndexPluginRegistry::InsertionOrderAtStart);
     registry.RegisterSceneIndexForRenderer(
         kRendererDisplayName, TfToken("HdDermis_MaterialBindingResolvingSceneIndexPlugin"), nullptr,
         0, HdSceneIndexPluginRegistry::InsertionOrderAtStart);

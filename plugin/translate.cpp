@@ -2,6 +2,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <cctype>
 #include <cmath>
 #include <numeric>
 #include <set>
@@ -32,42 +33,62 @@ std::string typeName(const ParamValue& v) {
 // Conversions accept the types authors actually use for a role (an int for a
 // float, a float broadcast to a colour) and nothing that would be a guess.
 bool asFloat(const ParamValue& v, float* out) {
-    if (auto f = std::get_if<float>(&v)) *out = *f;
-    else if (auto i = std::get_if<int>(&v)) *out = float(*i);
-    else if (auto b = std::get_if<bool>(&v)) *out = *b ? 1.0f : 0.0f;
-    else return false;
+    if (auto f = std::get_if<float>(&v))
+        *out = *f;
+    else if (auto i = std::get_if<int>(&v))
+        *out = float(*i);
+    else if (auto b = std::get_if<bool>(&v))
+        *out = *b ? 1.0f : 0.0f;
+    else
+        return false;
     return std::isfinite(*out);
 }
 bool asBool(const ParamValue& v, bool* out) {
-    if (auto b = std::get_if<bool>(&v)) *out = *b;
-    else if (auto i = std::get_if<int>(&v)) *out = *i != 0;
-    else if (auto f = std::get_if<float>(&v)) *out = *f != 0;
-    else return false;
+    if (auto b = std::get_if<bool>(&v))
+        *out = *b;
+    else if (auto i = std::get_if<int>(&v))
+        *out = *i != 0;
+    else if (auto f = std::get_if<float>(&v))
+        *out = *f != 0;
+    else
+        return false;
     return true;
 }
 bool asVec2(const ParamValue& v, Vec2* out) {
-    if (auto p = std::get_if<Vec2>(&v)) *out = *p;
-    else return false;
+    if (auto p = std::get_if<Vec2>(&v))
+        *out = *p;
+    else
+        return false;
     return isFinite(*out);
 }
 bool asColor(const ParamValue& v, Vec3* out) {
-    if (auto p = std::get_if<Vec3>(&v)) *out = *p;
-    else if (auto q = std::get_if<Vec4>(&v)) *out = Vec3(*q);
-    else if (auto f = std::get_if<float>(&v)) *out = Vec3(*f);
-    else return false;
+    if (auto p = std::get_if<Vec3>(&v))
+        *out = *p;
+    else if (auto q = std::get_if<Vec4>(&v))
+        *out = Vec3(*q);
+    else if (auto f = std::get_if<float>(&v))
+        *out = Vec3(*f);
+    else
+        return false;
     return isFinite(*out);
 }
 bool asVec4(const ParamValue& v, Vec4* out) {
-    if (auto p = std::get_if<Vec4>(&v)) *out = *p;
-    else if (auto q = std::get_if<Vec3>(&v)) *out = Vec4(*q, 1.0f);
-    else if (auto f = std::get_if<float>(&v)) *out = Vec4(*f);
-    else return false;
+    if (auto p = std::get_if<Vec4>(&v))
+        *out = *p;
+    else if (auto q = std::get_if<Vec3>(&v))
+        *out = Vec4(*q, 1.0f);
+    else if (auto f = std::get_if<float>(&v))
+        *out = Vec4(*f);
+    else
+        return false;
     return std::isfinite(out->x) && std::isfinite(out->y) && std::isfinite(out->z) &&
            std::isfinite(out->w);
 }
 bool asString(const ParamValue& v, std::string* out) {
-    if (auto s = std::get_if<std::string>(&v)) *out = *s;
-    else return false;
+    if (auto s = std::get_if<std::string>(&v))
+        *out = *s;
+    else
+        return false;
     return true;
 }
 
@@ -88,6 +109,14 @@ T lookup(const std::map<std::string, ParamValue>& params, const std::string& nam
 
 // ---------------------------------------------------------------------------
 // Material networks
+
+// Image formats that store only non-negative integers (no signed normals).
+bool isIntegerImage(const std::string& path) {
+    std::string ext = path.substr(path.find_last_of('.') + 1);
+    for (char& c : ext)
+        c = char(std::tolower(static_cast<unsigned char>(c)));
+    return ext == "png" || ext == "jpg" || ext == "jpeg" || ext == "tga" || ext == "bmp";
+}
 
 class NetworkTranslator {
   public:
@@ -133,7 +162,9 @@ class NetworkTranslator {
     void warn(const std::string& msg) {
         out_.warnings.push_back("material '" + net_.name + "': " + msg);
     }
-    std::string where() const { return "material '" + net_.name + "', shader '" + surfacePath_ + "'"; }
+    std::string where() const {
+        return "material '" + net_.name + "', shader '" + surfacePath_ + "'";
+    }
 
     bool authored(const std::string& name) const {
         return surface_->params.count(name) || surface_->connections.count(name);
@@ -142,7 +173,8 @@ class NetworkTranslator {
         return lookup(surface_->params, name, def, asFloat, "a float", where(), &out_.warnings);
     }
     bool flag(const std::string& name, bool def) {
-        return lookup(surface_->params, name, def, asBool, "a bool or int", where(), &out_.warnings);
+        return lookup(surface_->params, name, def, asBool, "a bool or int", where(),
+                      &out_.warnings);
     }
 
     // The upstream node of a connected input: a UsdUVTexture gives a texture;
@@ -163,7 +195,8 @@ class NetworkTranslator {
 
     void unsupportedUpstream(const std::string& input, const ShaderNode& n) {
         warn("input '" + input + "' is connected to a '" + n.id +
-             "' node, which Dermis cannot evaluate per point; using the node's fallback or the input's value");
+             "' node, which Dermis cannot evaluate per point; using the node's fallback or the "
+             "input's value");
     }
 
     FloatInput scalar(const std::string& name, float def) {
@@ -173,7 +206,8 @@ class NetworkTranslator {
         const ShaderNode* up = upstream(name, &conn);
         if (!up) return in;
         if (up->id == "UsdUVTexture") {
-            static const std::map<std::string, int> channels = {{"r", 0}, {"g", 1}, {"b", 2}, {"a", 3}};
+            static const std::map<std::string, int> channels = {
+                {"r", 0}, {"g", 1}, {"b", 2}, {"a", 3}};
             auto ch = channels.find(conn->output);
             if (ch == channels.end())
                 warn("input '" + name + "' reads output '" + conn->output + "' of '" + conn->node +
@@ -192,7 +226,8 @@ class NetworkTranslator {
 
     ColorInput color(const std::string& name, RGB def) {
         ColorInput in;
-        in.value = lookup(surface_->params, name, def, asColor, "a color3f", where(), &out_.warnings);
+        in.value =
+            lookup(surface_->params, name, def, asColor, "a color3f", where(), &out_.warnings);
         const Connection* conn = nullptr;
         const ShaderNode* up = upstream(name, &conn);
         if (!up) return in;
@@ -217,7 +252,8 @@ class NetworkTranslator {
         const ShaderNode* up = upstream(name, &conn);
         if (!up) {
             if (surface_->params.count(name) && name != "normal")
-                warn("input '" + name + "' has a value but no texture; a normal input needs a UsdUVTexture");
+                warn("input '" + name +
+                     "' has a value but no texture; a normal input needs a UsdUVTexture");
             return in;
         }
         if (up->id != "UsdUVTexture") {
@@ -227,11 +263,12 @@ class NetworkTranslator {
         in.texture = texture(conn->node, *up, name);
         if (in.texture >= 0) {
             const TextureRef& t = out_.textures[size_t(in.texture)];
-            // UsdPreviewSurface wants [-1, 1]; an 8-bit map read as it is would
-            // tilt every normal towards +x+y+z, which is almost always a mistake.
-            if (t.scale == Vec4(1) && t.bias == Vec4(0))
+            // UsdPreviewSurface wants [-1, 1]; an integer image (which holds
+            // only [0, 1]) read as it is tilts every normal towards +x+y+z.
+            if (t.scale == Vec4(1) && t.bias == Vec4(0) && isIntegerImage(t.path))
                 warn("normal map '" + conn->node +
-                     "' has no scale (2,2,2,1) / bias (-1,-1,-1,0): texel values are used as they are");
+                     "' has no scale (2,2,2,1) / bias (-1,-1,-1,0): texel values are used as they "
+                     "are");
         }
         return in;
     }
@@ -255,8 +292,8 @@ class NetworkTranslator {
             if (auto a = std::get_if<AssetPath>(&f->second)) {
                 file = a->resolved;
                 if (file.empty() && !a->authored.empty())
-                    warnings.push_back(here + ": file '" + a->authored +
-                                       "' not found; input '" + forInput + "' uses the fallback");
+                    warnings.push_back(here + ": file '" + a->authored + "' not found; input '" +
+                                       forInput + "' uses the fallback");
             } else if (!asString(f->second, &file)) {
                 warnings.push_back(here + ": 'file' is " + typeName(f->second) +
                                    ", not an asset; input '" + forInput + "' uses the fallback");
@@ -283,8 +320,8 @@ class NetworkTranslator {
     }
 
     TextureWrap wrap(const ShaderNode& n, const char* name, const std::string& here) {
-        const std::string w = lookup(n.params, name, std::string("useMetadata"), asString, "a token",
-                                     here, &out_.warnings);
+        const std::string w = lookup(n.params, name, std::string("useMetadata"), asString,
+                                     "a token", here, &out_.warnings);
         if (w == "repeat") return TextureWrap::Repeat;
         if (w == "clamp") return TextureWrap::Clamp;
         if (w == "mirror") return TextureWrap::Mirror;
@@ -300,7 +337,8 @@ class NetworkTranslator {
                                       "a token", here, &out_.warnings);
         if (cs == "raw") return "raw";
         if (cs == "sRGB") return "sRGB";
-        if (cs != "auto") out_.warnings.push_back(here + ": unknown sourceColorSpace '" + cs + "'; using auto");
+        if (cs != "auto")
+            out_.warnings.push_back(here + ": unknown sourceColorSpace '" + cs + "'; using auto");
         // "auto" defers to the colorSpace metadata of the file attribute, then to the file.
         std::string meta;
         auto it = n.params.find("colorSpace:file");
@@ -321,12 +359,13 @@ class NetworkTranslator {
             node = &up->second;
             if (node->id == "UsdTransform2d") {
                 const std::string w = "material '" + net_.name + "', transform '" + up->first + "'";
-                ref->uvScale = lookup(node->params, "scale", Vec2(1), asVec2, "a float2", w, &out_.warnings);
+                ref->uvScale =
+                    lookup(node->params, "scale", Vec2(1), asVec2, "a float2", w, &out_.warnings);
                 ref->uvOffset = lookup(node->params, "translation", Vec2(0), asVec2, "a float2", w,
                                        &out_.warnings);
-                ref->uvRotation = lookup(node->params, "rotation", 0.0f, asFloat, "a float", w,
-                                         &out_.warnings) *
-                                  kPi / 180.0f;
+                ref->uvRotation =
+                    lookup(node->params, "rotation", 0.0f, asFloat, "a float", w, &out_.warnings) *
+                    kPi / 180.0f;
                 continue;
             }
             if (node->id.rfind("UsdPrimvarReader_", 0) == 0) {
@@ -337,15 +376,17 @@ class NetworkTranslator {
                     out_.uvPrimvar = var;
                     uvChosen_ = true;
                 } else if (var != out_.uvPrimvar) {
-                    out_.warnings.push_back(here + ": reads primvar '" + var + "' but the material already reads '" +
-                                            out_.uvPrimvar + "'; Dermis uses one uv set per material");
+                    out_.warnings.push_back(here + ": reads primvar '" + var +
+                                            "' but the material already reads '" + out_.uvPrimvar +
+                                            "'; Dermis uses one uv set per material");
                 }
                 return;
             }
             break;
         }
         if (!uvChosen_) {
-            out_.warnings.push_back(here + ": st is not connected to a primvar reader; reading primvar 'st'");
+            out_.warnings.push_back(
+                here + ": st is not connected to a primvar reader; reading primvar 'st'");
             uvChosen_ = true;
         }
     }
@@ -355,12 +396,19 @@ class NetworkTranslator {
         MaterialDesc& m = out_.material;
         bool any = false;
         std::set<std::string> names;
-        for (const auto& [k, v] : surface_->params) names.insert(k);
-        for (const auto& [k, v] : surface_->connections) names.insert(k);
-        static const std::set<std::string> known = {
-            skin::kDiffuseNormal[0], skin::kDiffuseNormal[1], skin::kDiffuseNormal[2],
-            skin::kSpecularNormal, skin::kSpecularIntensity, skin::kRoughness,
-            skin::kSkin, skin::kIor, skin::kUnitsPerMm};
+        for (const auto& [k, v] : surface_->params)
+            names.insert(k);
+        for (const auto& [k, v] : surface_->connections)
+            names.insert(k);
+        static const std::set<std::string> known = {skin::kDiffuseNormal[0],
+                                                    skin::kDiffuseNormal[1],
+                                                    skin::kDiffuseNormal[2],
+                                                    skin::kSpecularNormal,
+                                                    skin::kSpecularIntensity,
+                                                    skin::kRoughness,
+                                                    skin::kSkin,
+                                                    skin::kIor,
+                                                    skin::kUnitsPerMm};
         for (const std::string& k : names) {
             if (k.rfind(skin::kPrefix, 0) != 0) continue;
             any = true;
@@ -372,7 +420,8 @@ class NetworkTranslator {
         m.roughness = scalar(skin::kRoughness, skin::kDefaultRoughness);
         m.ior = scalar(skin::kIor, skin::kDefaultIor);
         m.specularIntensity = scalar(skin::kSpecularIntensity, skin::kDefaultSpecularIntensity);
-        for (int k = 0; k < 3; ++k) m.diffuseNormal[k] = normal(skin::kDiffuseNormal[k]);
+        for (int k = 0; k < 3; ++k)
+            m.diffuseNormal[k] = normal(skin::kDiffuseNormal[k]);
         m.specularNormal = normal(skin::kSpecularNormal);
         const float upm = constant(skin::kUnitsPerMm, skin::kDefaultUnitsPerMm);
         if (upm > 0) {
@@ -381,8 +430,8 @@ class NetworkTranslator {
             warn(std::string("'") + skin::kUnitsPerMm + "' must be positive; using the default");
             m.scattering.unitsPerMm = skin::kDefaultUnitsPerMm;
         }
-        for (const char* preview : {"roughness", "ior", "useSpecularWorkflow", "specularColor",
-                                    "metallic", "clearcoat"})
+        for (const char* preview :
+             {"roughness", "ior", "useSpecularWorkflow", "specularColor", "metallic", "clearcoat"})
             if (authored(preview))
                 warn(std::string("skin material: UsdPreviewSurface input '") + preview +
                      "' is not used (the skin inputs replace it)");
@@ -416,7 +465,8 @@ CornerMap mapCorners(const MeshInput& in, std::vector<std::string>* warnings) {
     for (size_t f = 0; f < in.faceVertexCounts.size(); ++f) {
         const int n = in.faceVertexCounts[f];
         if (n < 0 || offset + size_t(n) > total) {
-            warnings->push_back("mesh '" + in.name + "': faceVertexCounts exceed faceVertexIndices at face " +
+            warnings->push_back("mesh '" + in.name +
+                                "': faceVertexCounts exceed faceVertexIndices at face " +
                                 std::to_string(f) + "; the remaining faces are dropped");
             truncated = true;
             break;
@@ -437,23 +487,29 @@ CornerMap mapCorners(const MeshInput& in, std::vector<std::string>* warnings) {
 template <int N> using VecN = glm::vec<N, float, glm::defaultp>;
 
 // Converts a primvar into MeshDesc's layout: per vertex (size == points) or
-// per corner (size == faceVertexIndices). Returns "" or why it cannot be used.
+// per corner (size == faceVertexIndices, *faceVarying set). Returns "" or why
+// it cannot be used.
 template <int N>
 std::string layoutPrimvar(const PrimvarInput& pv, const MeshInput& in, const CornerMap& corners,
-                          std::vector<VecN<N>>* out) {
+                          std::vector<VecN<N>>* out, bool* faceVarying) {
     if (pv.components != N)
-        return "has " + (pv.typeName.empty() ? std::to_string(pv.components) + " components" : "type " + pv.typeName) +
+        return "has " +
+               (pv.typeName.empty() ? std::to_string(pv.components) + " components"
+                                    : "type " + pv.typeName) +
                ", expected " + std::to_string(N) + " components";
     const size_t count = pv.values.size() / N;
     auto element = [&](size_t i) {
         VecN<N> v;
-        for (int c = 0; c < N; ++c) v[c] = pv.values[i * N + c];
+        for (int c = 0; c < N; ++c)
+            v[c] = pv.values[i * N + c];
         return v;
     };
     const size_t nCorners = in.faceVertexIndices.size();
     auto perCorner = [&](auto sourceOf) {
         out->resize(nCorners);
-        for (size_t c = 0; c < nCorners; ++c) (*out)[c] = element(sourceOf(c));
+        for (size_t c = 0; c < nCorners; ++c)
+            (*out)[c] = element(sourceOf(c));
+        *faceVarying = true;
     };
     auto sizeError = [&](const char* what, size_t expected) {
         return std::string(what) + " primvar has " + std::to_string(count) + " values, expected " +
@@ -465,7 +521,8 @@ std::string layoutPrimvar(const PrimvarInput& pv, const MeshInput& in, const Cor
         perCorner([](size_t) { return size_t(0); });
         return {};
     case Interpolation::Uniform:
-        if (count != in.faceVertexCounts.size()) return sizeError("uniform", in.faceVertexCounts.size());
+        if (count != in.faceVertexCounts.size())
+            return sizeError("uniform", in.faceVertexCounts.size());
         for (int f : corners.face)
             if (f < 0) return "uniform primvar on a mesh with bad face counts";
         perCorner([&](size_t c) { return size_t(corners.face[c]); });
@@ -473,21 +530,17 @@ std::string layoutPrimvar(const PrimvarInput& pv, const MeshInput& in, const Cor
     case Interpolation::Vertex:
     case Interpolation::Varying:
         if (count != in.points.size()) return sizeError("vertex", in.points.size());
-        if (count == nCorners) {
-            // The engine reads an array of that size as per corner: expand it.
-            for (int v : in.faceVertexIndices)
-                if (v < 0 || size_t(v) >= count) return "face vertex index out of range";
-            perCorner([&](size_t c) { return size_t(in.faceVertexIndices[corners.source[c]]); });
-        } else {
-            out->resize(count);
-            for (size_t i = 0; i < count; ++i) (*out)[i] = element(i);
-        }
+        out->resize(count);
+        for (size_t i = 0; i < count; ++i)
+            (*out)[i] = element(i);
+        *faceVarying = false;
         return {};
     case Interpolation::FaceVarying:
         if (count != nCorners) return sizeError("faceVarying", nCorners);
         perCorner([&](size_t c) { return size_t(corners.source[c]); });
         return {};
-    case Interpolation::Instance: return "instance-rate primvar on a mesh";
+    case Interpolation::Instance:
+        return "instance-rate primvar on a mesh";
     }
     return "unknown interpolation";
 }
@@ -510,7 +563,8 @@ template <int N> VecN<N> meanOf(const PrimvarInput& pv) {
     return n ? sum / float(n) : VecN<N>(-1);
 }
 
-SubdivScheme parseScheme(const std::string& s, const std::string& mesh, std::vector<std::string>* w) {
+SubdivScheme parseScheme(const std::string& s, const std::string& mesh,
+                         std::vector<std::string>* w) {
     if (s == "catmullClark") return SubdivScheme::CatmullClark;
     if (s == "loop") return SubdivScheme::Loop;
     if (s == "bilinear") return SubdivScheme::Bilinear;
@@ -532,12 +586,12 @@ int appendMaterial(SceneDesc& scene, const MaterialDesc& material,
     const int base = int(scene.textures.size());
     scene.textures.insert(scene.textures.end(), textures.begin(), textures.end());
     MaterialDesc m = material;
-    for (int* t : {&m.diffuseColor.texture, &m.emissiveColor.texture, &m.roughness.texture,
-                   &m.ior.texture, &m.opacity.texture, &m.normal.texture, &m.specularColor.texture,
-                   &m.metallic.texture, &m.clearcoat.texture, &m.clearcoatRoughness.texture,
-                   &m.specularIntensity.texture, &m.diffuseNormal[0].texture,
-                   &m.diffuseNormal[1].texture, &m.diffuseNormal[2].texture,
-                   &m.specularNormal.texture})
+    for (int* t :
+         {&m.diffuseColor.texture, &m.emissiveColor.texture, &m.roughness.texture, &m.ior.texture,
+          &m.opacity.texture, &m.normal.texture, &m.specularColor.texture, &m.metallic.texture,
+          &m.clearcoat.texture, &m.clearcoatRoughness.texture, &m.specularIntensity.texture,
+          &m.diffuseNormal[0].texture, &m.diffuseNormal[1].texture, &m.diffuseNormal[2].texture,
+          &m.specularNormal.texture})
         if (*t >= 0) *t += base;
     scene.materials.push_back(m);
     return int(scene.materials.size()) - 1;
@@ -545,7 +599,8 @@ int appendMaterial(SceneDesc& scene, const MaterialDesc& material,
 
 MaterialDesc fallbackMaterial(const RGB& displayColor, float displayOpacity) {
     MaterialDesc m = MaterialDesc::fallback();
-    m.diffuseColor.value = isFinite(displayColor) ? glm::clamp(displayColor, RGB(0), RGB(1)) : RGB(0.18f);
+    m.diffuseColor.value =
+        isFinite(displayColor) ? glm::clamp(displayColor, RGB(0), RGB(1)) : RGB(0.18f);
     m.opacity.value = std::isfinite(displayOpacity) ? clamp01(displayOpacity) : 1.0f;
     return m;
 }
@@ -554,18 +609,23 @@ MeshResult translateMesh(const MeshInput& in) {
     MeshResult r;
     MeshDesc& m = r.mesh;
     m.name = in.name;
-    auto warn = [&](const std::string& msg) { r.warnings.push_back("mesh '" + in.name + "': " + msg); };
+    auto warn = [&](const std::string& msg) {
+        r.warnings.push_back("mesh '" + in.name + "': " + msg);
+    };
     if (in.points.empty() || in.faceVertexCounts.empty() || in.faceVertexIndices.empty()) {
         warn("no points or no faces; not rendered");
         return r;
     }
     size_t bad = 0;
-    for (const Vec3& p : in.points) bad += isFinite(p) ? 0 : 1;
+    for (const Vec3& p : in.points)
+        bad += isFinite(p) ? 0 : 1;
     if (bad == in.points.size()) {
         warn("every point is NaN or infinite; not rendered");
         return r;
     }
-    if (bad) warn(std::to_string(bad) + " point(s) are NaN or infinite; the faces using them are dropped");
+    if (bad)
+        warn(std::to_string(bad) +
+             " point(s) are NaN or infinite; the faces using them are dropped");
 
     const CornerMap corners = mapCorners(in, &r.warnings);
     m.positions = in.points;
@@ -577,26 +637,38 @@ MeshResult translateMesh(const MeshInput& in) {
 
     m.scheme = parseScheme(in.scheme, in.name, &r.warnings);
     m.refineLevel = std::clamp(in.refineLevel, 0, 8);
-    if (m.refineLevel != in.refineLevel) warn("refine level " + std::to_string(in.refineLevel) + " clamped to 0..8");
+    if (m.refineLevel != in.refineLevel)
+        warn("refine level " + std::to_string(in.refineLevel) + " clamped to 0..8");
     if (m.scheme == SubdivScheme::None) m.refineLevel = 0;
     const std::string& vr = in.vertexInterpolationRule;
-    if (vr == "none") m.boundary = BoundaryInterpolation::None;
-    else if (vr == "edgeOnly") m.boundary = BoundaryInterpolation::EdgeOnly;
-    else if (vr == "edgeAndCorner" || vr.empty()) m.boundary = BoundaryInterpolation::EdgeAndCorner;
-    else warn("unknown interpolateBoundary '" + vr + "'; using edgeAndCorner");
+    if (vr == "none")
+        m.boundary = BoundaryInterpolation::None;
+    else if (vr == "edgeOnly")
+        m.boundary = BoundaryInterpolation::EdgeOnly;
+    else if (vr == "edgeAndCorner" || vr.empty())
+        m.boundary = BoundaryInterpolation::EdgeAndCorner;
+    else
+        warn("unknown interpolateBoundary '" + vr + "'; using edgeAndCorner");
     static const std::map<std::string, FVarInterpolation> fvar = {
-        {"none", FVarInterpolation::None},           {"cornersOnly", FVarInterpolation::CornersOnly},
-        {"cornersPlus1", FVarInterpolation::CornersPlus1}, {"cornersPlus2", FVarInterpolation::CornersPlus2},
-        {"boundaries", FVarInterpolation::Boundaries}, {"all", FVarInterpolation::All}};
+        {"none", FVarInterpolation::None},
+        {"cornersOnly", FVarInterpolation::CornersOnly},
+        {"cornersPlus1", FVarInterpolation::CornersPlus1},
+        {"cornersPlus2", FVarInterpolation::CornersPlus2},
+        {"boundaries", FVarInterpolation::Boundaries},
+        {"all", FVarInterpolation::All}};
     if (!in.faceVaryingInterpolationRule.empty()) {
         auto it = fvar.find(in.faceVaryingInterpolationRule);
-        if (it != fvar.end()) m.fvarInterpolation = it->second;
-        else warn("unknown faceVaryingLinearInterpolation '" + in.faceVaryingInterpolationRule + "'; using cornersPlus1");
+        if (it != fvar.end())
+            m.fvarInterpolation = it->second;
+        else
+            warn("unknown faceVaryingLinearInterpolation '" + in.faceVaryingInterpolationRule +
+                 "'; using cornersPlus1");
     }
 
     // Creases arrive as vertex chains; the engine wants one edge per pair.
     size_t edgesTotal = 0;
-    for (int len : in.creaseLengths) edgesTotal += size_t(std::max(len - 1, 0));
+    for (int len : in.creaseLengths)
+        edgesTotal += size_t(std::max(len - 1, 0));
     const bool perEdge = in.creaseSharpnesses.size() == edgesTotal &&
                          in.creaseSharpnesses.size() != in.creaseLengths.size();
     size_t pos = 0, edge = 0;
@@ -625,9 +697,12 @@ MeshResult translateMesh(const MeshInput& in) {
         std::string why;
         if (name == "points") continue;
         if (name == "normals") {
-            why = layoutPrimvar<3>(pv, in, corners, &m.normals);
+            // UsdGeomMesh: subdivision defines its own normals; authored ones are ignored.
+            if (m.scheme != SubdivScheme::None) continue;
+            why = layoutPrimvar<3>(pv, in, corners, &m.normals, &m.normalsFaceVarying);
         } else if (name == "displayColor") {
-            if (pv.components != 3) why = "is not a color3f";
+            if (pv.components != 3)
+                why = "is not a color3f";
             else {
                 const Vec3 mean = meanOf<3>(pv);
                 if (mean.x >= 0) r.displayColor = mean;
@@ -635,13 +710,19 @@ MeshResult translateMesh(const MeshInput& in) {
                     warn("varying displayColor is rendered with its mean colour");
             }
         } else if (name == "displayOpacity") {
-            if (pv.components != 1) why = "is not a float";
-            else if (const float mean = meanOf<1>(pv).x; mean >= 0) r.displayOpacity = mean;
+            if (pv.components != 1)
+                why = "is not a float";
+            else if (const float mean = meanOf<1>(pv).x; mean >= 0)
+                r.displayOpacity = mean;
         } else if (pv.components == 2 && pv.interpolation != Interpolation::Constant) {
-            std::vector<Vec2> uv;
-            why = layoutPrimvar<2>(pv, in, corners, &uv);
-            if (why.empty()) r.uvSets[name] = std::move(uv);
-            else if (name != "st") why.clear(); // other float2 primvars need not be uvs
+            UvSet uv;
+            why = layoutPrimvar<2>(pv, in, corners, &uv.uvs, &uv.faceVarying);
+            if (why.empty())
+                r.uvSets[name] = std::move(uv);
+            else if (name != "st")
+                why.clear(); // other float2 primvars need not be uvs
+        } else if (name == "st") {
+            why = "is not a float2 array";
         }
         if (!why.empty()) {
             warn("primvar '" + name + "' " + why + "; ignored");
@@ -652,7 +733,7 @@ MeshResult translateMesh(const MeshInput& in) {
     return r;
 }
 
-const std::vector<Vec2>* chooseUvSet(const MeshResult& mesh, const std::string& primvar) {
+const UvSet* chooseUvSet(const MeshResult& mesh, const std::string& primvar) {
     for (const std::string& name : {primvar, std::string("st")}) {
         auto it = mesh.uvSets.find(name);
         if (it != mesh.uvSets.end()) return &it->second;
@@ -663,7 +744,8 @@ const std::vector<Vec2>* chooseUvSet(const MeshResult& mesh, const std::string& 
 Mat4 toMat4(const Matrix4d& m) {
     Mat4 r;
     for (int c = 0; c < 4; ++c)
-        for (int k = 0; k < 4; ++k) r[c][k] = float(m[size_t(c * 4 + k)]);
+        for (int k = 0; k < 4; ++k)
+            r[c][k] = float(m[size_t(c * 4 + k)]);
     return r;
 }
 
@@ -672,12 +754,14 @@ CameraDesc cameraFromHydra(const Matrix4d& worldToView, const Matrix4d& p, float
     CameraDesc cam;
     glm::dmat4 view;
     for (int c = 0; c < 4; ++c)
-        for (int k = 0; k < 4; ++k) view[c][k] = worldToView[size_t(c * 4 + k)];
+        for (int k = 0; k < 4; ++k)
+            view[c][k] = worldToView[size_t(c * 4 + k)];
     const glm::dmat4 toWorld = glm::inverse(view);
     cam.cameraToWorld = Mat4(toWorld);
     auto at = [&](int row, int col) { return p[size_t(row * 4 + col)]; };
     const double p00 = at(0, 0), p11 = at(1, 1);
-    if (!(std::abs(p00) > 1e-12) || !(std::abs(p11) > 1e-12) || !std::isfinite(p00) || !std::isfinite(p11))
+    if (!(std::abs(p00) > 1e-12) || !(std::abs(p11) > 1e-12) || !std::isfinite(p00) ||
+        !std::isfinite(p11))
         return cam; // the engine's default camera; its transform is still checked
     cam.useScreenWindow = true;
     cam.orthographic = at(2, 3) == 0.0 && at(3, 3) != 0.0;
@@ -727,8 +811,12 @@ LightResult translateLight(const LightInput& in) {
     l.type = in.type;
     const std::string here = "light '" + in.name + "'";
     auto& w = r.warnings;
-    auto f = [&](const char* name, float def) { return lookup(in.params, name, def, asFloat, "a float", here, &w); };
-    auto b = [&](const char* name, bool def) { return lookup(in.params, name, def, asBool, "a bool", here, &w); };
+    auto f = [&](const char* name, float def) {
+        return lookup(in.params, name, def, asFloat, "a float", here, &w);
+    };
+    auto b = [&](const char* name, bool def) {
+        return lookup(in.params, name, def, asBool, "a bool", here, &w);
+    };
     l.intensity = f("intensity", in.type == LightType::Distant ? 50000.0f : 1.0f);
     l.exposure = std::clamp(f("exposure", 0), -50.0f, 50.0f);
     l.color = lookup(in.params, "color", RGB(1), asColor, "a color3f", here, &w);
@@ -747,9 +835,12 @@ LightResult translateLight(const LightInput& in) {
         if (auto a = std::get_if<AssetPath>(&tex->second)) {
             path = a->resolved;
             if (path.empty() && !a->authored.empty())
-                w.push_back(here + ": texture '" + a->authored + "' not found; using a constant colour");
-        } else if (!std::holds_alternative<std::monostate>(tex->second) && !asString(tex->second, &path)) {
-            w.push_back(here + ": texture:file is " + typeName(tex->second) + ", not an asset; ignored");
+                w.push_back(here + ": texture '" + a->authored +
+                            "' not found; using a constant colour");
+        } else if (!std::holds_alternative<std::monostate>(tex->second) &&
+                   !asString(tex->second, &path)) {
+            w.push_back(here + ": texture:file is " + typeName(tex->second) +
+                        ", not an asset; ignored");
         }
         l.texture.path = path;
         if (!path.empty() && in.type != LightType::Dome)

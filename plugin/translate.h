@@ -122,9 +122,15 @@ struct MeshInput {
     std::map<std::string, PrimvarInput> primvars; // normals, st, displayColor, ...
 };
 
+// A 2-component primvar in MeshDesc's layout (per vertex or per corner).
+struct UvSet {
+    std::vector<Vec2> uvs;
+    bool faceVarying = false;
+};
+
 struct MeshResult {
-    MeshDesc mesh;                                   // uvs left empty: see uvSets
-    std::map<std::string, std::vector<Vec2>> uvSets; // 2-component primvars, in MeshDesc layout
+    MeshDesc mesh;                       // uvs left empty: see uvSets
+    std::map<std::string, UvSet> uvSets; // candidate uv sets by primvar name
     RGB displayColor{0.18f}; // constant colour for the fallback material (mean when varying)
     float displayOpacity = 1;
     bool renderable = false; // false: nothing to render (no faces, no points)
@@ -135,7 +141,7 @@ MeshResult translateMesh(const MeshInput& in);
 
 // The uv set a mesh uses with a material that reads `primvar`: that set, else
 // "st", else none.
-const std::vector<Vec2>* chooseUvSet(const MeshResult& mesh, const std::string& primvar);
+const UvSet* chooseUvSet(const MeshResult& mesh, const std::string& primvar);
 
 // ---------------------------------------------------------------------------
 // Camera and AOV conventions

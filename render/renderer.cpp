@@ -2,6 +2,8 @@
 
 #include "core/log.h"
 #include "core/rng.h"
+#include "core/sampling.h"
+#include "subsurface.h"
 
 #include <tbb/blocked_range2d.h>
 #include <tbb/parallel_for.h>
@@ -130,34 +132,60 @@ RGB Renderer::radiance(const Ray& cameraRay, Rng& rng, PixelFirstHit* first, RGB
         L += beta * surf.emission;
         if (depth >= settings_.maxDepth) break;
 
-        const Bsdf& bsdf = surf.bsdf;
-        // Next-event estimation.
-        if (!lights.empty() && !bsdf.isBlack()) {
+        // Next-event estimation from a point with a Bsdf (the surface, or a subsurface exit).
+        auto nextEvent = [&](const Bsdf& b, const SurfaceHit& at) {
+            if (lights.empty() || b.isBlack()) return;
             const float ul = rng.next();
             const Vec2 u(rng.next(), rng.next());
             LightSample ls;
-            if (lights.sample(hit.p, ul, u, &ls)) {
-                float bsdfPdf = 0;
-                const RGB f = bsdf.eval(ls.wi, &bsdfPdf);
-                if (maxComponent(f) > 0) {
-                    Ray shadow;
-                    shadow.o = offsetRayOrigin(hit.p, hit.pError, hit.ng, ls.wi);
-                    shadow.d = ls.wi;
-                    shadow.tMin = 0;
-                    // Stop short of the light's own surface by its size in ulps.
-                    shadow.tMax = std::isfinite(ls.distance) ? ls.distance * (1 - 1e-4f) : kInfinity;
-                    counters_.shadowRays.fetch_add(1, std::memory_order_relaxed);
-                    if (!world_.occluded(shadow, sourceTag)) {
-                        const float w = ls.delta ? 1.0f : powerHeuristic(ls.pdf, bsdfPdf);
-                        L += beta * f * ls.radiance * (w / ls.pdf);
-                    }
-                }
+            if (!lights.sample(at.p, ul, u, &ls)) return;
+            float bsdfPdf = 0;
+            const RGB f = b.eval(ls.wi, &bsdfPdf);
+            if (maxComponent(f) <= 0) return;
+            Ray shadow;
+            shadow.o = offsetRayOrigin(at.p, at.pError, at.ng, ls.wi);
+            shadow.d = ls.wi;
+            shadow.tMin = 0;
+            // Stop short of the light's own surface.
+            shadow.tMax = std::isfinite(ls.distance) ? ls.distance * (1 - 1e-4f) : kInfinity;
+            counters_.shadowRays.fetch_add(1, std::memory_order_relaxed);
+            if (!world_.occluded(shadow, sourceTag)) {
+                const float w = ls.delta ? 1.0f : powerHeuristic(ls.pdf, bsdfPdf);
+                L += beta * f * ls.radiance * (w / ls.pdf);
+            }
+        };
+        const Bsdf* bsdf = &surf.bsdf;
+        nextEvent(*bsdf, hit);
+
+        Bsdf exitBsdf;
+        if (settings_.shading.mode == ShadingMode::SssRandomWalk && mat.type == MaterialType::Skin) {
+            // The specular layer reflects E_spec; the rest enters the medium (diffuse
+            // transmission), walks, and leaves through a Lambertian exit.
+            const float eSpec = std::clamp(luminance(bsdf->albedoEstimate()), 0.0f, 1.0f);
+            const float pSpec = eSpec > 0 ? std::clamp(eSpec, 0.05f, 0.95f) : 0.0f;
+            if (rng.next() >= pSpec) {
+                beta *= (1 - eSpec) / (1 - pSpec);
+                const Vec3 dirIn = Frame(-ctx.ng).toWorld(sampleCosineHemisphere(Vec2(rng.next(), rng.next())));
+                WalkResult walk;
+                if (!randomWalk(world_, hit, dirIn, mediumFromMaterial(mat.scattering, surf.baseColor), rng, &walk))
+                    break;
+                counters_.mediumRays.fetch_add(uint64_t(walk.steps), std::memory_order_relaxed);
+                beta *= walk.weight;
+                hit = walk.exit;
+                exitBsdf.setGeometry(walk.exitNormal, walk.exitNormal);
+                const Vec3 n[3] = {walk.exitNormal, walk.exitNormal, walk.exitNormal};
+                exitBsdf.setDiffuse(RGB(1), n, false);
+                exitBsdf.finalize();
+                bsdf = &exitBsdf;
+                nextEvent(*bsdf, hit);
+            } else {
+                beta /= pSpec;
             }
         }
         // Continue the path.
         BsdfSample bs;
         const Vec3 u(rng.next(), rng.next(), rng.next());
-        if (!bsdf.sample(u, &bs)) break;
+        if (!bsdf->sample(u, &bs)) break;
         beta *= bs.weight;
         prevBsdfPdf = bs.pdf;
         fromCamera = false;

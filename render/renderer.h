@@ -25,9 +25,9 @@ struct RenderSettings {
 };
 
 struct RenderCounters {
-    std::atomic<uint64_t> cameraRays{0}, bounceRays{0}, shadowRays{0}, droppedSamples{0};
+    std::atomic<uint64_t> cameraRays{0}, bounceRays{0}, shadowRays{0}, mediumRays{0}, droppedSamples{0};
     void reset() {
-        cameraRays = bounceRays = shadowRays = droppedSamples = 0;
+        cameraRays = bounceRays = shadowRays = mediumRays = droppedSamples = 0;
     }
 };
 

@@ -308,12 +308,27 @@ bool refine(const MeshDesc& d, const Polygons& p, int level, TriMesh& out) {
     }
     const Far::TopologyLevel& last = refiner->GetLevel(level);
     const int nLast = last.GetNumVertices();
-    std::vector<OsdPrimvar<3>> limitP(nLast), du(nLast), dv(nLast);
-    pr.Limit(src, limitP, du, dv);
+    // OpenSubdiv's limit masks assume a manifold neighbourhood: at a non-manifold vertex (an
+    // edge with three faces or more, a face that repeats a vertex) the crease tangent mask is
+    // written past its weight buffer (a heap overflow found by fuzz_translate). Such a mesh
+    // keeps its refined points and uvs, with normals from the faces (fillMissingNormals).
+    bool manifold = true;
+    for (int v = 0; v < nLast && manifold; ++v)
+        manifold = !last.IsVertexNonManifold(v);
+    if (!manifold)
+        logWarning("mesh '" + name + "': non-manifold topology; refined without the limit surface");
+    std::vector<OsdPrimvar<3>> limitP(nLast), du(nLast), dv(nLast); // zero: no limit normal
+    if (manifold)
+        pr.Limit(src, limitP, du, dv);
+    else
+        std::copy(src, src + nLast, limitP.begin());
     std::vector<OsdPrimvar<2>> limitUv;
     if (!fv.empty()) {
         limitUv.resize(last.GetNumFVarValues(0));
-        pr.LimitFaceVarying(fsrc, limitUv, 0);
+        if (manifold)
+            pr.LimitFaceVarying(fsrc, limitUv, 0);
+        else
+            std::copy(fsrc, fsrc + limitUv.size(), limitUv.begin());
     }
 
     out.positions.resize(nLast);

@@ -142,6 +142,12 @@ void shadeSkin(const MaterialDesc& m, const TextureStore& store,
     case ShadingMode::Geometry:
         dn[0] = ctx.ns;
         break;
+    case ShadingMode::SssRandomWalk:
+    case ShadingMode::SssDipole:
+        // Only the specular layer is a surface here: it sees the true surface.
+        dn[0] = ctx.ns;
+        specN = evalNormal(m.specularNormal.present() ? m.specularNormal : m.normal, store, tex, ctx, &m, rt);
+        break;
     case ShadingMode::NormalMap: {
         const NormalInput* choice = &m.specularNormal;
         switch (o.normalMapChoice) {
@@ -181,7 +187,9 @@ void shadeSkin(const MaterialDesc& m, const TextureStore& store,
         break;
     }
     }
-    out->bsdf.setDiffuse(albedo, dn, perChannel);
+    // The subsurface modes replace the diffuse layer by light transport in the medium.
+    const bool subsurface = o.mode == ShadingMode::SssRandomWalk || o.mode == ShadingMode::SssDipole;
+    out->bsdf.setDiffuse(subsurface ? RGB(0) : albedo, dn, perChannel && !subsurface);
     const float rho = clampFinite(evalFloat(m.specularIntensity, store, tex, ctx), 0, 1, 0.18f);
     if (rho > 0) {
         SpecularLobe l;

@@ -1,0 +1,362 @@
+// Golden-style tests through the real Hydra pipeline: dermis-hdrender renders
+// small stages (tests/plugin/scenes) with the Dermis delegate, and the tests
+// check properties of the AOVs it writes (EXR: the render buffers as Hydra
+// holds them).
+#include "plugin_test.h"
+
+#include <cmath>
+#include <map>
+#include <set>
+
+using namespace dermis;
+using namespace dermis::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Small and quick: the properties tested do not need converged images.
+const std::string kQuick = " --width 96 --height 64 --spp 8 --seed 1";
+
+Vec3 meanRgb(const Image& img) {
+    Vec3 sum(0);
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x)
+            sum += img.rgb(x, y);
+    return sum / float(std::max(1, img.width * img.height));
+}
+
+bool allFinite(const Image& img) {
+    for (float v : img.pixels)
+        if (!std::isfinite(v)) return false;
+    return true;
+}
+
+double rmse(const Image& a, const Image& b) {
+    EXPECT_EQ(a.pixels.size(), b.pixels.size());
+    double s = 0;
+    const size_t n = std::min(a.pixels.size(), b.pixels.size());
+    for (size_t i = 0; i < n; ++i)
+        s += double(a.pixels[i] - b.pixels[i]) * (a.pixels[i] - b.pixels[i]);
+    return std::sqrt(s / double(std::max<size_t>(n, 1)));
+}
+
+int id(const Image& img, int x, int y) {
+    return int(std::lround(img.at(x, y)[0]));
+}
+
+int coverage(const Image& primId) {
+    int n = 0;
+    for (int y = 0; y < primId.height; ++y)
+        for (int x = 0; x < primId.width; ++x)
+            n += id(primId, x, y) >= 0;
+    return n;
+}
+
+// Renders `args`, expecting success; returns the combined output.
+std::string renderOk(const std::string& args) {
+    const RunResult r = hdrender(args);
+    EXPECT_EQ(r.exitCode, 0) << "dermis-hdrender " << args << "\n" << r.output;
+    return r.output;
+}
+
+void writeChecker(const std::string& path) {
+    Image img(64, 64, 3);
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x)
+            img.setRgb(x, y, Vec3(((x / 8 + y / 8) % 2) ? 0.95f : 0.05f));
+    ASSERT_EQ(writeImageAtomic(path, img, 8), "");
+}
+
+// Raw tangent-space normal maps: bumps whose slope shrinks from the specular
+// map to red (red light diffuses furthest in skin, so its map is smoothest).
+void writeBumpMaps(const std::string& dir) {
+    const std::pair<const char*, float> maps[] = {{"bump_spec.exr", 1.0f},
+                                                  {"bump_r.exr", 0.15f},
+                                                  {"bump_g.exr", 0.45f},
+                                                  {"bump_b.exr", 0.7f}};
+    for (const auto& [name, amplitude] : maps) {
+        Image img(128, 128, 3);
+        for (int y = 0; y < 128; ++y)
+            for (int x = 0; x < 128; ++x) {
+                const float u = float(x) / 128 * 2 * kPi * 8, v = float(y) / 128 * 2 * kPi * 8;
+                const Vec3 n =
+                    glm::normalize(Vec3(-amplitude * std::cos(u), -amplitude * std::cos(v), 1));
+                img.setRgb(x, y, n);
+            }
+        ASSERT_EQ(writeImageAtomic(dir + "/" + name, img, 32), "");
+    }
+}
+
+// Copies a scene into its own folder (tests write textures beside it).
+std::string copyScene(const std::string& name, const std::string& folder) {
+    const std::string dir = outPath(folder);
+    fs::create_directories(dir);
+    fs::copy_file(scene(name), dir + "/" + name, fs::copy_options::overwrite_existing);
+    return dir;
+}
+
+} // namespace
+
+class EveryLightType : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EveryLightType, LightsTheSceneWithoutNaN) {
+    const std::string out = outPath(GetParam() + ".exr");
+    renderOk(scene("light_" + GetParam() + ".usda") + " -o " + out + kQuick);
+    const Image img = readExr(out);
+    ASSERT_FALSE(img.empty());
+    EXPECT_TRUE(allFinite(img));
+    const Vec3 m = meanRgb(img);
+    EXPECT_GT(m.x + m.y + m.z, 3e-3f) << GetParam() << " light leaves the image black";
+}
+
+INSTANTIATE_TEST_SUITE_P(Plugin, EveryLightType,
+                         ::testing::Values("distant", "dome", "sphere", "rect", "disk",
+                                           "cylinder"));
+
+TEST(HdRender, AovsFollowHydraConventions) {
+    const std::string out = outPath("color.exr");
+    const std::string log =
+        renderOk(scene("light_distant.usda") + " -o " + out +
+                 " --aov color,depth,normal,primId,instanceId,elementId,albedo" + kQuick);
+    EXPECT_NE(log.find("time to first image"), std::string::npos) << log;
+    auto aov = [&](const char* name) {
+        return readExr(out.substr(0, out.size() - 4) + "." + name + ".exr");
+    };
+    const Image color = readExr(out), depth = aov("depth"), normal = aov("normal"),
+                prim = aov("primId"), inst = aov("instanceId"), elem = aov("elementId"),
+                albedo = aov("albedo");
+    ASSERT_EQ(color.channels, 4); // HdFormatFloat32Vec4
+    ASSERT_EQ(depth.channels, 1);
+    std::set<int> prims;
+    int hits = 0, misses = 0;
+    for (int y = 0; y < prim.height; ++y)
+        for (int x = 0; x < prim.width; ++x) {
+            const int p = id(prim, x, y);
+            const float d = depth.at(x, y)[0];
+            EXPECT_TRUE(d >= 0 && d <= 1) << d;
+            if (p < 0) {
+                ++misses;
+                EXPECT_EQ(d, 1.0f);
+                EXPECT_EQ(id(inst, x, y), -1);
+                EXPECT_EQ(id(elem, x, y), -1);
+                continue;
+            }
+            ++hits;
+            prims.insert(p);
+            EXPECT_LT(d, 1.0f);
+            EXPECT_NEAR(glm::length(normal.rgb(x, y)), 1.0f, 1e-3f);
+            EXPECT_EQ(id(inst, x, y), 0); // nothing is instanced here
+            EXPECT_GE(id(elem, x, y), 0);
+        }
+    EXPECT_GT(hits, 0);
+    EXPECT_GT(misses, 0); // the sky above the ground
+    EXPECT_EQ(prims.size(), 3u) << "ground, box and ball should have one primId each";
+    // The ground is one quad: every ground pixel is element (face) 0. The
+    // bottom-centre pixel sees the ground.
+    const int ground = id(prim, prim.width / 2, prim.height - 1);
+    ASSERT_GE(ground, 0);
+    for (int y = 0; y < prim.height; ++y)
+        for (int x = 0; x < prim.width; ++x) {
+            if (id(prim, x, y) == ground) {
+                ASSERT_EQ(id(elem, x, y), 0) << "elementId is not the authored face";
+            }
+        }
+    // Nearer is smaller: the bottom row (close ground) is nearer than the middle.
+    EXPECT_LT(depth.at(prim.width / 2, prim.height - 1)[0],
+              depth.at(prim.width / 2, prim.height / 2)[0] + 1e-6f);
+    EXPECT_GT(meanRgb(albedo).x, 0.05f);
+}
+
+TEST(HdRender, SameImageForOneAndTwoThreads) {
+    const std::string a = outPath("t1.exr"), b = outPath("t2.exr");
+    renderOk(scene("light_dome.usda") + " -o " + a + kQuick + " --threads 1");
+    renderOk(scene("light_dome.usda") + " -o " + b + kQuick + " --threads 2");
+    EXPECT_EQ(rmse(readExr(a), readExr(b)), 0.0);
+}
+
+TEST(HdRender, SeedChangesNoiseOnly) {
+    const std::string a = outPath("s1.exr"), b = outPath("s2.exr");
+    renderOk(scene("light_sphere.usda") + " -o " + a + kQuick);
+    renderOk(scene("light_sphere.usda") + " -o " + b + " --width 96 --height 64 --spp 8 --seed 2");
+    const double e = rmse(readExr(a), readExr(b));
+    EXPECT_GT(e, 0.0);
+    EXPECT_LT(e, 0.2);
+}
+
+TEST(HdRender, EditMovingAPrimChangesTheImage) {
+    const std::string out = outPath("move.exr");
+    const std::string log =
+        renderOk(scene("light_dome.usda") + " -o " + out + " --aov color,primId --edit " +
+                 scene("edit_move.usda") + kQuick);
+    EXPECT_NE(log.find("attribute value"), std::string::npos)
+        << "the edit was not applied as a delta:\n"
+        << log;
+    const std::string edited = outPath("move.edited.exr");
+    ASSERT_TRUE(fs::exists(edited));
+    EXPECT_GT(rmse(readExr(out), readExr(edited)), 0.01);
+    EXPECT_GT(rmse(readExr(outPath("move.primId.exr")), readExr(outPath("move.edited.primId.exr"))),
+              0.0);
+}
+
+TEST(HdRender, MaterialEditRestartsTheRender) {
+    // Only the material changes: no mesh is dirtied, yet the image must follow.
+    const std::string out = outPath("mat.exr");
+    renderOk(scene("light_dome.usda") + " -o " + out + " --edit " + scene("edit_material.usda") +
+             kQuick);
+    const Vec3 before = meanRgb(readExr(out)), after = meanRgb(readExr(outPath("mat.edited.exr")));
+    EXPECT_GT(after.y - after.x, before.y - before.x + 0.005f) << "the box did not turn green";
+}
+
+TEST(HdRender, CompareExitsNonZeroBeyondTolerance) {
+    const std::string ref = outPath("ref.exr"), moved = outPath("ref.edited.exr");
+    renderOk(scene("light_dome.usda") + " -o " + ref + " --edit " + scene("edit_move.usda") +
+             kQuick);
+    const std::string same = outPath("same.exr");
+    RunResult r = hdrender(scene("light_dome.usda") + " -o " + same + " --compare " + ref + kQuick);
+    EXPECT_EQ(r.exitCode, 0) << r.output;
+    const std::string other = outPath("other.exr");
+    r = hdrender(scene("light_dome.usda") + " -o " + other + " --compare " + moved +
+                 " --tolerance 0.001" + kQuick);
+    EXPECT_EQ(r.exitCode, 1) << r.output;
+    EXPECT_TRUE(fs::exists(outPath("other.diff.exr")));
+}
+
+TEST(HdRender, RefineLevelAndCreasesReachSubdivision) {
+    auto cover = [&](const std::string& name, const std::string& args) {
+        const std::string out = outPath(name + ".exr");
+        renderOk(scene("subdiv.usda") + " -o " + out + " --aov primId" + kQuick + args);
+        return out;
+    };
+    const int flat = coverage(readExr(cover("level0", " --refine 0")));
+    const std::string smooth = cover("level3", " --refine 3 --edit " + scene("edit_creases.usda"));
+    const int rounded = coverage(readExr(smooth));
+    const int creased = coverage(readExr(outPath("level3.edited.exr")));
+    EXPECT_LT(rounded, flat * 0.97) << "refine level 3 should shrink the Catmull-Clark cube";
+    EXPECT_GT(creased, rounded * 1.02) << "sharp creases should keep the cube's corners";
+}
+
+TEST(HdRender, TexturedMaterial) {
+    const std::string dir = copyScene("textured.usda", "textured");
+    writeChecker(dir + "/checker.png");
+    const std::string out = outPath("tex.exr");
+    renderOk(dir + "/textured.usda -o " + out + " --aov albedo" + kQuick);
+    const Image a = readExr(out);
+    int dark = 0, bright = 0;
+    for (int y = 0; y < a.height; ++y)
+        for (int x = 0; x < a.width; ++x) {
+            const float v = a.rgb(x, y).y;
+            dark += v < 0.1f;
+            bright += v > 0.6f;
+        }
+    const int n = a.width * a.height;
+    EXPECT_GT(dark, n / 8) << "the checker's dark squares are missing";
+    EXPECT_GT(bright, n / 8) << "the checker's bright squares are missing";
+}
+
+TEST(HdRender, SkinNormalMapsChangeTheImageByShadingMode) {
+    const std::string dir = copyScene("skin.usda", "skin");
+    writeBumpMaps(dir);
+    std::map<std::string, Image> images;
+    for (const char* mode : {"wavelength", "normal-map", "geometry"}) {
+        const std::string out = outPath(std::string(mode) + ".exr");
+        const std::string log = renderOk(dir + "/skin.usda -o " + out +
+                                         " --setting dermis:shadingMode=" + mode + kQuick);
+        EXPECT_EQ(log.find("bump_"), std::string::npos) << "a bump map was not read:\n" << log;
+        images[mode] = readExr(out);
+        EXPECT_TRUE(allFinite(images[mode]));
+    }
+    EXPECT_GT(rmse(images["wavelength"], images["geometry"]), 1e-3);
+    EXPECT_GT(rmse(images["wavelength"], images["normal-map"]), 1e-4);
+}
+
+TEST(HdRender, InstancingGivesInstanceIds) {
+    const std::string out = outPath("inst.exr");
+    renderOk(scene("instancer.usda") + " -o " + out +
+             " --aov primId,instanceId --width 160 --height 96 --spp 1");
+    const Image prim = readExr(out), inst = readExr(outPath("inst.instanceId.exr"));
+    std::map<int, std::set<int>> instancesOf;
+    for (int y = 0; y < prim.height; ++y)
+        for (int x = 0; x < prim.width; ++x)
+            if (id(prim, x, y) >= 0) instancesOf[id(prim, x, y)].insert(id(inst, x, y));
+    std::multiset<std::set<int>> found;
+    for (const auto& [p, ids] : instancesOf)
+        found.insert(ids);
+    const std::multiset<std::set<int>> expected = {{0, 1, 2}, {0, 1, 2, 3}, {0, 1}};
+    EXPECT_EQ(found, expected) << "boxes (3), nested balls (2 x 2), native instances (2)";
+}
+
+TEST(HdRender, BadInputWarnsNamingPrimsAndStillRenders) {
+    const std::string out = outPath("bad.exr");
+    const std::string log = renderOk(scene("bad_input.usda") + " -o " + out + kQuick);
+    for (const char* prim : {"/World/WrongPrimvarTypes", "/World/NanPoints", "/World/Empty",
+                             "/World/BadIndices", "no_such_texture.png"})
+        EXPECT_NE(log.find(prim), std::string::npos) << "no warning names " << prim << ":\n" << log;
+    const Image img = readExr(out);
+    EXPECT_TRUE(allFinite(img));
+    EXPECT_GT(meanRgb(img).x, 1e-3f);
+}
+
+TEST(HdRender, CamerasAndFreeCamera) {
+    const std::string a = outPath("front.exr"), b = outPath("side.exr");
+    renderOk(scene("light_dome.usda") + " -o " + a + kQuick);
+    renderOk(scene("light_dome.usda") + " -o " + b + " --camera /World/CamSide" + kQuick);
+    EXPECT_GT(rmse(readExr(a), readExr(b)), 0.01);
+    // A stage without a camera is framed automatically.
+    const std::string stage = outPath("nocam.usda");
+    std::ofstream(stage) << "#usda 1.0\n(\n    subLayers = [@" << scene("light_dome.usda")
+                         << "@]\n)\nover \"World\" {\n    over \"Cam\" (active = false) {}\n    "
+                            "over \"CamSide\" (active = false) {}\n}\n";
+    const std::string c = outPath("free.exr");
+    renderOk(stage + " -o " + c + " --aov primId" + kQuick);
+    EXPECT_GT(coverage(readExr(c)), 96 * 64 / 10);
+}
+
+TEST(HdRender, RenderSettingsReachTheRenderer) {
+    const std::string a = outPath("deep.exr"), b = outPath("direct.exr");
+    renderOk(scene("light_dome.usda") + " -o " + a + kQuick + " --setting dermis:maxDepth=8");
+    renderOk(scene("light_dome.usda") + " -o " + b + kQuick + " --setting dermis:maxDepth=0");
+    const Vec3 deep = meanRgb(readExr(a)), direct = meanRgb(readExr(b));
+    EXPECT_GT(deep.x + deep.y + deep.z, (direct.x + direct.y + direct.z) * 1.05f)
+        << "indirect light is missing at maxDepth 8, or maxDepth did not arrive";
+}
+
+TEST(HdRender, SceneIndexPathMatchesDelegatePath) {
+    const std::string a = outPath("delegate.exr"), b = outPath("sceneindex.exr");
+    renderOk(scene("light_dome.usda") + " -o " + a + " --aov primId" + kQuick);
+    renderOk(scene("light_dome.usda") + " -o " + b + " --aov primId --scene-index" + kQuick);
+    const int ca = coverage(readExr(a)), cb = coverage(readExr(b));
+    EXPECT_GT(cb, 0);
+    EXPECT_NEAR(double(cb), double(ca), 0.02 * ca)
+        << "the scene-index path sees different geometry";
+    const std::string c = outPath("sceneindex_color.exr"), d = outPath("delegate_color.exr");
+    renderOk(scene("light_dome.usda") + " -o " + c + " --scene-index --edit " +
+             scene("edit_material.usda") + kQuick);
+    renderOk(scene("light_dome.usda") + " -o " + d + kQuick);
+    EXPECT_LT(rmse(readExr(c), readExr(d)), 0.05);
+    EXPECT_GT(rmse(readExr(outPath("sceneindex_color.edited.exr")), readExr(c)), 1e-3);
+}
+
+TEST(HdRender, PngGoesThroughTheDisplayTransform) {
+    const std::string out = outPath("display.png");
+    renderOk(scene("light_dome.usda") + " -o " + out + " --aov color,primId" + kQuick);
+    Image img;
+    ASSERT_TRUE(readImage(out, img).ok);
+    EXPECT_GT(meanRgb(img).x, 0.02f);
+    EXPECT_TRUE(fs::exists(outPath("display.primId.png")));
+}
+
+TEST(HdRender, OtherDelegatesRenderToo) {
+    const std::string out = outPath("embree.exr");
+    const RunResult r =
+        hdrender(scene("light_dome.usda") + " -o " + out + " --renderer Embree" + kQuick);
+    if (r.output.find("no renderer 'Embree'") != std::string::npos)
+        GTEST_SKIP() << "hdEmbree is not installed";
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    EXPECT_GT(meanRgb(readExr(out)).x, 1e-3f);
+}
+
+TEST(HdRender, ExampleSkinPatchRenders) {
+    const std::string out = outPath("example.exr");
+    renderOk(std::string(DERMIS_EXAMPLES_DIR) + "/skin_patch.usda -o " + out + kQuick);
+    EXPECT_TRUE(allFinite(readExr(out)));
+}

@@ -1,0 +1,602 @@
+// The Hydra plugin's translation layer (plugin/translate.h), without OpenUSD:
+// plain network / mesh / camera / light descriptions in, engine types out.
+#include "plugin/translate.h"
+
+#include "core/rng.h"
+#include "render/camera.h"
+
+#include <gtest/gtest.h>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+using namespace dermis;
+using namespace dermis::hydra;
+
+namespace {
+
+bool anyWarningHas(const std::vector<std::string>& w, const std::string& s) {
+    for (const std::string& m : w)
+        if (m.find(s) != std::string::npos) return true;
+    return false;
+}
+
+ShaderNode surface(std::map<std::string, ParamValue> params = {}) {
+    ShaderNode n;
+    n.id = "UsdPreviewSurface";
+    n.params = std::move(params);
+    return n;
+}
+
+ShaderNode uvTexture(const std::string& file, std::map<std::string, ParamValue> extra = {}) {
+    ShaderNode n;
+    n.id = "UsdUVTexture";
+    n.params = std::move(extra);
+    n.params["file"] = AssetPath{file, file};
+    return n;
+}
+
+NetworkDesc network(const ShaderNode& s) {
+    NetworkDesc net;
+    net.name = "/Looks/M";
+    net.nodes["/Looks/M/Surface"] = s;
+    net.surface = "/Looks/M/Surface";
+    return net;
+}
+
+// A UsdUVTexture node reading primvar `varname` through a primvar reader.
+void addTexture(NetworkDesc& net, const std::string& path, ShaderNode tex,
+                const std::string& varname = "st") {
+    ShaderNode reader;
+    reader.id = "UsdPrimvarReader_float2";
+    reader.params["varname"] = varname;
+    net.nodes[path + "_reader"] = reader;
+    tex.connections["st"] = {path + "_reader", "result"};
+    net.nodes[path] = tex;
+}
+
+const Vec4 kNormalScale(2, 2, 2, 1), kNormalBias(-1, -1, -1, 0);
+
+ShaderNode normalTexture(const std::string& file) {
+    return uvTexture(
+        file,
+        {{"scale", kNormalScale}, {"bias", kNormalBias}, {"sourceColorSpace", std::string("raw")}});
+}
+
+} // namespace
+
+TEST(TranslateMaterial, UnauthoredInputsGetPreviewSurfaceDefaults) {
+    const MaterialResult r = translateMaterialNetwork(network(surface()));
+    ASSERT_TRUE(r.valid);
+    EXPECT_TRUE(r.warnings.empty());
+    const MaterialDesc& m = r.material;
+    EXPECT_EQ(m.type, MaterialType::PreviewSurface);
+    EXPECT_EQ(m.name, "/Looks/M");
+    EXPECT_FLOAT_EQ(m.diffuseColor.value.x, 0.18f);
+    EXPECT_FLOAT_EQ(m.roughness.value, 0.5f);
+    EXPECT_FLOAT_EQ(m.ior.value, 1.5f);
+    EXPECT_FLOAT_EQ(m.opacity.value, 1.0f);
+    EXPECT_FLOAT_EQ(m.clearcoatRoughness.value, 0.01f);
+    EXPECT_FALSE(m.useSpecularWorkflow);
+    EXPECT_FALSE(m.normal.present());
+    EXPECT_TRUE(r.textures.empty());
+}
+
+TEST(TranslateMaterial, AuthoredValuesAcceptCompatibleTypes) {
+    const MaterialResult r = translateMaterialNetwork(network(surface({
+        {"diffuseColor", Vec3(0.5f, 0.2f, 0.1f)},
+        {"metallic", 1},            // an int for a float
+        {"useSpecularWorkflow", 1}, // UsdPreviewSurface declares it int
+        {"specularColor", 0.25f},   // a float broadcast to a colour
+        {"opacityThreshold", 0.5f},
+    })));
+    ASSERT_TRUE(r.valid);
+    EXPECT_TRUE(r.warnings.empty());
+    EXPECT_EQ(r.material.diffuseColor.value, Vec3(0.5f, 0.2f, 0.1f));
+    EXPECT_FLOAT_EQ(r.material.metallic.value, 1.0f);
+    EXPECT_TRUE(r.material.useSpecularWorkflow);
+    EXPECT_EQ(r.material.specularColor.value, Vec3(0.25f));
+    EXPECT_FLOAT_EQ(r.material.opacityThreshold, 0.5f);
+}
+
+TEST(TranslateMaterial, WrongTypesWarnAndUseTheDefault) {
+    const MaterialResult r = translateMaterialNetwork(network(surface({
+        {"diffuseColor", std::string("red")},
+        {"roughness", UnsupportedValue{"GfMatrix4d"}},
+        {"ior", std::numeric_limits<float>::quiet_NaN()},
+    })));
+    ASSERT_TRUE(r.valid);
+    EXPECT_EQ(r.material.diffuseColor.value, Vec3(0.18f));
+    EXPECT_FLOAT_EQ(r.material.roughness.value, 0.5f);
+    EXPECT_FLOAT_EQ(r.material.ior.value, 1.5f);
+    EXPECT_TRUE(anyWarningHas(r.warnings, "'diffuseColor' is string"));
+    EXPECT_TRUE(anyWarningHas(r.warnings, "GfMatrix4d"));
+    EXPECT_TRUE(anyWarningHas(r.warnings, "'ior'"));
+    EXPECT_TRUE(anyWarningHas(r.warnings, "/Looks/M"));
+}
+
+TEST(TranslateMaterial, TextureNodeBecomesTextureRef) {
+    ShaderNode s = surface();
+    s.connections["diffuseColor"] = {"/Looks/M/Tex", "rgb"};
+    s.connections["roughness"] = {"/Looks/M/Tex", "g"}; // the same node, one texture
+    NetworkDesc net = network(s);
+    ShaderNode tex = uvTexture("/tex/albedo.png", {{"wrapS", std::string("repeat")},
+                                                   {"wrapT", std::string("clamp")},
+                                                   {"scale", Vec4(2, 2, 2, 1)},
+                                                   {"bias", Vec4(0.1f)},
+                                                   {"fallback", Vec4(0.3f, 0.3f, 0.3f, 1)},
+                                                   {"sourceColorSpace", std::string("sRGB")}});
+    ShaderNode xf;
+    xf.id = "UsdTransform2d";
+    xf.params = {{"scale", Vec2(2, 3)}, {"rotation", 90.0f}, {"translation", Vec2(0.5f, 0.25f)}};
+    ShaderNode reader;
+    reader.id = "UsdPrimvarReader_float2";
+    reader.params["varname"] = std::string("uv1");
+    xf.connections["in"] = {"/Looks/M/Reader", "result"};
+    tex.connections["st"] = {"/Looks/M/Xf", "result"};
+    net.nodes["/Looks/M/Tex"] = tex;
+    net.nodes["/Looks/M/Xf"] = xf;
+    net.nodes["/Looks/M/Reader"] = reader;
+
+    const MaterialResult r = translateMaterialNetwork(net);
+    ASSERT_TRUE(r.valid);
+    EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
+    ASSERT_EQ(r.textures.size(), 1u);
+    EXPECT_EQ(r.material.diffuseColor.texture, 0);
+    EXPECT_EQ(r.material.roughness.texture, 0);
+    EXPECT_EQ(r.material.roughness.channel, 1);
+    const TextureRef& t = r.textures[0];
+    EXPECT_EQ(t.path, "/tex/albedo.png");
+    EXPECT_EQ(t.wrapS, TextureWrap::Repeat);
+    EXPECT_EQ(t.wrapT, TextureWrap::Clamp);
+    EXPECT_EQ(t.scale, Vec4(2, 2, 2, 1));
+    EXPECT_EQ(t.bias, Vec4(0.1f));
+    EXPECT_EQ(t.fallback, Vec4(0.3f, 0.3f, 0.3f, 1));
+    EXPECT_EQ(t.colorSpace, "sRGB");
+    EXPECT_TRUE(t.flipV);
+    EXPECT_EQ(t.uvScale, Vec2(2, 3));
+    EXPECT_EQ(t.uvOffset, Vec2(0.5f, 0.25f));
+    EXPECT_NEAR(t.uvRotation, kPi / 2, 1e-6f);
+    EXPECT_EQ(r.uvPrimvar, "uv1");
+}
+
+TEST(TranslateMaterial, WrapAndColorSpaceDefaultsFollowStorm) {
+    ShaderNode s = surface();
+    s.connections["diffuseColor"] = {"/Looks/M/Tex", "rgb"};
+    NetworkDesc net = network(s);
+    addTexture(net, "/Looks/M/Tex",
+               uvTexture("/tex/a.png", {{"colorSpace:file", std::string("lin_rec709")}}));
+    const MaterialResult r = translateMaterialNetwork(net);
+    ASSERT_EQ(r.textures.size(), 1u);
+    EXPECT_EQ(r.textures[0].wrapS, TextureWrap::Black); // useMetadata without metadata
+    EXPECT_EQ(r.textures[0].colorSpace,
+              "lin_rec709"); // "auto" defers to the attribute's colorSpace
+    EXPECT_EQ(r.textures[0].fallback, Vec4(0, 0, 0, 1));
+}
+
+TEST(TranslateMaterial, MissingTextureWarnsNamingMaterialAndFileAndUsesFallback) {
+    ShaderNode s = surface();
+    s.connections["diffuseColor"] = {"/Looks/M/Tex", "rgb"};
+    NetworkDesc net = network(s);
+    ShaderNode tex;
+    tex.id = "UsdUVTexture";
+    tex.params["file"] = AssetPath{"textures/missing.png", ""}; // the resolver found nothing
+    tex.params["fallback"] = Vec4(0.9f, 0.1f, 0.1f, 1);
+    addTexture(net, "/Looks/M/Tex", tex);
+    const MaterialResult r = translateMaterialNetwork(net);
+    ASSERT_TRUE(r.valid);
+    EXPECT_TRUE(r.textures.empty());
+    EXPECT_EQ(r.material.diffuseColor.texture, -1);
+    EXPECT_EQ(r.material.diffuseColor.value, Vec3(0.9f, 0.1f, 0.1f));
+    EXPECT_TRUE(anyWarningHas(r.warnings, "textures/missing.png"));
+    EXPECT_TRUE(anyWarningHas(r.warnings, "/Looks/M"));
+}
+
+TEST(TranslateMaterial, SkinInputsMakeASkinMaterialWithDefaults) {
+    ShaderNode s = surface({{"diffuseColor", Vec3(0.6f, 0.4f, 0.3f)}});
+    const char* files[4] = {"r.exr", "g.exr", "b.exr", "spec.exr"};
+    const char* inputs[4] = {"dermis:diffuseNormalR", "dermis:diffuseNormalG",
+                             "dermis:diffuseNormalB", "dermis:specularNormal"};
+    for (int k = 0; k < 4; ++k)
+        s.connections[inputs[k]] = {std::string("/Looks/M/N") + files[k], "rgb"};
+    s.connections["normal"] = {"/Looks/M/Nspec.exr", "rgb"};
+    NetworkDesc net = network(s);
+    for (int k = 0; k < 4; ++k)
+        addTexture(net, std::string("/Looks/M/N") + files[k],
+                   normalTexture(std::string("/t/") + files[k]));
+    const MaterialResult r = translateMaterialNetwork(net);
+    ASSERT_TRUE(r.valid);
+    EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
+    const MaterialDesc& m = r.material;
+    EXPECT_EQ(m.type, MaterialType::Skin);
+    EXPECT_FLOAT_EQ(m.roughness.value, skin::kDefaultRoughness);
+    EXPECT_FLOAT_EQ(m.ior.value, skin::kDefaultIor);
+    EXPECT_FLOAT_EQ(m.specularIntensity.value, skin::kDefaultSpecularIntensity);
+    EXPECT_FLOAT_EQ(m.scattering.unitsPerMm, skin::kDefaultUnitsPerMm);
+    EXPECT_EQ(m.diffuseColor.value, Vec3(0.6f, 0.4f, 0.3f));
+    ASSERT_EQ(r.textures.size(), 4u);
+    for (int k = 0; k < 3; ++k) {
+        ASSERT_TRUE(m.diffuseNormal[k].present());
+        EXPECT_EQ(r.textures[size_t(m.diffuseNormal[k].texture)].path,
+                  std::string("/t/") + files[k]);
+    }
+    EXPECT_TRUE(hasDistinctChannelNormals(m));
+    EXPECT_EQ(m.specularNormal.texture, m.normal.texture); // one node, one texture
+    const TextureRef& t = r.textures[size_t(m.specularNormal.texture)];
+    EXPECT_EQ(t.scale, kNormalScale);
+    EXPECT_EQ(t.bias, kNormalBias);
+    EXPECT_EQ(t.colorSpace, "raw");
+}
+
+TEST(TranslateMaterial, SkinScalarsAndSwitch) {
+    MaterialResult r = translateMaterialNetwork(network(surface({{"dermis:skin", true}})));
+    EXPECT_EQ(r.material.type, MaterialType::Skin);
+    EXPECT_FLOAT_EQ(r.material.roughness.value, 0.3f); // not the preview surface's 0.5
+
+    r = translateMaterialNetwork(network(surface({{"dermis:specularIntensity", 0.3f},
+                                                  {"dermis:roughness", 0.35f},
+                                                  {"dermis:ior", 1.45f},
+                                                  {"dermis:unitsPerMm", 1.0f}})));
+    EXPECT_EQ(r.material.type, MaterialType::Skin);
+    EXPECT_FLOAT_EQ(r.material.specularIntensity.value, 0.3f);
+    EXPECT_FLOAT_EQ(r.material.roughness.value, 0.35f);
+    EXPECT_FLOAT_EQ(r.material.ior.value, 1.45f);
+    EXPECT_FLOAT_EQ(r.material.scattering.unitsPerMm, 1.0f);
+
+    // Authored false turns the extension off whatever else is authored.
+    r = translateMaterialNetwork(
+        network(surface({{"dermis:skin", false}, {"dermis:roughness", 0.35f}})));
+    EXPECT_EQ(r.material.type, MaterialType::PreviewSurface);
+    EXPECT_FLOAT_EQ(r.material.roughness.value, 0.5f);
+
+    r = translateMaterialNetwork(network(surface({{"dermis:sheen", 1.0f}})));
+    EXPECT_TRUE(anyWarningHas(r.warnings, "dermis:sheen"));
+}
+
+TEST(TranslateMaterial, UnusableSurfacesAreInvalid) {
+    ShaderNode other;
+    other.id = "ND_standard_surface_surfaceshader";
+    EXPECT_FALSE(translateMaterialNetwork(network(other)).valid);
+    NetworkDesc empty;
+    empty.name = "/Looks/Empty";
+    const MaterialResult r = translateMaterialNetwork(empty);
+    EXPECT_FALSE(r.valid);
+    EXPECT_TRUE(anyWarningHas(r.warnings, "/Looks/Empty"));
+    // A connection to a node that is not in the network.
+    ShaderNode s = surface();
+    s.connections["diffuseColor"] = {"/nowhere", "rgb"};
+    const MaterialResult d = translateMaterialNetwork(network(s));
+    EXPECT_TRUE(d.valid);
+    EXPECT_TRUE(anyWarningHas(d.warnings, "/nowhere"));
+}
+
+TEST(TranslateMaterial, AppendMaterialRebasesTextureIndices) {
+    SceneDesc scene;
+    scene.textures.resize(3);
+    MaterialDesc m;
+    m.diffuseColor.texture = 0;
+    m.diffuseNormal[2].texture = 1;
+    const int i = appendMaterial(scene, m, {TextureRef(), TextureRef()});
+    EXPECT_EQ(i, 0);
+    EXPECT_EQ(scene.textures.size(), 5u);
+    EXPECT_EQ(scene.materials[0].diffuseColor.texture, 3);
+    EXPECT_EQ(scene.materials[0].diffuseNormal[2].texture, 4);
+    EXPECT_EQ(scene.materials[0].roughness.texture, -1);
+}
+
+namespace {
+
+MeshInput quad() {
+    MeshInput in;
+    in.name = "/World/Quad";
+    in.points = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+    in.faceVertexCounts = {4};
+    in.faceVertexIndices = {0, 1, 2, 3};
+    return in;
+}
+
+PrimvarInput primvar(Interpolation i, int components, std::vector<float> values) {
+    PrimvarInput p;
+    p.interpolation = i;
+    p.components = components;
+    p.values = std::move(values);
+    return p;
+}
+
+} // namespace
+
+TEST(TranslateMesh, EmptyMeshesAreNotRenderable) {
+    MeshInput in;
+    in.name = "/World/Empty";
+    const MeshResult r = translateMesh(in);
+    EXPECT_FALSE(r.renderable);
+    EXPECT_TRUE(anyWarningHas(r.warnings, "/World/Empty"));
+    MeshInput nan = quad();
+    for (Vec3& p : nan.points)
+        p = Vec3(std::numeric_limits<float>::quiet_NaN());
+    EXPECT_FALSE(translateMesh(nan).renderable);
+}
+
+TEST(TranslateMesh, CopiesTopologyAndPrimvars) {
+    MeshInput in = quad();
+    in.primvars["st"] = primvar(Interpolation::FaceVarying, 2, {0, 0, 1, 0, 1, 1, 0, 1});
+    in.primvars["normals"] =
+        primvar(Interpolation::Vertex, 3, {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1});
+    in.primvars["displayColor"] = primvar(Interpolation::Constant, 3, {0.2f, 0.4f, 0.6f});
+    in.primvars["displayOpacity"] = primvar(Interpolation::Constant, 1, {0.5f});
+    const MeshResult r = translateMesh(in);
+    ASSERT_TRUE(r.renderable);
+    EXPECT_TRUE(r.warnings.empty());
+    EXPECT_EQ(r.mesh.name, "/World/Quad");
+    EXPECT_EQ(r.mesh.faceVertexIndices, (std::vector<int>{0, 1, 2, 3}));
+    ASSERT_EQ(r.mesh.normals.size(), 4u);
+    EXPECT_FALSE(r.mesh.normalsFaceVarying);
+    const UvSet* uv = chooseUvSet(r, "st");
+    ASSERT_NE(uv, nullptr);
+    EXPECT_TRUE(uv->faceVarying);
+    EXPECT_EQ(uv->uvs[2], Vec2(1, 1));
+    EXPECT_EQ(r.displayColor, Vec3(0.2f, 0.4f, 0.6f));
+    EXPECT_FLOAT_EQ(r.displayOpacity, 0.5f);
+    EXPECT_EQ(chooseUvSet(r, "other"), uv); // falls back to st
+}
+
+TEST(TranslateMesh, LeftHandedFacesAreReversedWithTheirFaceVaryingData) {
+    MeshInput in = quad();
+    in.leftHanded = true;
+    in.primvars["st"] = primvar(Interpolation::FaceVarying, 2, {0, 0, 1, 0, 1, 1, 0, 1});
+    const MeshResult r = translateMesh(in);
+    EXPECT_EQ(r.mesh.faceVertexIndices, (std::vector<int>{0, 3, 2, 1}));
+    const UvSet* uv = chooseUvSet(r, "st");
+    ASSERT_NE(uv, nullptr);
+    // Corner k still carries the uv of the vertex it names.
+    EXPECT_EQ(uv->uvs[1], Vec2(0, 1));
+    EXPECT_EQ(uv->uvs[3], Vec2(1, 0));
+}
+
+TEST(TranslateMesh, UniformAndConstantPrimvarsBecomePerCorner) {
+    MeshInput in;
+    in.name = "/World/Two";
+    in.points = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {2, 0, 0}};
+    in.faceVertexCounts = {4, 3};
+    in.faceVertexIndices = {0, 1, 2, 3, 1, 4, 2};
+    in.primvars["normals"] = primvar(Interpolation::Uniform, 3, {0, 0, 1, 0, 0, -1});
+    in.primvars["st"] = primvar(Interpolation::Constant, 2, {0.5f, 0.5f});
+    in.primvars["displayColor"] = primvar(Interpolation::Uniform, 3, {1, 0, 0, 0, 0, 1});
+    const MeshResult r = translateMesh(in);
+    ASSERT_EQ(r.mesh.normals.size(), 7u);
+    EXPECT_TRUE(r.mesh.normalsFaceVarying);
+    EXPECT_EQ(r.mesh.normals[5], Vec3(0, 0, -1));
+    EXPECT_EQ(r.uvSets.count("st"), 0u); // a constant st is no uv set
+    EXPECT_EQ(r.displayColor, Vec3(0.5f, 0, 0.5f));
+    EXPECT_TRUE(anyWarningHas(r.warnings, "mean colour"));
+}
+
+TEST(TranslateMesh, BadPrimvarsWarnNamingThePrimAndAreIgnored) {
+    MeshInput in = quad();
+    in.primvars["normals"] = primvar(Interpolation::Vertex, 2, {0, 0, 1, 0, 1, 1, 0, 1});
+    in.primvars["st"] = primvar(Interpolation::FaceVarying, 2, {0, 0, 1}); // too short
+    in.primvars["displayColor"] = PrimvarInput{Interpolation::Constant, 0, {}, "string"};
+    const MeshResult r = translateMesh(in);
+    EXPECT_TRUE(r.renderable);
+    EXPECT_TRUE(r.mesh.normals.empty());
+    EXPECT_TRUE(r.uvSets.empty());
+    EXPECT_TRUE(anyWarningHas(r.warnings, "/World/Quad': primvar 'normals'"));
+    EXPECT_TRUE(anyWarningHas(r.warnings, "primvar 'st'"));
+    EXPECT_TRUE(anyWarningHas(r.warnings, "primvar 'displayColor'"));
+}
+
+TEST(TranslateMesh, SubdivisionSettingsAndCreases) {
+    MeshInput in = quad();
+    in.scheme = "catmullClark";
+    in.refineLevel = 12;
+    in.vertexInterpolationRule = "edgeOnly";
+    in.faceVaryingInterpolationRule = "all";
+    in.creaseIndices = {0, 1, 2, 2, 3};
+    in.creaseLengths = {3, 2};
+    in.creaseSharpnesses = {4, 7}; // one per crease
+    in.cornerIndices = {0};
+    in.cornerSharpnesses = {5};
+    in.primvars["normals"] =
+        primvar(Interpolation::Vertex, 3, {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1});
+    MeshResult r = translateMesh(in);
+    EXPECT_TRUE(r.mesh.normals.empty()); // subdivision defines its own normals
+    EXPECT_EQ(r.mesh.scheme, SubdivScheme::CatmullClark);
+    EXPECT_EQ(r.mesh.refineLevel, 8);
+    EXPECT_EQ(r.mesh.boundary, BoundaryInterpolation::EdgeOnly);
+    EXPECT_EQ(r.mesh.fvarInterpolation, FVarInterpolation::All);
+    EXPECT_EQ(r.mesh.creaseIndices, (std::vector<int>{0, 1, 1, 2, 2, 3}));
+    EXPECT_EQ(r.mesh.creaseSharpness, (std::vector<float>{4, 4, 7}));
+    EXPECT_EQ(r.mesh.cornerIndices, (std::vector<int>{0}));
+
+    in.creaseSharpnesses = {1, 2, 3}; // one per edge
+    r = translateMesh(in);
+    EXPECT_EQ(r.mesh.creaseSharpness, (std::vector<float>{1, 2, 3}));
+
+    in.scheme = "none";
+    EXPECT_EQ(translateMesh(in).mesh.refineLevel, 0);
+    in.scheme = "sqrt3";
+    EXPECT_TRUE(anyWarningHas(translateMesh(in).warnings, "sqrt3"));
+}
+
+TEST(TranslateMesh, NanPointsAndBadCountsWarn) {
+    MeshInput in = quad();
+    in.points[2] = Vec3(std::numeric_limits<float>::infinity());
+    in.faceVertexCounts = {4, 5};
+    const MeshResult r = translateMesh(in);
+    EXPECT_TRUE(r.renderable);
+    EXPECT_TRUE(anyWarningHas(r.warnings, "NaN or infinite"));
+    EXPECT_TRUE(anyWarningHas(r.warnings, "exceed"));
+}
+
+TEST(TranslateCamera, ReproducesHydraProjection) {
+    // A Hydra perspective frustum (Gf row-vector matrices), off-centre.
+    const double n = 0.1, f = 100, l = -0.06, r = 0.1, b = -0.05, t = 0.05;
+    Matrix4d proj{};
+    proj[0] = 2 * n / (r - l);
+    proj[5] = 2 * n / (t - b);
+    proj[8] = (r + l) / (r - l);
+    proj[9] = (t + b) / (t - b);
+    proj[10] = -(f + n) / (f - n);
+    proj[11] = -1;
+    proj[14] = -2 * f * n / (f - n);
+    // World to view: the camera sits at (1, 2, 3) looking down -z.
+    Matrix4d view{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, -1, -2, -3, 1};
+    const CameraDesc cam = cameraFromHydra(view, proj, 0, 0, 0);
+    EXPECT_FALSE(cam.orthographic);
+    EXPECT_NEAR(cam.nearClip, n, 1e-5);
+    EXPECT_NEAR(cam.farClip, f, 1e-2);
+    EXPECT_NEAR(cam.cameraToWorld[3][0], 1, 1e-6);
+    EXPECT_NEAR(cam.cameraToWorld[3][2], 3, 1e-6);
+    // The top-left corner ray of the film goes through (l, t) on the near plane.
+    Camera c(cam, 100, 50);
+    const Ray ray = c.generateRay(0, 0, Vec2(0));
+    const Vec3 expected = glm::normalize(Vec3(float(l / n), float(t / n), -1));
+    EXPECT_NEAR(ray.d.x, expected.x, 1e-5);
+    EXPECT_NEAR(ray.d.y, expected.y, 1e-5);
+    EXPECT_NEAR(ray.o.x, 1, 1e-6);
+
+    // Depth: near -> 0, far -> 1, a miss -> 1.
+    EXPECT_NEAR(hydraDepth(proj, float(n)), 0.0f, 1e-5);
+    EXPECT_NEAR(hydraDepth(proj, float(f)), 1.0f, 1e-4);
+    EXPECT_EQ(hydraDepth(proj, kInfinity), 1.0f);
+    EXPECT_GT(hydraDepth(proj, 10), hydraDepth(proj, 1));
+}
+
+TEST(TranslateCamera, OrthographicAndDepthOfField) {
+    Matrix4d proj{};
+    proj[0] = 2.0 / 4; // width 4
+    proj[5] = 2.0 / 2; // height 2
+    proj[10] = -2.0 / 9;
+    proj[14] = -11.0 / 9; // near 1, far 10
+    proj[15] = 1;
+    const Matrix4d identity{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+    const CameraDesc cam = cameraFromHydra(identity, proj, 2.8f, 5, 0.05f);
+    EXPECT_TRUE(cam.orthographic);
+    EXPECT_NEAR(cam.screenMax.x, 2, 1e-6);
+    EXPECT_NEAR(cam.screenMin.y, -1, 1e-6);
+    EXPECT_NEAR(cam.nearClip, 1, 1e-5);
+    EXPECT_NEAR(cam.farClip, 10, 1e-4);
+    EXPECT_EQ(cam.fStop, 0); // no depth of field for orthographic cameras
+}
+
+TEST(TranslateLight, DefaultsTexturesAndDomeOrientation) {
+    LightInput distant;
+    distant.name = "/World/Sun";
+    distant.type = LightType::Distant;
+    LightResult r = translateLight(distant);
+    EXPECT_FLOAT_EQ(r.light.intensity, 50000); // UsdLux's DistantLight fallback
+    EXPECT_FLOAT_EQ(r.light.angleDegrees, 0.53f);
+
+    LightInput dome;
+    dome.name = "/World/Sky";
+    dome.type = LightType::Dome;
+    dome.params["intensity"] = 2.0f;
+    dome.params["exposure"] = 1;
+    dome.params["texture:file"] = AssetPath{"sky.exr", ""};
+    dome.params["color"] = Vec3(1, 0.5f, 0.25f);
+    dome.params["enableColorTemperature"] = true;
+    dome.params["colorTemperature"] = 3000.0f;
+    r = translateLight(dome);
+    EXPECT_FLOAT_EQ(r.light.intensity, 2);
+    EXPECT_FLOAT_EQ(r.light.exposure, 1);
+    EXPECT_TRUE(r.light.enableColorTemperature);
+    EXPECT_TRUE(r.light.texture.path.empty());
+    EXPECT_TRUE(anyWarningHas(r.warnings, "sky.exr"));
+    // UsdLux's lat-long centre (+Z) reaches the engine's centre (-Z).
+    const Vec3 centre = Mat3(r.light.transform) * Vec3(0, 0, -1);
+    EXPECT_NEAR(centre.z, 1, 1e-6);
+
+    LightInput rect;
+    rect.name = "/World/Key";
+    rect.type = LightType::Rect;
+    rect.params["width"] = 2.0f;
+    rect.params["height"] = std::string("tall");
+    r = translateLight(rect);
+    EXPECT_FLOAT_EQ(r.light.width, 2);
+    EXPECT_FLOAT_EQ(r.light.height, 1);
+    EXPECT_TRUE(anyWarningHas(r.warnings, "/World/Key"));
+}
+
+// Random networks and meshes: never a crash, a throw or a NaN in the result.
+TEST(TranslateFuzz, RandomInputsAreHandled) {
+    Rng rng(7, 0);
+    auto pick = [&](int n) { return int(rng.next() * float(n)) % n; };
+    const std::vector<ParamValue> values = {std::monostate(),
+                                            true,
+                                            3,
+                                            0.5f,
+                                            std::numeric_limits<float>::quiet_NaN(),
+                                            Vec2(1),
+                                            Vec3(0.2f),
+                                            Vec4(1),
+                                            std::string("repeat"),
+                                            AssetPath{"a.png", ""},
+                                            AssetPath{"b.png", "/b.png"},
+                                            UnsupportedValue{"GfMatrix4d"}};
+    const std::vector<std::string> names = {"diffuseColor",
+                                            "roughness",
+                                            "normal",
+                                            "file",
+                                            "st",
+                                            "scale",
+                                            "bias",
+                                            "wrapS",
+                                            "varname",
+                                            "in",
+                                            "dermis:skin",
+                                            "dermis:diffuseNormalR",
+                                            "dermis:roughness",
+                                            "fallback",
+                                            "sourceColorSpace",
+                                            "rotation"};
+    const std::vector<std::string> ids = {"UsdPreviewSurface", "UsdUVTexture",
+                                          "UsdPrimvarReader_float2", "UsdTransform2d", "Unknown"};
+    for (int iter = 0; iter < 2000; ++iter) {
+        NetworkDesc net;
+        net.name = "/M";
+        const int nodes = 1 + pick(5);
+        for (int i = 0; i < nodes; ++i) {
+            ShaderNode n;
+            n.id = ids[size_t(i == 0 ? 0 : pick(int(ids.size())))];
+            for (int k = pick(6); k > 0; --k)
+                n.params[names[size_t(pick(int(names.size())))]] =
+                    values[size_t(pick(int(values.size())))];
+            for (int k = pick(4); k > 0; --k)
+                n.connections[names[size_t(pick(int(names.size())))]] = {
+                    "/n" + std::to_string(pick(nodes + 1)), pick(2) ? "rgb" : "r"};
+            net.nodes["/n" + std::to_string(i)] = n;
+        }
+        net.surface = "/n0";
+        const MaterialResult r = translateMaterialNetwork(net);
+        EXPECT_TRUE(isFinite(r.material.diffuseColor.value));
+        for (int t : {r.material.diffuseColor.texture, r.material.normal.texture,
+                      r.material.roughness.texture})
+            EXPECT_LT(t, int(r.textures.size()));
+
+        MeshInput in;
+        in.name = "/mesh";
+        for (int k = pick(8); k > 0; --k)
+            in.points.push_back(Vec3(rng.next(), rng.next(), pick(10) ? 0.0f : NAN));
+        for (int k = pick(5); k > 0; --k)
+            in.faceVertexCounts.push_back(pick(6) - 1);
+        for (int k = pick(16); k > 0; --k)
+            in.faceVertexIndices.push_back(pick(10) - 1);
+        in.leftHanded = pick(2);
+        in.creaseLengths = {pick(4) - 1};
+        in.creaseIndices = {pick(8), pick(8)};
+        const Interpolation interps[] = {Interpolation::Constant, Interpolation::Uniform,
+                                         Interpolation::Vertex, Interpolation::FaceVarying,
+                                         Interpolation::Instance};
+        for (const char* pv : {"st", "normals", "displayColor"}) {
+            PrimvarInput p;
+            p.interpolation = interps[pick(5)];
+            p.components = pick(5);
+            for (int k = pick(20); k > 0; --k)
+                p.values.push_back(rng.next());
+            in.primvars[pv] = p;
+        }
+        const MeshResult m = translateMesh(in);
+        if (m.renderable) {
+            EXPECT_EQ(m.mesh.faceVertexIndices.size(), in.faceVertexIndices.size());
+        }
+    }
+}
