@@ -7,20 +7,22 @@
 namespace dermis {
 
 ProgressBar::ProgressBar(std::string label)
-    : label_(std::move(label)), tty_(isatty(fileno(stderr))), start_(std::chrono::steady_clock::now()) {}
+    : label_(std::move(label)), tty_(isatty(fileno(stderr))),
+      start_(std::chrono::steady_clock::now()) {}
 
 void ProgressBar::update(double fraction) {
     if (!tty_) return;
     const int percent = int(std::floor(std::min(1.0, std::max(0.0, fraction)) * 100));
     if (percent == lastPercent_) return;
     lastPercent_ = percent;
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     const double eta = fraction > 0 ? elapsed * (1 - fraction) / fraction : 0;
     const int width = 30, filled = percent * width / 100;
     std::string bar(size_t(filled), '#');
     bar.append(size_t(width - filled), '-');
-    std::fprintf(stderr, "\r%s [%s] %3d%%  %.1fs elapsed, ETA %.1fs   ", label_.c_str(), bar.c_str(),
-                 percent, elapsed, eta);
+    std::fprintf(stderr, "\r%s [%s] %3d%%  %.1fs elapsed, ETA %.1fs   ", label_.c_str(),
+                 bar.c_str(), percent, elapsed, eta);
     std::fflush(stderr);
 }
 

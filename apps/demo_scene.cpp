@@ -58,7 +58,9 @@ struct SkinRelief {
 };
 
 // Low-frequency shape of the patch (cm): a gentle cheek-like dome.
-float bulgeCm(float x, float y) { return -0.06f * (x * x + 0.6f * y * y); }
+float bulgeCm(float x, float y) {
+    return -0.06f * (x * x + 0.6f * y * y);
+}
 
 std::string writeSky(const std::string& path) {
     const int w = 256, h = 128;
@@ -67,7 +69,8 @@ std::string writeSky(const std::string& path) {
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             const float phi = ((x + 0.5f) / w - 0.5f) * kTwoPi, theta = (y + 0.5f) / h * kPi;
-            const Vec3 d(std::sin(theta) * std::sin(phi), std::cos(theta), -std::sin(theta) * std::cos(phi));
+            const Vec3 d(std::sin(theta) * std::sin(phi), std::cos(theta),
+                         -std::sin(theta) * std::cos(phi));
             RGB c;
             if (d.y >= 0) {
                 const float t = std::pow(1 - d.y, 3.0f);
@@ -95,18 +98,22 @@ std::string generateDemoScene(const std::string& directory, DemoScene* out, cons
     // Height field and its normals (tangent space: T = +u = +x, B = +v, image rows go down in y).
     std::vector<float> hgt(size_t(n) * n);
     for (int y = 0; y < n; ++y)
-        for (int x = 0; x < n; ++x) hgt[size_t(y) * n + x] = relief.height((x + 0.5f) * texelMm, (y + 0.5f) * texelMm);
+        for (int x = 0; x < n; ++x)
+            hgt[size_t(y) * n + x] = relief.height((x + 0.5f) * texelMm, (y + 0.5f) * texelMm);
     Image specN(n, n, 3), albedo(n, n, 3);
     Rng rng(o.seed, 2);
     for (int y = 0; y < n; ++y)
         for (int x = 0; x < n; ++x) {
-            auto hAt = [&](int xx, int yy) { return hgt[size_t(std::clamp(yy, 0, n - 1)) * n + std::clamp(xx, 0, n - 1)]; };
+            auto hAt = [&](int xx, int yy) {
+                return hgt[size_t(std::clamp(yy, 0, n - 1)) * n + std::clamp(xx, 0, n - 1)];
+            };
             const float dx = (hAt(x + 1, y) - hAt(x - 1, y)) / (2 * texelMm);
             const float dy = (hAt(x, y + 1) - hAt(x, y - 1)) / (2 * texelMm);
             // Image y grows with v; the tangent frame's bitangent is +v.
             specN.setRgb(x, y, glm::normalize(Vec3(-dx, -dy, 1)));
             const float cavity = std::clamp(-hAt(x, y) * 6.0f, 0.0f, 1.0f);
-            const float mottling = 0.03f * std::sin(x * 0.05f) * std::sin(y * 0.037f) + 0.02f * (rng.next() - 0.5f);
+            const float mottling =
+                0.03f * std::sin(x * 0.05f) * std::sin(y * 0.037f) + 0.02f * (rng.next() - 0.5f);
             RGB a = RGB(0.62f, 0.40f, 0.31f) * (1 + mottling);
             a = glm::mix(a, RGB(0.55f, 0.30f, 0.25f), 0.5f * cavity);
             albedo.setRgb(x, y, a);
@@ -119,7 +126,8 @@ std::string generateDemoScene(const std::string& directory, DemoScene* out, cons
     const fs::path dir(directory);
     const char* names[3] = {"diffuse_normal_r.png", "diffuse_normal_g.png", "diffuse_normal_b.png"};
     std::string err;
-    for (int k = 0; k < 3 && err.empty(); ++k) err = writeNormalMap((dir / names[k]).string(), channels.normal[k], true);
+    for (int k = 0; k < 3 && err.empty(); ++k)
+        err = writeNormalMap((dir / names[k]).string(), channels.normal[k], true);
     if (err.empty()) err = writeNormalMap((dir / "specular_normal.png").string(), specN, true);
     if (err.empty()) err = writeColorMap((dir / "albedo.png").string(), albedo, true);
     if (err.empty()) err = writeSky((dir / "sky.exr").string());
@@ -152,8 +160,9 @@ std::string generateDemoScene(const std::string& directory, DemoScene* out, cons
         std::memcpy(bin.data() + off, p, bytes);
         return off;
     };
-    const size_t oPos = append(pos.data(), pos.size() * 4), oNrm = append(nrm.data(), nrm.size() * 4),
-                 oUv = append(uv.data(), uv.size() * 4), oIdx = append(idx.data(), idx.size() * 4);
+    const size_t oPos = append(pos.data(), pos.size() * 4),
+                 oNrm = append(nrm.data(), nrm.size() * 4), oUv = append(uv.data(), uv.size() * 4),
+                 oIdx = append(idx.data(), idx.size() * 4);
     {
         std::ofstream f(dir / "skin_patch.bin", std::ios::binary);
         f.write(reinterpret_cast<const char*>(bin.data()), std::streamsize(bin.size()));
@@ -175,14 +184,22 @@ std::string generateDemoScene(const std::string& directory, DemoScene* out, cons
                         {{"buffer", 0}, {"byteOffset", oUv}, {"byteLength", uv.size() * 4}},
                         {{"buffer", 0}, {"byteOffset", oIdx}, {"byteLength", idx.size() * 4}}};
     j["accessors"] = {
-        {{"bufferView", 0}, {"componentType", 5126}, {"count", nv}, {"type", "VEC3"},
-         {"min", {-sizeCm / 2, -sizeCm / 2, zmin}}, {"max", {sizeCm / 2, sizeCm / 2, zmax}}},
+        {{"bufferView", 0},
+         {"componentType", 5126},
+         {"count", nv},
+         {"type", "VEC3"},
+         {"min", {-sizeCm / 2, -sizeCm / 2, zmin}},
+         {"max", {sizeCm / 2, sizeCm / 2, zmax}}},
         {{"bufferView", 1}, {"componentType", 5126}, {"count", nv}, {"type", "VEC3"}},
         {{"bufferView", 2}, {"componentType", 5126}, {"count", nv}, {"type", "VEC2"}},
         {{"bufferView", 3}, {"componentType", 5125}, {"count", idx.size()}, {"type", "SCALAR"}}};
-    j["images"] = {{{"uri", "albedo.png"}}, {{"uri", "specular_normal.png"}}, {{"uri", names[0]}},
-                   {{"uri", names[1]}}, {{"uri", names[2]}}};
-    j["textures"] = {{{"source", 0}}, {{"source", 1}}, {{"source", 2}}, {{"source", 3}}, {{"source", 4}}};
+    j["images"] = {{{"uri", "albedo.png"}},
+                   {{"uri", "specular_normal.png"}},
+                   {{"uri", names[0]}},
+                   {{"uri", names[1]}},
+                   {{"uri", names[2]}}};
+    j["textures"] = {
+        {{"source", 0}}, {{"source", 1}}, {{"source", 2}}, {{"source", 3}}, {{"source", 4}}};
     json skin;
     skin["diffuseNormalTextures"] = json::array({{{"index", 2}}, {{"index", 3}}, {{"index", 4}}});
     skin["specularNormalTexture"] = {{"index", 1}};
@@ -194,8 +211,8 @@ std::string generateDemoScene(const std::string& directory, DemoScene* out, cons
     skin["scattering"] = {{"unitsPerMm", 0.1}};
     json material;
     material["name"] = "skin";
-    material["pbrMetallicRoughness"] = {{"baseColorTexture", {{"index", 0}}}, {"metallicFactor", 0.0},
-                                        {"roughnessFactor", 0.5}};
+    material["pbrMetallicRoughness"] = {
+        {"baseColorTexture", {{"index", 0}}}, {"metallicFactor", 0.0}, {"roughnessFactor", 0.5}};
     material["normalTexture"] = {{"index", 1}};
     material["extensions"]["DERMIS_materials_skin"] = skin;
     j["materials"] = json::array({material});
@@ -207,18 +224,32 @@ std::string generateDemoScene(const std::string& directory, DemoScene* out, cons
     // Camera: oblique, about 2.3 cm away, the patch filling the frame.
     const float camDist = 2.3f, camTilt = 0.6f;
     const Vec3 eye(0, -std::sin(camTilt) * camDist, std::cos(camTilt) * camDist);
-    const Vec3 f = glm::normalize(-eye), r = glm::normalize(glm::cross(f, Vec3(0, 1, 0))), up = glm::cross(r, f);
+    const Vec3 f = glm::normalize(-eye), r = glm::normalize(glm::cross(f, Vec3(0, 1, 0))),
+               up = glm::cross(r, f);
     // Camera-to-world as a column-major matrix: columns r, up, -f, eye.
-    j["cameras"] = {{{"name", "closeup"}, {"type", "perspective"},
-                     {"perspective", {{"yfov", 0.55}, {"znear", 0.01}, {"zfar", 100}, {"aspectRatio", 1.0}}}}};
-    const Vec3 sun = glm::normalize(Vec3(0.35f, 0.55f, 0.75f)); // near the mirror direction: highlights show the pores
-    const Vec3 sz = sun, sx = glm::normalize(glm::cross(Vec3(0, 1, 0), sz)), sy = glm::cross(sz, sx);
-    j["extensions"] = {{"KHR_lights_punctual", {{"lights", {{{"name", "sun"}, {"type", "directional"}, {"color", {1.0, 0.92, 0.82}}, {"intensity", 2.5}}}}}}};
-    j["nodes"] = {{{"name", "skin_patch"}, {"mesh", 0}},
-                  {{"name", "camera"}, {"camera", 0},
-                   {"matrix", {r.x, r.y, r.z, 0, up.x, up.y, up.z, 0, -f.x, -f.y, -f.z, 0, eye.x, eye.y, eye.z, 1}}},
-                  {{"name", "sun"}, {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}},
-                   {"matrix", {sx.x, sx.y, sx.z, 0, sy.x, sy.y, sy.z, 0, sz.x, sz.y, sz.z, 0, 0, 0, 0, 1}}}};
+    j["cameras"] = {
+        {{"name", "closeup"},
+         {"type", "perspective"},
+         {"perspective", {{"yfov", 0.55}, {"znear", 0.01}, {"zfar", 100}, {"aspectRatio", 1.0}}}}};
+    const Vec3 sun = glm::normalize(
+        Vec3(0.35f, 0.55f, 0.75f)); // near the mirror direction: highlights show the pores
+    const Vec3 sz = sun, sx = glm::normalize(glm::cross(Vec3(0, 1, 0), sz)),
+               sy = glm::cross(sz, sx);
+    j["extensions"] = {{"KHR_lights_punctual",
+                        {{"lights",
+                          {{{"name", "sun"},
+                            {"type", "directional"},
+                            {"color", {1.0, 0.92, 0.82}},
+                            {"intensity", 2.5}}}}}}};
+    j["nodes"] = {
+        {{"name", "skin_patch"}, {"mesh", 0}},
+        {{"name", "camera"},
+         {"camera", 0},
+         {"matrix",
+          {r.x, r.y, r.z, 0, up.x, up.y, up.z, 0, -f.x, -f.y, -f.z, 0, eye.x, eye.y, eye.z, 1}}},
+        {{"name", "sun"},
+         {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}},
+         {"matrix", {sx.x, sx.y, sx.z, 0, sy.x, sy.y, sy.z, 0, sz.x, sz.y, sz.z, 0, 0, 0, 0, 1}}}};
     j["scenes"] = {{{"nodes", {0, 1, 2}}}};
     j["scene"] = 0;
     const fs::path gltf = dir / "skin_patch.gltf";

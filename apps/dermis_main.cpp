@@ -29,9 +29,11 @@ const char* kUsage =
     "  --spp N              samples per pixel (default 64)\n"
     "  --width W --height H image size (default 640x640)\n"
     "  --camera NAME|INDEX  camera of the scene (default: the first; none: framed automatically)\n"
-    "  --aov LIST           comma-separated: color,albedo,normal,depth,primId,instanceId,elementId\n"
+    "  --aov LIST           comma-separated: "
+    "color,albedo,normal,depth,primId,instanceId,elementId\n"
     "                       (first to OUT, others to OUT's name + .AOV)\n"
-    "  --mode MODE          wavelength | normal-map | geometry | sss-randomwalk (default wavelength)\n"
+    "  --mode MODE          wavelength | normal-map | geometry | sss-randomwalk (default "
+    "wavelength)\n"
     "  --normal-map MAP     map used by normal-map mode: specular|red|green|blue|base\n"
     "  --seed S             random seed (default 0); same seed, same image, any thread count\n"
     "  --threads T          worker threads (default: all cores)\n"
@@ -71,10 +73,12 @@ std::string parseOptions(int argc, char** argv, int first, Args& a) {
         if (k == "-o" || k == "--output") {
             if (!value(&a.out)) return "-o needs a path";
         } else if (k == "--spp") {
-            if (!value(&v) || !parseInt(v, 1, 1 << 24, &n)) return "--spp needs a whole number from 1 to 16777216";
+            if (!value(&v) || !parseInt(v, 1, 1 << 24, &n))
+                return "--spp needs a whole number from 1 to 16777216";
             a.settings.samplesPerPixel = int(n);
         } else if (k == "--width" || k == "--height") {
-            if (!value(&v) || !parseInt(v, 1, 65536, &n)) return k + " needs a whole number from 1 to 65536";
+            if (!value(&v) || !parseInt(v, 1, 65536, &n))
+                return k + " needs a whole number from 1 to 65536";
             (k == "--width" ? a.settings.width : a.settings.height) = int(n);
         } else if (k == "--camera") {
             if (!value(&a.camera)) return "--camera needs a name or index";
@@ -92,18 +96,22 @@ std::string parseOptions(int argc, char** argv, int first, Args& a) {
         } else if (k == "--mode") {
             if (!value(&v) || !parseShadingMode(v, &a.settings.shading.mode))
                 return "--mode needs wavelength, normal-map, geometry or sss-randomwalk";
-            if (a.settings.shading.mode == ShadingMode::SssDipole) return "mode 'sss-dipole' is not built yet";
+            if (a.settings.shading.mode == ShadingMode::SssDipole)
+                return "mode 'sss-dipole' is not built yet";
         } else if (k == "--normal-map") {
             if (!value(&v) || !parseNormalMapChoice(v, &a.settings.shading.normalMapChoice))
                 return "--normal-map needs specular, red, green, blue or base";
         } else if (k == "--seed") {
-            if (!value(&v) || !parseInt(v, 0, std::numeric_limits<long long>::max(), &n)) return "--seed needs a whole number >= 0";
+            if (!value(&v) || !parseInt(v, 0, std::numeric_limits<long long>::max(), &n))
+                return "--seed needs a whole number >= 0";
             a.settings.seed = uint64_t(n);
         } else if (k == "--threads") {
-            if (!value(&v) || !parseInt(v, 0, 4096, &n)) return "--threads needs a whole number from 0 to 4096";
+            if (!value(&v) || !parseInt(v, 0, 4096, &n))
+                return "--threads needs a whole number from 0 to 4096";
             a.settings.threads = int(n);
         } else if (k == "--max-depth") {
-            if (!value(&v) || !parseInt(v, 0, 1024, &n)) return "--max-depth needs a whole number from 0 to 1024";
+            if (!value(&v) || !parseInt(v, 0, 1024, &n))
+                return "--max-depth needs a whole number from 0 to 1024";
             a.settings.maxDepth = int(n);
         } else if (k == "--refine") {
             if (!value(&v) || !parseInt(v, 0, 8, &n)) return "--refine needs a level from 0 to 8";
@@ -126,7 +134,8 @@ std::string parseOptions(int argc, char** argv, int first, Args& a) {
 std::string aovPath(const std::string& out, Aov aov, bool first) {
     if (first) return out;
     const fs::path p(out);
-    return (p.parent_path() / (p.stem().string() + "." + aovName(aov) + p.extension().string())).string();
+    return (p.parent_path() / (p.stem().string() + "." + aovName(aov) + p.extension().string()))
+        .string();
 }
 
 // Renders a scene description and writes the AOVs. Returns the exit code.
@@ -146,7 +155,8 @@ int renderScene(SceneDesc& scene, const Args& a, const std::string& label) {
     std::string error;
     const auto t0 = std::chrono::steady_clock::now();
     if (!world.build(scene, WorldOptions(), &error)) return fail(error);
-    const double buildSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double buildSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     CameraDesc cam;
     if (!a.camera.empty()) {
         long long idx = -1;
@@ -159,7 +169,8 @@ int renderScene(SceneDesc& scene, const Args& a, const std::string& label) {
     } else if (!scene.cameras.empty()) {
         cam = scene.cameras[0];
     } else {
-        cam = frameBounds(world.boundsMin(), world.boundsMax(), 30, float(settings.width) / settings.height);
+        cam = frameBounds(world.boundsMin(), world.boundsMax(), 30,
+                          float(settings.width) / settings.height);
     }
     Renderer renderer(world, Camera(cam, settings.width, settings.height), settings);
     ProgressBar bar("rendering");
@@ -168,7 +179,8 @@ int renderScene(SceneDesc& scene, const Args& a, const std::string& label) {
         if (!a.quiet) bar.update(double(done) / total);
     });
     bar.finish();
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     for (size_t i = 0; i < a.aovs.size(); ++i) {
         const std::string path = aovPath(a.out, a.aovs[i], i == 0);
         const std::string err = writeAov(renderer.film(), a.aovs[i], path);
@@ -185,7 +197,9 @@ int renderScene(SceneDesc& scene, const Args& a, const std::string& label) {
                     shadingModeName(settings.shading.mode), buildSeconds,
                     world.stats().outputTriangles, seconds, samples / seconds * 1e-6,
                     rays / seconds * 1e-6);
-        if (c.droppedSamples) std::printf(", %llu NaN/Inf samples dropped", (unsigned long long)c.droppedSamples.load());
+        if (c.droppedSamples)
+            std::printf(", %llu NaN/Inf samples dropped",
+                        (unsigned long long)c.droppedSamples.load());
         std::printf("\n");
     }
     return 0;
@@ -195,7 +209,8 @@ int cmdRender(int argc, char** argv) {
     Args a;
     const std::string err = parseOptions(argc, argv, 2, a);
     if (!err.empty()) return fail(err + "\n" + kUsage);
-    if (a.scene.empty() || a.out.empty()) return fail(std::string("render needs SCENE and -o OUT\n") + kUsage);
+    if (a.scene.empty() || a.out.empty())
+        return fail(std::string("render needs SCENE and -o OUT\n") + kUsage);
     SceneDesc scene;
     GltfLoadOptions lo;
     lo.refineLevel = a.refine;
@@ -214,7 +229,8 @@ int cmdDemo(int argc, char** argv) {
     if (!genErr.empty()) return fail(genErr);
     std::printf("demo scene: %s (procedural skin patch with pores and wrinkles, procedural sky)\n",
                 demo.gltfPath.c_str());
-    for (ShadingMode mode : {ShadingMode::Wavelength, ShadingMode::NormalMap, ShadingMode::Geometry}) {
+    for (ShadingMode mode :
+         {ShadingMode::Wavelength, ShadingMode::NormalMap, ShadingMode::Geometry}) {
         SceneDesc scene;
         const std::string loadErr = loadGltf(demo.gltfPath, GltfLoadOptions(), &scene);
         if (!loadErr.empty()) return fail(loadErr);
@@ -225,8 +241,9 @@ int cmdDemo(int argc, char** argv) {
         const int rc = renderScene(scene, m, std::string("demo ") + shadingModeName(mode));
         if (rc) return rc;
     }
-    std::printf("open %s/skin-wavelength.png, skin-normal-map.png and skin-geometry.png to compare\n",
-                dir.c_str());
+    std::printf(
+        "open %s/skin-wavelength.png, skin-normal-map.png and skin-geometry.png to compare\n",
+        dir.c_str());
     return 0;
 }
 

@@ -26,7 +26,9 @@ namespace fs = std::filesystem;
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+}
 double peakRssMb() {
     rusage u{};
     getrusage(RUSAGE_SELF, &u);
@@ -64,7 +66,8 @@ int benchTrace(const Options& o) {
     std::vector<Ray> rays;
     rays.reserve(size_t(n) * n);
     for (int y = 0; y < n; ++y)
-        for (int x = 0; x < n; ++x) rays.push_back(cam.generateRay(x + 0.5f, y + 0.5f, Vec2(0.5f)));
+        for (int x = 0; x < n; ++x)
+            rays.push_back(cam.generateRay(x + 0.5f, y + 0.5f, Vec2(0.5f)));
     const Vec3 toLight = glm::normalize(Vec3(0.4f, 0.7f, 0.6f));
     RTCScene rtc = world.embreeScene();
 
@@ -86,7 +89,8 @@ int benchTrace(const Options& o) {
             if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
             ++h;
             const Vec3 ng = glm::normalize(Vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
-            const Vec3 p = r.o + rh.ray.tfar * r.d + ng * (glm::dot(ng, toLight) > 0 ? 1e-4f : -1e-4f);
+            const Vec3 p =
+                r.o + rh.ray.tfar * r.d + ng * (glm::dot(ng, toLight) > 0 ? 1e-4f : -1e-4f);
             RTCRay s{};
             s.org_x = p.x, s.org_y = p.y, s.org_z = p.z;
             s.dir_x = toLight.x, s.dir_y = toLight.y, s.dir_z = toLight.z;
@@ -123,7 +127,8 @@ int benchTrace(const Options& o) {
         tEngine = std::min(tEngine, since(t0));
     }
     const double raysTotal = double(rays.size() + hb);
-    std::printf("trace: head %zu triangles, %dx%d primary rays (%zu hits) + shadow rays, single thread, best of 3\n",
+    std::printf("trace: head %zu triangles, %dx%d primary rays (%zu hits) + shadow rays, single "
+                "thread, best of 3\n",
                 world.stats().outputTriangles, n, n, he);
     std::printf("  bare Embree loop : %.3f s  %.2f Mrays/s\n", tBare, raysTotal / tBare * 1e-6);
     std::printf("  engine           : %.3f s  %.2f Mrays/s\n", tEngine, raysTotal / tEngine * 1e-6);
@@ -148,8 +153,9 @@ int benchSubdiv(const Options& o) {
         world.build(s, WorldOptions(), &err);
         const WorldStats& st = world.stats();
         const double mt = st.outputTriangles * 1e-6;
-        std::printf("  %5d  %9zu   %8.3f   %8.3f   %5.3f   %8.3f   %8.1f\n", level, st.outputTriangles,
-                    st.refineSeconds, st.refineSeconds / mt, st.bvhSeconds, st.bvhSeconds / mt, peakRssMb());
+        std::printf("  %5d  %9zu   %8.3f   %8.3f   %5.3f   %8.3f   %8.1f\n", level,
+                    st.outputTriangles, st.refineSeconds, st.refineSeconds / mt, st.bvhSeconds,
+                    st.bvhSeconds / mt, peakRssMb());
     }
     return 0;
 }
@@ -180,9 +186,11 @@ int benchModes(const Options& o) {
     RenderSettings rs;
     rs.width = rs.height = o.size;
     rs.samplesPerPixel = o.spp;
-    std::printf("modes: head with generated maps, %dx%d, %d spp, %s threads\n", o.size, o.size, o.spp, "all");
+    std::printf("modes: head with generated maps, %dx%d, %d spp, %s threads\n", o.size, o.size,
+                o.spp, "all");
     double times[3];
-    const ShadingMode modes[3] = {ShadingMode::Wavelength, ShadingMode::NormalMap, ShadingMode::Geometry};
+    const ShadingMode modes[3] = {ShadingMode::Wavelength, ShadingMode::NormalMap,
+                                  ShadingMode::Geometry};
     for (int i = 0; i < 3; ++i) {
         rs.shading.mode = modes[i];
         Renderer warm(world, Camera(cd, 64, 64), rs); // texture cache warm-up
@@ -194,7 +202,8 @@ int benchModes(const Options& o) {
             r.renderAll([](int, int) {});
             best = std::min(best, since(t0));
             if (rep == 0 && std::getenv("DERMIS_BENCH_IMAGES"))
-                writeAov(r.film(), Aov::Color, std::string("bench-head-") + shadingModeName(modes[i]) + ".png");
+                writeAov(r.film(), Aov::Color,
+                         std::string("bench-head-") + shadingModeName(modes[i]) + ".png");
         }
         times[i] = best;
         std::printf("  %-11s %.3f s\n", shadingModeName(modes[i]), best);
@@ -202,7 +211,8 @@ int benchModes(const Options& o) {
     // A plain UsdPreviewSurface material on the same mesh: what a scene without skin pays.
     SceneDesc plainScene = scene;
     plainScene.materials.assign(1, MaterialDesc::fallback());
-    for (MeshDesc& m : plainScene.meshes) m.material = 0;
+    for (MeshDesc& m : plainScene.meshes)
+        m.material = 0;
     World plainWorld;
     plainWorld.build(plainScene, WorldOptions(), &e);
     double plain = 1e30;
@@ -231,7 +241,8 @@ int benchTexture(const Options&) {
     }
     TextureStore store;
     std::vector<TextureHandle> h;
-    for (const TextureRef& r : scene.textures) h.push_back(store.add(r));
+    for (const TextureRef& r : scene.textures)
+        h.push_back(store.add(r));
     const TextureHandle packed = store.addPacked(scene.textures);
     const int n = 2000000;
     auto uvAt = [](int i) {
@@ -240,7 +251,8 @@ int benchTexture(const Options&) {
     };
     double acc = 0;
     auto t0 = Clock::now();
-    for (int i = 0; i < n; ++i) acc += store.lookup(h[0], uvAt(i), 0.001f).x;
+    for (int i = 0; i < n; ++i)
+        acc += store.lookup(h[0], uvAt(i), 0.001f).x;
     const double oiio = since(t0) / n * 1e9;
     Vec3 v[4];
     t0 = Clock::now();
@@ -255,7 +267,8 @@ int benchTexture(const Options&) {
         acc += v[3].x;
     }
     const double four = since(t0) / n * 1e9;
-    std::printf("texture: 1024^2 normal maps, random uv, trilinear, single thread (checksum %.1f)\n", acc);
+    std::printf(
+        "texture: 1024^2 normal maps, random uv, trilinear, single thread (checksum %.1f)\n", acc);
     std::printf("  OIIO TextureSystem, 1 map (3 ch) : %7.1f ns\n", oiio);
     std::printf("  packed set, 1 map (3 ch)         : %7.1f ns\n", one);
     std::printf("  packed set, 4 maps (12 ch)       : %7.1f ns\n", four);
@@ -269,14 +282,19 @@ int main(int argc, char** argv) {
         if (l >= LogLevel::Warning) std::fprintf(stderr, "dermis: %s\n", m.c_str());
     });
     if (argc < 2) {
-        std::fprintf(stderr, "usage: dermis-bench trace|subdiv|modes|texture [--head PATH] [--size N] [--spp N]\n");
+        std::fprintf(
+            stderr,
+            "usage: dermis-bench trace|subdiv|modes|texture [--head PATH] [--size N] [--spp N]\n");
         return 2;
     }
     Options o;
     for (int i = 2; i + 1 < argc; i += 2) {
-        if (!std::strcmp(argv[i], "--head")) o.head = argv[i + 1];
-        else if (!std::strcmp(argv[i], "--size")) o.size = std::max(8, std::atoi(argv[i + 1]));
-        else if (!std::strcmp(argv[i], "--spp")) o.spp = std::max(1, std::atoi(argv[i + 1]));
+        if (!std::strcmp(argv[i], "--head"))
+            o.head = argv[i + 1];
+        else if (!std::strcmp(argv[i], "--size"))
+            o.size = std::max(8, std::atoi(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--spp"))
+            o.spp = std::max(1, std::atoi(argv[i + 1]));
     }
     const std::string cmd = argv[1];
     if (cmd == "trace") return benchTrace(o);

@@ -51,9 +51,9 @@ std::string writeImageAtomic(const std::string& path, const Image& image, int bi
     if (target.has_parent_path()) fs::create_directories(target.parent_path(), ec);
     static std::atomic<int> counter{0};
     // Keep the extension so that OIIO picks the right writer for the temporary file.
-    const fs::path tmp = target.parent_path() /
-                         (".tmp-" + std::to_string(getpid()) + "-" + std::to_string(counter++) +
-                          "-" + target.filename().string());
+    const fs::path tmp =
+        target.parent_path() / (".tmp-" + std::to_string(getpid()) + "-" +
+                                std::to_string(counter++) + "-" + target.filename().string());
     auto outFile = OIIO::ImageOutput::create(tmp.string());
     if (!outFile) return "image '" + path + "': no writer for this format";
     OIIO::TypeDesc fmt = bits == 8    ? OIIO::TypeDesc::UINT8

@@ -30,13 +30,14 @@ struct Image {
     }
     void setRgb(int x, int y, const Vec3& v) {
         float* p = at(x, y);
-        for (int c = 0; c < std::min(channels, 3); ++c) p[c] = v[c];
+        for (int c = 0; c < std::min(channels, 3); ++c)
+            p[c] = v[c];
     }
 };
 
 struct ImageReadResult {
     bool ok = false;
-    std::string error;     // one line naming the file and what is wrong
+    std::string error;      // one line naming the file and what is wrong
     int bitsPerChannel = 0; // of the file's pixel data (8, 16, 32...)
     bool isFloat = false;
     std::string fileColorSpace; // what the file says of itself ("sRGB", "linear", or "")

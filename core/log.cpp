@@ -43,7 +43,9 @@ void logOnce(LogLevel level, const std::string& key, const std::string& message)
     logMessage(level, message);
 }
 
-int warningCount() { return gWarnings.load(); }
+int warningCount() {
+    return gWarnings.load();
+}
 
 void resetLogOnce() {
     std::lock_guard<std::mutex> lock(gMutex);

@@ -20,8 +20,14 @@ void logOnce(LogLevel level, const std::string& key, const std::string& message)
 int warningCount();
 void resetLogOnce();
 
-inline void logInfo(const std::string& m) { logMessage(LogLevel::Info, m); }
-inline void logWarning(const std::string& m) { logMessage(LogLevel::Warning, m); }
-inline void logError(const std::string& m) { logMessage(LogLevel::Error, m); }
+inline void logInfo(const std::string& m) {
+    logMessage(LogLevel::Info, m);
+}
+inline void logWarning(const std::string& m) {
+    logMessage(LogLevel::Warning, m);
+}
+inline void logError(const std::string& m) {
+    logMessage(LogLevel::Error, m);
+}
 
 } // namespace dermis

@@ -27,20 +27,38 @@ constexpr float kInfinity = std::numeric_limits<float>::infinity();
 constexpr float kMachineEpsilon = std::numeric_limits<float>::epsilon() * 0.5f;
 
 // gamma(n) bounds the relative error of n floating-point operations (pbrt 3.9).
-constexpr float gammaBound(int n) { return (n * kMachineEpsilon) / (1 - n * kMachineEpsilon); }
+constexpr float gammaBound(int n) {
+    return (n * kMachineEpsilon) / (1 - n * kMachineEpsilon);
+}
 
-inline bool isFinite(float v) { return std::isfinite(v); }
+inline bool isFinite(float v) {
+    return std::isfinite(v);
+}
 inline bool isFinite(const Vec3& v) {
     return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
-inline bool isFinite(const Vec2& v) { return std::isfinite(v.x) && std::isfinite(v.y); }
+inline bool isFinite(const Vec2& v) {
+    return std::isfinite(v.x) && std::isfinite(v.y);
+}
 
-inline float maxComponent(const Vec3& v) { return std::max(v.x, std::max(v.y, v.z)); }
-inline float luminance(const RGB& c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
-inline float clamp01(float v) { return std::min(1.0f, std::max(0.0f, v)); }
-inline float sqr(float v) { return v * v; }
-inline float safeSqrt(float v) { return std::sqrt(std::max(0.0f, v)); }
-inline float safeAcos(float v) { return std::acos(std::clamp(v, -1.0f, 1.0f)); }
+inline float maxComponent(const Vec3& v) {
+    return std::max(v.x, std::max(v.y, v.z));
+}
+inline float luminance(const RGB& c) {
+    return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z;
+}
+inline float clamp01(float v) {
+    return std::min(1.0f, std::max(0.0f, v));
+}
+inline float sqr(float v) {
+    return v * v;
+}
+inline float safeSqrt(float v) {
+    return std::sqrt(std::max(0.0f, v));
+}
+inline float safeAcos(float v) {
+    return std::acos(std::clamp(v, -1.0f, 1.0f));
+}
 
 // Normalises v, or returns the fallback when v has no usable length (zero, NaN, Inf).
 inline Vec3 safeNormalize(const Vec3& v, const Vec3& fallback) {
@@ -62,7 +80,9 @@ struct Frame {
     }
     Frame(const Vec3& tangent, const Vec3& bitangent, const Vec3& normal)
         : t(tangent), b(bitangent), n(normal) {}
-    Vec3 toLocal(const Vec3& v) const { return Vec3(glm::dot(v, t), glm::dot(v, b), glm::dot(v, n)); }
+    Vec3 toLocal(const Vec3& v) const {
+        return Vec3(glm::dot(v, t), glm::dot(v, b), glm::dot(v, n));
+    }
     Vec3 toWorld(const Vec3& v) const { return t * v.x + b * v.y + n * v.z; }
 };
 

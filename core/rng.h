@@ -16,7 +16,9 @@ inline uint64_t mixBits(uint64_t v) {
     return v;
 }
 
-inline uint64_t hashCombine(uint64_t a, uint64_t b) { return mixBits(a ^ (mixBits(b) + 0x9e3779b97f4a7c15ULL)); }
+inline uint64_t hashCombine(uint64_t a, uint64_t b) {
+    return mixBits(a ^ (mixBits(b) + 0x9e3779b97f4a7c15ULL));
+}
 
 // PCG32 (O'Neill 2014).
 class Rng {

@@ -55,7 +55,8 @@ Distribution1D::Distribution1D(const std::vector<float>& weights) : func_(weight
         }
         integral_ = 1;
     } else {
-        for (int i = 1; i <= n; ++i) cdf_[i] /= integral_;
+        for (int i = 1; i <= n; ++i)
+            cdf_[i] /= integral_;
     }
     cdf_[n] = 1;
 }

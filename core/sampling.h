@@ -10,12 +10,18 @@ namespace dermis {
 Vec2 sampleConcentricDisk(Vec2 u);
 // Cosine-weighted direction about +z; pdf = cos(theta) / pi.
 Vec3 sampleCosineHemisphere(Vec2 u);
-inline float cosineHemispherePdf(float cosTheta) { return cosTheta > 0 ? cosTheta * kInvPi : 0; }
+inline float cosineHemispherePdf(float cosTheta) {
+    return cosTheta > 0 ? cosTheta * kInvPi : 0;
+}
 Vec3 sampleUniformSphere(Vec2 u);
-inline float uniformSpherePdf() { return 1.0f / (4.0f * kPi); }
+inline float uniformSpherePdf() {
+    return 1.0f / (4.0f * kPi);
+}
 // Uniform direction in the cone about +z with cos(half-angle) = cosMax.
 Vec3 sampleUniformCone(Vec2 u, float cosMax);
-inline float uniformConePdf(float cosMax) { return 1.0f / (kTwoPi * (1.0f - cosMax)); }
+inline float uniformConePdf(float cosMax) {
+    return 1.0f / (kTwoPi * (1.0f - cosMax));
+}
 
 inline float powerHeuristic(float pdfA, float pdfB) {
     const float a = pdfA * pdfA, b = pdfB * pdfB;

@@ -14,7 +14,8 @@ Camera::Camera(const CameraDesc& d, int width, int height) : width_(width), heig
     }
     float fov = d.verticalFovDegrees;
     if (!(fov > 0.01f && fov < 179.0f)) {
-        logWarning("camera: field of view " + std::to_string(fov) + " degrees is out of range; using 40");
+        logWarning("camera: field of view " + std::to_string(fov) +
+                   " degrees is out of range; using 40");
         fov = 40;
     }
     tanHalf_ = std::tan(0.5f * fov * kPi / 180.0f);
@@ -33,7 +34,8 @@ Camera::Camera(const CameraDesc& d, int width, int height) : width_(width), heig
         lensRadius_ = 0.5f * d.focalLength / d.fStop;
         focus_ = d.focusDistance;
     }
-    spread_ = std::atan(2 * tanHalf_ * (screenMax_.y - screenMin_.y) * 0.5f / float(std::max(height, 1)));
+    spread_ =
+        std::atan(2 * tanHalf_ * (screenMax_.y - screenMin_.y) * 0.5f / float(std::max(height, 1)));
 }
 
 Ray Camera::generateRay(float px, float py, Vec2 uLens) const {

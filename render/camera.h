@@ -22,7 +22,8 @@ class Camera {
     Mat4 toWorld_{1};
     Vec2 screenMin_{-1, -1}, screenMax_{1, 1};
     int width_ = 1, height_ = 1;
-    float tanHalf_ = 0.36f, lensRadius_ = 0, focus_ = 1, near_ = 0, far_ = kInfinity, spread_ = 1e-3f;
+    float tanHalf_ = 0.36f, lensRadius_ = 0, focus_ = 1, near_ = 0, far_ = kInfinity,
+          spread_ = 1e-3f;
     bool ortho_ = false, valid_ = false;
 };
 

@@ -13,13 +13,20 @@ bool parseAov(const std::string& s, Aov* out) {
 
 const char* aovName(Aov a) {
     switch (a) {
-    case Aov::Color: return "color";
-    case Aov::Albedo: return "albedo";
-    case Aov::Normal: return "normal";
-    case Aov::Depth: return "depth";
-    case Aov::PrimId: return "primId";
-    case Aov::InstanceId: return "instanceId";
-    case Aov::ElementId: return "elementId";
+    case Aov::Color:
+        return "color";
+    case Aov::Albedo:
+        return "albedo";
+    case Aov::Normal:
+        return "normal";
+    case Aov::Depth:
+        return "depth";
+    case Aov::PrimId:
+        return "primId";
+    case Aov::InstanceId:
+        return "instanceId";
+    case Aov::ElementId:
+        return "elementId";
     }
     return "?";
 }
@@ -33,7 +40,9 @@ void Film::resize(int width, int height) {
     samples_ = 0;
 }
 
-void Film::clear() { resize(width_, height_); }
+void Film::clear() {
+    resize(width_, height_);
+}
 
 Image Film::resolve(Aov aov) const {
     const bool three = aov == Aov::Color || aov == Aov::Albedo || aov == Aov::Normal;
@@ -46,16 +55,26 @@ Image Film::resolve(Aov aov) const {
         case Aov::Color:
         case Aov::Albedo: {
             const RGB v = (aov == Aov::Color ? color_[i] : albedo_[i]) * inv;
-            for (int c = 0; c < 3; ++c) px[c] = v[c];
+            for (int c = 0; c < 3; ++c)
+                px[c] = v[c];
             break;
         }
         case Aov::Normal:
-            for (int c = 0; c < 3; ++c) px[c] = f.normal[c];
+            for (int c = 0; c < 3; ++c)
+                px[c] = f.normal[c];
             break;
-        case Aov::Depth: px[0] = f.depth; break;
-        case Aov::PrimId: px[0] = float(f.primId); break;
-        case Aov::InstanceId: px[0] = float(f.instanceId); break;
-        case Aov::ElementId: px[0] = float(f.elementId); break;
+        case Aov::Depth:
+            px[0] = f.depth;
+            break;
+        case Aov::PrimId:
+            px[0] = float(f.primId);
+            break;
+        case Aov::InstanceId:
+            px[0] = float(f.instanceId);
+            break;
+        case Aov::ElementId:
+            px[0] = float(f.elementId);
+            break;
         }
     }
     return img;

@@ -93,7 +93,8 @@ struct Loader {
             // Embedded (buffer view or data URI): give it a file of its own in the cache.
             const auto& b = images.bytes[imageIdx];
             uint64_t h = 1469598103934665603ULL;
-            for (unsigned char c : b) h = (h ^ c) * 1099511628211ULL;
+            for (unsigned char c : b)
+                h = (h ^ c) * 1099511628211ULL;
             std::string ext = img.mimeType == "image/jpeg" ? ".jpg" : ".png";
             const fs::path dir = fs::path(TextureStore::cacheDirectory()) / "embedded";
             std::error_code ec;
@@ -102,7 +103,8 @@ struct Loader {
             std::snprintf(name, sizeof(name), "%016llx", (unsigned long long)h);
             const fs::path file = dir / (std::string(name) + ext);
             if (!fs::exists(file, ec)) {
-                const fs::path tmp = dir / (std::string(name) + ".tmp" + std::to_string(::getpid()));
+                const fs::path tmp =
+                    dir / (std::string(name) + ".tmp" + std::to_string(::getpid()));
                 std::ofstream out(tmp, std::ios::binary);
                 out.write(reinterpret_cast<const char*>(b.data()), std::streamsize(b.size()));
                 out.close();
@@ -127,7 +129,8 @@ struct Loader {
         TextureRef ref;
         ref.path = imageFile(tex.source);
         if (ref.path.empty()) {
-            logWarning("glTF: " + what + ": texture " + std::to_string(textureIdx) + " has no image");
+            logWarning("glTF: " + what + ": texture " + std::to_string(textureIdx) +
+                       " has no image");
             return -1;
         }
         ref.colorSpace = colorSpace;
@@ -137,8 +140,9 @@ struct Loader {
         ref.fallback = fallback;
         if (tex.sampler >= 0 && size_t(tex.sampler) < model.samplers.size()) {
             auto wrap = [](int w) {
-                return w == 33071 ? TextureWrap::Clamp
-                                  : w == 33648 ? TextureWrap::Mirror : TextureWrap::Repeat;
+                return w == 33071   ? TextureWrap::Clamp
+                       : w == 33648 ? TextureWrap::Mirror
+                                    : TextureWrap::Repeat;
             };
             ref.wrapS = wrap(model.samplers[tex.sampler].wrapS);
             ref.wrapT = wrap(model.samplers[tex.sampler].wrapT);
@@ -153,9 +157,11 @@ struct Loader {
                 ref.uvScale = Vec2(float(v.Get("scale").Get(0).GetNumberAsDouble()),
                                    float(v.Get("scale").Get(1).GetNumberAsDouble()));
             if (v.Has("rotation") && v.Get("rotation").IsNumber())
-                // glTF rotates clockwise in its top-left uv frame: the same as counter-clockwise here.
+                // glTF rotates clockwise in its top-left uv frame: the same as counter-clockwise
+                // here.
                 ref.uvRotation = -float(v.Get("rotation").GetNumberAsDouble());
-            if (!isFinite(ref.uvOffset) || !isFinite(ref.uvScale) || !std::isfinite(ref.uvRotation)) {
+            if (!isFinite(ref.uvOffset) || !isFinite(ref.uvScale) ||
+                !std::isfinite(ref.uvRotation)) {
                 logWarning("glTF: " + what + ": non-finite KHR_texture_transform; ignored");
                 ref.uvOffset = Vec2(0);
                 ref.uvScale = Vec2(1);
@@ -171,11 +177,13 @@ struct Loader {
         if (!v.IsObject() || !v.Has("index") || !v.Get("index").IsNumber()) return n;
         tg::ExtensionMap ext;
         if (v.Has("extensions") && v.Get("extensions").IsObject())
-            for (const auto& key : v.Get("extensions").Keys()) ext[key] = v.Get("extensions").Get(key);
+            for (const auto& key : v.Get("extensions").Keys())
+                ext[key] = v.Get("extensions").Get(key);
         n.texture = addTexture(v.Get("index").GetNumberAsInt(), ext, "raw", Vec4(2, 2, 2, 1),
                                Vec4(-1, -1, -1, 0), Vec4(0, 0, 1, 1), what);
         n.space = space;
-        if (v.Has("scale") && v.Get("scale").IsNumber()) n.strength = float(v.Get("scale").GetNumberAsDouble());
+        if (v.Has("scale") && v.Get("scale").IsNumber())
+            n.strength = float(v.Get("scale").GetNumberAsDouble());
         return n;
     }
 
@@ -188,7 +196,8 @@ struct Loader {
     int material(int idx) {
         if (idx < 0) return -1;
         if (size_t(idx) >= model.materials.size()) {
-            logWarning("glTF: material " + std::to_string(idx) + " does not exist; using the fallback");
+            logWarning("glTF: material " + std::to_string(idx) +
+                       " does not exist; using the fallback");
             return -1;
         }
         auto it = materialIndex.find(idx);
@@ -199,45 +208,48 @@ struct Loader {
         m.name = gm.name.empty() ? "material" + std::to_string(idx) : gm.name;
         const auto& pbr = gm.pbrMetallicRoughness;
         Vec4 bc(1);
-        for (int i = 0; i < 4 && i < int(pbr.baseColorFactor.size()); ++i) bc[i] = float(pbr.baseColorFactor[i]);
+        for (int i = 0; i < 4 && i < int(pbr.baseColorFactor.size()); ++i)
+            bc[i] = float(pbr.baseColorFactor[i]);
         if (!isFinite(Vec3(bc)) || !std::isfinite(bc.w)) bc = Vec4(1);
         m.diffuseColor.value = RGB(bc);
-        m.diffuseColor.texture = addTexture(pbr.baseColorTexture.index, pbr.baseColorTexture.extensions,
-                                            "srgb_texture", bc, Vec4(0), Vec4(RGB(0.18f), 1), what + " base colour");
+        m.diffuseColor.texture =
+            addTexture(pbr.baseColorTexture.index, pbr.baseColorTexture.extensions, "srgb_texture",
+                       bc, Vec4(0), Vec4(RGB(0.18f), 1), what + " base colour");
         const float rf = float(pbr.roughnessFactor), mf = float(pbr.metallicFactor);
         m.roughness.value = std::isfinite(rf) ? rf : 1;
         m.metallic.value = std::isfinite(mf) ? mf : 0;
         if (pbr.metallicRoughnessTexture.index >= 0) {
-            const int t = addTexture(pbr.metallicRoughnessTexture.index,
-                                     pbr.metallicRoughnessTexture.extensions, "raw",
-                                     Vec4(1, m.roughness.value, m.metallic.value, 1), Vec4(0),
-                                     Vec4(1, m.roughness.value, m.metallic.value, 1),
-                                     what + " metallic-roughness");
+            const int t = addTexture(
+                pbr.metallicRoughnessTexture.index, pbr.metallicRoughnessTexture.extensions, "raw",
+                Vec4(1, m.roughness.value, m.metallic.value, 1), Vec4(0),
+                Vec4(1, m.roughness.value, m.metallic.value, 1), what + " metallic-roughness");
             m.roughness.texture = m.metallic.texture = t;
             m.roughness.channel = 1;
             m.metallic.channel = 2;
         }
         if (gm.normalTexture.index >= 0) {
-            m.normal.texture = addTexture(gm.normalTexture.index, gm.normalTexture.extensions, "raw",
-                                          Vec4(2, 2, 2, 1), Vec4(-1, -1, -1, 0), Vec4(0, 0, 1, 1),
-                                          what + " normal");
+            m.normal.texture = addTexture(gm.normalTexture.index, gm.normalTexture.extensions,
+                                          "raw", Vec4(2, 2, 2, 1), Vec4(-1, -1, -1, 0),
+                                          Vec4(0, 0, 1, 1), what + " normal");
             m.normal.strength = float(gm.normalTexture.scale);
         }
         RGB ef(0);
-        for (int i = 0; i < 3 && i < int(gm.emissiveFactor.size()); ++i) ef[i] = float(gm.emissiveFactor[i]);
+        for (int i = 0; i < 3 && i < int(gm.emissiveFactor.size()); ++i)
+            ef[i] = float(gm.emissiveFactor[i]);
         auto es = gm.extensions.find("KHR_materials_emissive_strength");
         if (es != gm.extensions.end()) ef *= number(es->second, "emissiveStrength", 1);
         m.emissiveColor.value = isFinite(ef) ? ef : RGB(0);
-        m.emissiveColor.texture = addTexture(gm.emissiveTexture.index, gm.emissiveTexture.extensions,
-                                             "srgb_texture", Vec4(m.emissiveColor.value, 1), Vec4(0),
-                                             Vec4(0), what + " emission");
+        m.emissiveColor.texture =
+            addTexture(gm.emissiveTexture.index, gm.emissiveTexture.extensions, "srgb_texture",
+                       Vec4(m.emissiveColor.value, 1), Vec4(0), Vec4(0), what + " emission");
         if (gm.alphaMode == "MASK" || gm.alphaMode == "BLEND") {
             m.opacity.value = bc.w;
             if (m.diffuseColor.texture >= 0) {
                 m.opacity.texture = m.diffuseColor.texture;
                 m.opacity.channel = 3;
             }
-            if (gm.alphaMode == "MASK") m.opacityThreshold = std::isfinite(gm.alphaCutoff) ? float(gm.alphaCutoff) : 0.5f;
+            if (gm.alphaMode == "MASK")
+                m.opacityThreshold = std::isfinite(gm.alphaCutoff) ? float(gm.alphaCutoff) : 0.5f;
         }
         m.doubleSided = gm.doubleSided;
         m.ior.value = 1.5f;
@@ -257,17 +269,21 @@ struct Loader {
                     logWarning("glTF: " + what + ": " + kSkinExtension +
                                ".diffuseNormalTextures needs 3 entries (red, green, blue)");
                 for (int k = 0; k < 3 && k < int(arr.ArrayLen()); ++k)
-                    m.diffuseNormal[k] = normalFromValue(arr.Get(k), what + " diffuse normal", space);
+                    m.diffuseNormal[k] =
+                        normalFromValue(arr.Get(k), what + " diffuse normal", space);
             }
             if (s.Has("specularNormalTexture"))
-                m.specularNormal = normalFromValue(s.Get("specularNormalTexture"), what + " specular normal", space);
+                m.specularNormal = normalFromValue(s.Get("specularNormalTexture"),
+                                                   what + " specular normal", space);
             if (m.normal.present()) m.normal.space = space;
-            m.specularIntensity.value = std::clamp(number(s, "specularIntensity", def.specularIntensity.value), 0.0f, 1.0f);
-            if (s.Has("specularIntensityTexture") && s.Get("specularIntensityTexture").Has("index")) {
-                m.specularIntensity.texture = addTexture(
-                    s.Get("specularIntensityTexture").Get("index").GetNumberAsInt(), {}, "raw",
-                    Vec4(m.specularIntensity.value), Vec4(0), Vec4(m.specularIntensity.value),
-                    what + " specular intensity");
+            m.specularIntensity.value =
+                std::clamp(number(s, "specularIntensity", def.specularIntensity.value), 0.0f, 1.0f);
+            if (s.Has("specularIntensityTexture") &&
+                s.Get("specularIntensityTexture").Has("index")) {
+                m.specularIntensity.texture =
+                    addTexture(s.Get("specularIntensityTexture").Get("index").GetNumberAsInt(), {},
+                               "raw", Vec4(m.specularIntensity.value), Vec4(0),
+                               Vec4(m.specularIntensity.value), what + " specular intensity");
             }
             m.roughness.value = std::clamp(number(s, "roughness", def.roughness.value), 0.0f, 1.0f);
             m.roughness.texture = -1;
@@ -279,9 +295,10 @@ struct Loader {
                 const tg::Value& sc = s.Get("scattering");
                 if (sc.Has("meanFreePathMm") && sc.Get("meanFreePathMm").ArrayLen() == 3)
                     for (int k = 0; k < 3; ++k)
-                        m.scattering.meanFreePathMm[k] =
-                            std::max(1e-4f, float(sc.Get("meanFreePathMm").Get(k).GetNumberAsDouble()));
-                m.scattering.unitsPerMm = std::max(1e-9f, number(sc, "unitsPerMm", m.scattering.unitsPerMm));
+                        m.scattering.meanFreePathMm[k] = std::max(
+                            1e-4f, float(sc.Get("meanFreePathMm").Get(k).GetNumberAsDouble()));
+                m.scattering.unitsPerMm =
+                    std::max(1e-9f, number(sc, "unitsPerMm", m.scattering.unitsPerMm));
             }
         }
         scene.materials.push_back(m);
@@ -300,7 +317,8 @@ struct Loader {
                        std::to_string(nc) + " components, needs " + std::to_string(comps));
             return false;
         }
-        if (a.sparse.isSparse) logWarning("glTF: " + what + ": sparse accessors are not supported; base values used");
+        if (a.sparse.isSparse)
+            logWarning("glTF: " + what + ": sparse accessors are not supported; base values used");
         if (a.bufferView < 0 || size_t(a.bufferView) >= model.bufferViews.size()) {
             out.assign(size_t(a.count) * comps, 0.0f);
             return a.count > 0;
@@ -327,8 +345,12 @@ struct Loader {
                 const unsigned char* q = p + size_t(c) * compSize;
                 float v = 0;
                 switch (a.componentType) {
-                case TINYGLTF_COMPONENT_TYPE_FLOAT: std::memcpy(&v, q, 4); break;
-                case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: v = *q / (a.normalized ? 255.0f : 1.0f); break;
+                case TINYGLTF_COMPONENT_TYPE_FLOAT:
+                    std::memcpy(&v, q, 4);
+                    break;
+                case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+                    v = *q / (a.normalized ? 255.0f : 1.0f);
+                    break;
                 case TINYGLTF_COMPONENT_TYPE_BYTE:
                     v = std::max(float(int8_t(*q)) / (a.normalized ? 127.0f : 1.0f), -1.0f);
                     break;
@@ -350,7 +372,8 @@ struct Loader {
                     v = float(s);
                     break;
                 }
-                default: return false;
+                default:
+                    return false;
                 }
                 out[i * comps + c] = v;
             }
@@ -375,7 +398,8 @@ struct Loader {
             const tg::Buffer& buf = model.buffers[bv.buffer];
             const size_t stride = bv.byteStride ? bv.byteStride : 4;
             const size_t start = bv.byteOffset + a.byteOffset;
-            if (a.count == 0 || stride < 4 || start + stride * (a.count - 1) + 4 > buf.data.size() ||
+            if (a.count == 0 || stride < 4 ||
+                start + stride * (a.count - 1) + 4 > buf.data.size() ||
                 start + stride * (a.count - 1) + 4 > bv.byteOffset + bv.byteLength) {
                 logWarning("glTF: " + what + ": index accessor reads past its buffer; ignored");
                 return false;
@@ -390,7 +414,8 @@ struct Loader {
         }
         if (!readFloats(accIdx, 1, f, what)) return false;
         out.resize(f.size());
-        for (size_t i = 0; i < f.size(); ++i) out[i] = int(f[i]);
+        for (size_t i = 0; i < f.size(); ++i)
+            out[i] = int(f[i]);
         return true;
     }
 
@@ -433,21 +458,25 @@ struct Loader {
             m.tangents.resize(nv);
             std::memcpy(m.tangents.data(), f.data(), f.size() * sizeof(float));
         }
-        if (attr("COLOR_0") >= 0 && readFloats(attr("COLOR_0"), 3, f, what + " COLOR_0") && f.size() == nv * 3) {
+        if (attr("COLOR_0") >= 0 && readFloats(attr("COLOR_0"), 3, f, what + " COLOR_0") &&
+            f.size() == nv * 3) {
             m.displayColor.resize(nv);
             std::memcpy(m.displayColor.data(), f.data(), f.size() * sizeof(float));
         }
         if (p.indices >= 0) {
-            if (size_t(p.indices) >= model.accessors.size() || !readIndices(p.indices, m.faceVertexIndices, what)) {
+            if (size_t(p.indices) >= model.accessors.size() ||
+                !readIndices(p.indices, m.faceVertexIndices, what)) {
                 logWarning("glTF: " + what + ": unusable indices; skipped");
                 return -1;
             }
         } else {
             m.faceVertexIndices.resize(nv - nv % 3);
-            for (size_t i = 0; i < m.faceVertexIndices.size(); ++i) m.faceVertexIndices[i] = int(i);
+            for (size_t i = 0; i < m.faceVertexIndices.size(); ++i)
+                m.faceVertexIndices[i] = int(i);
         }
         if (m.faceVertexIndices.size() % 3)
-            logWarning("glTF: " + what + ": index count is not a multiple of 3; the tail is ignored");
+            logWarning("glTF: " + what +
+                       ": index count is not a multiple of 3; the tail is ignored");
         m.faceVertexIndices.resize(m.faceVertexIndices.size() - m.faceVertexIndices.size() % 3);
         m.faceVertexCounts.assign(m.faceVertexIndices.size() / 3, 3);
         m.material = material(p.material);
@@ -475,14 +504,17 @@ struct Loader {
     Mat4 localMatrix(const tg::Node& n) {
         if (n.matrix.size() == 16) {
             Mat4 m;
-            for (int i = 0; i < 16; ++i) m[i / 4][i % 4] = float(n.matrix[i]);
+            for (int i = 0; i < 16; ++i)
+                m[i / 4][i % 4] = float(n.matrix[i]);
             return m;
         }
         Mat4 t(1), r(1), s(1);
         if (n.translation.size() == 3)
-            t = glm::translate(Mat4(1), Vec3(float(n.translation[0]), float(n.translation[1]), float(n.translation[2])));
+            t = glm::translate(Mat4(1), Vec3(float(n.translation[0]), float(n.translation[1]),
+                                             float(n.translation[2])));
         if (n.rotation.size() == 4) {
-            glm::quat q(float(n.rotation[3]), float(n.rotation[0]), float(n.rotation[1]), float(n.rotation[2]));
+            glm::quat q(float(n.rotation[3]), float(n.rotation[0]), float(n.rotation[1]),
+                        float(n.rotation[2]));
             const float len = glm::length(q);
             r = len > 0 && std::isfinite(len) ? glm::mat4_cast(q / len) : Mat4(1);
         }
@@ -494,7 +526,8 @@ struct Loader {
     void node(int idx, const Mat4& parent, std::vector<bool>& onPath) {
         if (idx < 0 || size_t(idx) >= model.nodes.size()) return;
         if (onPath[idx]) {
-            logWarning("glTF: node " + std::to_string(idx) + " is its own ancestor (a cycle); skipped");
+            logWarning("glTF: node " + std::to_string(idx) +
+                       " is its own ancestor (a cycle); skipped");
             return;
         }
         onPath[idx] = true;
@@ -539,17 +572,21 @@ struct Loader {
                 LightDesc l;
                 l.name = gl.name.empty() ? "light" + std::to_string(li) : gl.name;
                 l.transform = xf;
-                l.color = gl.color.size() == 3 ? RGB(float(gl.color[0]), float(gl.color[1]), float(gl.color[2])) : RGB(1);
+                l.color = gl.color.size() == 3
+                              ? RGB(float(gl.color[0]), float(gl.color[1]), float(gl.color[2]))
+                              : RGB(1);
                 l.intensity = float(gl.intensity);
                 if (gl.type == "directional") {
                     l.type = LightType::Distant; // lux: irradiance
                     l.angleDegrees = 0;
                 } else {
                     if (gl.type == "spot")
-                        logOnce(LogLevel::Warning, "gltf-spot", "glTF: spot lights are rendered as point lights (no cone)");
+                        logOnce(LogLevel::Warning, "gltf-spot",
+                                "glTF: spot lights are rendered as point lights (no cone)");
                     l.type = LightType::Sphere; // candela: radiant intensity of a point
                     l.radius = 0;
-                    // glTF candela are photometric (683 lm/W); the renderer works in watts-like units.
+                    // glTF candela are photometric (683 lm/W); the renderer works in watts-like
+                    // units.
                     l.intensity = float(gl.intensity) * 4 * kPi / 683.0f;
                 }
                 scene.lights.push_back(l);
@@ -558,7 +595,8 @@ struct Loader {
             }
         }
         if (++nodeDepth < 256) {
-            for (int c : n.children) node(c, xf, onPath);
+            for (int c : n.children)
+                node(c, xf, onPath);
         } else {
             logWarning("glTF: node hierarchy deeper than 256 levels; truncated");
         }
@@ -567,25 +605,29 @@ struct Loader {
     }
 };
 
-std::string finishLoad(bool ok, const std::string& err, const std::string& warn, const std::string& label,
-                       const tg::Model& model, const std::string& baseDir, const GltfLoadOptions& options,
-                       SceneDesc* scene, ImageBytes& images) {
+std::string finishLoad(bool ok, const std::string& err, const std::string& warn,
+                       const std::string& label, const tg::Model& model, const std::string& baseDir,
+                       const GltfLoadOptions& options, SceneDesc* scene, ImageBytes& images) {
     if (!warn.empty()) {
         std::string w = warn;
-        while (!w.empty() && (w.back() == '\n')) w.pop_back();
+        while (!w.empty() && (w.back() == '\n'))
+            w.pop_back();
         logWarning("glTF '" + label + "': " + w);
     }
     if (!ok) {
         std::string e = err;
-        while (!e.empty() && e.back() == '\n') e.pop_back();
-        return "glTF '" + label + "': invalid (" + (e.empty() ? std::string("parse error") : e) + ")";
+        while (!e.empty() && e.back() == '\n')
+            e.pop_back();
+        return "glTF '" + label + "': invalid (" + (e.empty() ? std::string("parse error") : e) +
+               ")";
     }
     SceneDesc out;
     Loader loader{model, baseDir, options, out, images, {}, {}, {}, 0};
     std::vector<bool> onPath(model.nodes.size(), false);
     int sceneIdx = model.defaultScene >= 0 ? model.defaultScene : 0;
     if (!model.scenes.empty() && size_t(sceneIdx) < model.scenes.size()) {
-        for (int n : model.scenes[sceneIdx].nodes) loader.node(n, Mat4(1), onPath);
+        for (int n : model.scenes[sceneIdx].nodes)
+            loader.node(n, Mat4(1), onPath);
     } else {
         // No scene: every root node.
         std::vector<bool> isChild(model.nodes.size(), false);
@@ -615,8 +657,8 @@ std::string loadGltf(const std::string& path, const GltfLoadOptions& options, Sc
     std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
     const bool ok = ext == ".glb" ? gltf.LoadBinaryFromFile(&model, &err, &warn, path)
                                   : gltf.LoadASCIIFromFile(&model, &err, &warn, path);
-    return finishLoad(ok, err, warn, path, model, fs::path(path).parent_path().string(), options, scene,
-                      images);
+    return finishLoad(ok, err, warn, path, model, fs::path(path).parent_path().string(), options,
+                      scene, images);
 }
 
 std::string loadGltfFromMemory(const unsigned char* data, size_t size, const std::string& baseDir,
@@ -628,9 +670,10 @@ std::string loadGltfFromMemory(const unsigned char* data, size_t size, const std
     images.model = &model;
     std::string err, warn;
     const bool glb = size >= 4 && std::memcmp(data, "glTF", 4) == 0;
-    const bool ok = glb ? gltf.LoadBinaryFromMemory(&model, &err, &warn, data, unsigned(size), baseDir)
-                        : gltf.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(data),
-                                                   unsigned(size), baseDir);
+    const bool ok =
+        glb ? gltf.LoadBinaryFromMemory(&model, &err, &warn, data, unsigned(size), baseDir)
+            : gltf.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(data),
+                                       unsigned(size), baseDir);
     return finishLoad(ok, err, warn, "<memory>", model, baseDir, options, scene, images);
 }
 

@@ -123,7 +123,8 @@ bool Light::init(const LightDesc& d, std::string* why) {
     }
     case LightType::Cylinder: {
         axisX_ = lin * Vec3(1, 0, 0);
-        const float sr = std::sqrt(std::abs(glm::determinant(lin)) / std::max(glm::length(axisX_), 1e-20f));
+        const float sr =
+            std::sqrt(std::abs(glm::determinant(lin)) / std::max(glm::length(axisX_), 1e-20f));
         radius_ = std::max(0.0f, d.radius) * sr;
         halfLen_ = 0.5f * std::max(0.0f, d.length) * glm::length(axisX_);
         axisX_ = safeNormalize(axisX_, Vec3(1, 0, 0));
@@ -307,7 +308,8 @@ bool Light::intersect(const Vec3& o, const Vec3& d, float tMax, float* tOut, RGB
         const Vec3 oc = o - center_;
         const Vec3 op = oc - axisX_ * glm::dot(oc, axisX_);
         const Vec3 dp = d - axisX_ * glm::dot(d, axisX_);
-        const float a = glm::dot(dp, dp), b = glm::dot(op, dp), c = glm::dot(op, op) - radius_ * radius_;
+        const float a = glm::dot(dp, dp), b = glm::dot(op, dp),
+                    c = glm::dot(op, op) - radius_ * radius_;
         const float disc = b * b - a * c;
         if (a <= 0 || disc < 0 || c <= 0) return false;
         t = (-b - std::sqrt(disc)) / a;
@@ -317,7 +319,8 @@ bool Light::intersect(const Vec3& o, const Vec3& d, float tMax, float* tOut, RGB
         nq = safeNormalize(q - axisX_ * glm::dot(q, axisX_), Vec3(0, 1, 0));
         break;
     }
-    default: return false;
+    default:
+        return false;
     }
     const float cosL = -glm::dot(nq, d);
     if (cosL <= 0) return false;
@@ -340,20 +343,23 @@ void LightSet::build(const std::vector<LightDesc>& descs) {
     // Select by power, with a floor so that no light starves.
     prob_.assign(lights_.size(), 0);
     double total = 0;
-    for (const Light& l : lights_) total += std::max(l.power(), 0.0f);
+    for (const Light& l : lights_)
+        total += std::max(l.power(), 0.0f);
     for (size_t i = 0; i < lights_.size(); ++i) {
         const double share = total > 0 ? lights_[i].power() / total : 1.0 / lights_.size();
         prob_[i] = float(0.5 * share + 0.5 / lights_.size());
     }
     cdf_.assign(lights_.size() + 1, 0);
-    for (size_t i = 0; i < lights_.size(); ++i) cdf_[i + 1] = cdf_[i] + prob_[i];
+    for (size_t i = 0; i < lights_.size(); ++i)
+        cdf_[i + 1] = cdf_[i] + prob_[i];
     if (!lights_.empty()) cdf_.back() = 1.0f + 1e-6f;
 }
 
 bool LightSet::sample(const Vec3& p, float uLight, Vec2 u, LightSample* out) const {
     if (lights_.empty()) return false;
     size_t i = 0;
-    while (i + 1 < lights_.size() && uLight >= cdf_[i + 1]) ++i;
+    while (i + 1 < lights_.size() && uLight >= cdf_[i + 1])
+        ++i;
     if (!lights_[i].sample(p, u, out)) return false;
     out->pdf *= prob_[i];
     return out->pdf > 0 && isFinite(out->radiance);

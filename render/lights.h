@@ -12,10 +12,10 @@
 namespace dermis {
 
 struct LightSample {
-    Vec3 wi;          // towards the light
-    float distance;   // to the sampled point (kInfinity for dome and distant)
-    RGB radiance;     // arriving along -wi
-    float pdf;        // solid angle, including the light selection probability
+    Vec3 wi;        // towards the light
+    float distance; // to the sampled point (kInfinity for dome and distant)
+    RGB radiance;   // arriving along -wi
+    float pdf;      // solid angle, including the light selection probability
     bool delta = false;
 };
 

@@ -32,10 +32,13 @@ std::string writeAov(const Film& film, Aov aov, const std::string& path) {
     Image disp;
     switch (aov) {
     case Aov::Color:
-    case Aov::Albedo: disp = toDisplayImage(img); break;
+    case Aov::Albedo:
+        disp = toDisplayImage(img);
+        break;
     case Aov::Normal:
         disp = img;
-        for (float& v : disp.pixels) v = clamp01(0.5f * v + 0.5f);
+        for (float& v : disp.pixels)
+            v = clamp01(0.5f * v + 0.5f);
         break;
     case Aov::Depth: {
         float lo = kInfinity, hi = 0;
@@ -55,7 +58,8 @@ std::string writeAov(const Film& film, Aov aov, const std::string& path) {
         for (size_t i = 0; i < size_t(img.width) * img.height; ++i) {
             const int id = int(img.pixels[i]);
             uint32_t h = uint32_t(id + 1) * 2654435761u;
-            for (int c = 0; c < 3; ++c) disp.pixels[i * 3 + c] = id < 0 ? 0 : ((h >> (8 * c)) & 255) / 255.0f;
+            for (int c = 0; c < 3; ++c)
+                disp.pixels[i * 3 + c] = id < 0 ? 0 : ((h >> (8 * c)) & 255) / 255.0f;
         }
     }
     }

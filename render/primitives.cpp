@@ -12,7 +12,8 @@ MeshDesc makeSphere(float radius, int segments, int rings) {
         for (int i = 0; i <= segments; ++i) {
             // The seam's two columns get bit-identical positions (welded before subdivision).
             const float u = float(i) / segments, phi = float(i % segments) / segments * kTwoPi;
-            Vec3 n(std::sin(theta) * std::cos(phi), std::cos(theta), -std::sin(theta) * std::sin(phi));
+            Vec3 n(std::sin(theta) * std::cos(phi), std::cos(theta),
+                   -std::sin(theta) * std::sin(phi));
             if (j == 0 || j == rings) n = Vec3(0, j == 0 ? 1 : -1, 0); // exact, shared poles
             m.positions.push_back(n * radius);
             m.normals.push_back(n);
@@ -62,7 +63,8 @@ MeshDesc makeBox(float h) {
     for (int i = 0; i < 8; ++i)
         m.positions.push_back(Vec3(i & 1 ? h : -h, i & 2 ? h : -h, i & 4 ? h : -h));
     // Counter-clockwise seen from outside.
-    const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                             {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
     for (const auto& f : faces) {
         m.faceVertexCounts.push_back(4);
         m.faceVertexIndices.insert(m.faceVertexIndices.end(), f, f + 4);

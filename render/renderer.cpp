@@ -22,7 +22,8 @@ std::string validateSettings(RenderSettings& s) {
         s.height = std::clamp(s.height, 1, 65536);
     }
     if (s.samplesPerPixel <= 0 || s.samplesPerPixel > (1 << 24)) {
-        note("samples per pixel " + std::to_string(s.samplesPerPixel) + " out of range (1 to 16777216)");
+        note("samples per pixel " + std::to_string(s.samplesPerPixel) +
+             " out of range (1 to 16777216)");
         s.samplesPerPixel = std::clamp(s.samplesPerPixel, 1, 1 << 24);
     }
     if (s.maxDepth < 0 || s.maxDepth > 1024) {
@@ -49,15 +50,17 @@ int Renderer::passSize() const {
 
 namespace {
 constexpr int kMaxTransparentSteps = 64;
-float uvFootprint(const SurfaceHit& h, float coneWidth) { return coneWidth * h.uvPerWorld; }
+float uvFootprint(const SurfaceHit& h, float coneWidth) {
+    return coneWidth * h.uvPerWorld;
+}
 } // namespace
 
 RGB Renderer::radiance(const Ray& cameraRay, Rng& rng, PixelFirstHit* first, RGB* albedo) const {
     RGB L(0), beta(1);
     Ray ray = cameraRay;
     const LightSet& lights = world_.lights();
-    float prevBsdfPdf = 0;    // solid-angle pdf of the direction that made `ray`
-    bool fromCamera = true;   // the ray is a camera ray (or continues one through cut-outs)
+    float prevBsdfPdf = 0;  // solid-angle pdf of the direction that made `ray`
+    bool fromCamera = true; // the ray is a camera ray (or continues one through cut-outs)
     float coneWidth = 0, coneSpread = camera_.pixelSpreadAngle();
     int transparentSteps = 0;
     uint64_t sourceTag = ~0ull;
@@ -78,9 +81,9 @@ RGB Renderer::radiance(const Ray& cameraRay, Rng& rng, PixelFirstHit* first, RGB
                 continue;
             }
             if (maxComponent(Le) <= 0) continue;
-            const float w = fromCamera ? 1.0f
-                                       : powerHeuristic(prevBsdfPdf,
-                                                        pdf * lights.selectionProbability(li));
+            const float w =
+                fromCamera ? 1.0f
+                           : powerHeuristic(prevBsdfPdf, pdf * lights.selectionProbability(li));
             L += beta * Le * w;
         }
         if (!found) break;
@@ -94,8 +97,8 @@ RGB Renderer::radiance(const Ray& cameraRay, Rng& rng, PixelFirstHit* first, RGB
         ctx.ng = frontFacing ? hit.ng : -hit.ng;
         // The interpolated normal follows the geometric side (two-sided shading).
         ctx.ns = glm::dot(hit.ns, ctx.ng) >= 0 ? hit.ns : -hit.ns;
-        const Vec3 t = safeNormalize(Vec3(hit.tangent) - ctx.ns * glm::dot(ctx.ns, Vec3(hit.tangent)),
-                                     Frame(ctx.ns).t);
+        const Vec3 t = safeNormalize(
+            Vec3(hit.tangent) - ctx.ns * glm::dot(ctx.ns, Vec3(hit.tangent)), Frame(ctx.ns).t);
         ctx.tangent = t;
         ctx.bitangent = glm::cross(ctx.ns, t) * (hit.tangent.w < 0 ? -1.0f : 1.0f);
         ctx.normalToWorld = world_.normalMatrix(hit.instance);
@@ -105,7 +108,8 @@ RGB Renderer::radiance(const Ray& cameraRay, Rng& rng, PixelFirstHit* first, RGB
         shadeSurface(mat, world_.textures(), world_.textureHandles(), ctx, settings_.shading, &surf,
                      world_.materialRuntime(hit.material));
         if (hit.hasColor && mat.diffuseColor.texture < 0) {
-            // displayColor tints materials that have no colour texture (UsdPreviewSurface fallback).
+            // displayColor tints materials that have no colour texture (UsdPreviewSurface
+            // fallback).
             surf.baseColor *= hit.color;
         }
         const InstanceDesc& inst = world_.instance(hit.instance);
@@ -158,16 +162,19 @@ RGB Renderer::radiance(const Ray& cameraRay, Rng& rng, PixelFirstHit* first, RGB
         nextEvent(*bsdf, hit);
 
         Bsdf exitBsdf;
-        if (settings_.shading.mode == ShadingMode::SssRandomWalk && mat.type == MaterialType::Skin) {
+        if (settings_.shading.mode == ShadingMode::SssRandomWalk &&
+            mat.type == MaterialType::Skin) {
             // The specular layer reflects E_spec; the rest enters the medium (diffuse
             // transmission), walks, and leaves through a Lambertian exit.
             const float eSpec = std::clamp(luminance(bsdf->albedoEstimate()), 0.0f, 1.0f);
             const float pSpec = eSpec > 0 ? std::clamp(eSpec, 0.05f, 0.95f) : 0.0f;
             if (rng.next() >= pSpec) {
                 beta *= (1 - eSpec) / (1 - pSpec);
-                const Vec3 dirIn = Frame(-ctx.ng).toWorld(sampleCosineHemisphere(Vec2(rng.next(), rng.next())));
+                const Vec3 dirIn =
+                    Frame(-ctx.ng).toWorld(sampleCosineHemisphere(Vec2(rng.next(), rng.next())));
                 WalkResult walk;
-                if (!randomWalk(world_, hit, dirIn, mediumFromMaterial(mat.scattering, surf.baseColor), rng, &walk))
+                if (!randomWalk(world_, hit, dirIn,
+                                mediumFromMaterial(mat.scattering, surf.baseColor), rng, &walk))
                     break;
                 counters_.mediumRays.fetch_add(uint64_t(walk.steps), std::memory_order_relaxed);
                 beta *= walk.weight;
@@ -249,8 +256,7 @@ bool Renderer::renderPass(int samples, const std::atomic<bool>* cancel) {
                           [&](const tbb::blocked_range2d<int>& r) {
                               if (cancel && cancel->load(std::memory_order_relaxed)) return;
                               renderTile(r.cols().begin(), r.rows().begin(), r.cols().end(),
-                                         r.rows().end(), s0, s1, color, albedo,
-                                         film_.firstHits());
+                                         r.rows().end(), s0, s1, color, albedo, film_.firstHits());
                           });
     };
     if (settings_.threads > 0) {

@@ -25,10 +25,9 @@ struct RenderSettings {
 };
 
 struct RenderCounters {
-    std::atomic<uint64_t> cameraRays{0}, bounceRays{0}, shadowRays{0}, mediumRays{0}, droppedSamples{0};
-    void reset() {
-        cameraRays = bounceRays = shadowRays = mediumRays = droppedSamples = 0;
-    }
+    std::atomic<uint64_t> cameraRays{0}, bounceRays{0}, shadowRays{0}, mediumRays{0},
+        droppedSamples{0};
+    void reset() { cameraRays = bounceRays = shadowRays = mediumRays = droppedSamples = 0; }
 };
 
 // Checks settings, fixing absurd ones; returns "" or a message for each fix
@@ -43,7 +42,8 @@ class Renderer {
     // (then the pass's partial samples are discarded: the film stays whole).
     bool renderPass(int samples, const std::atomic<bool>* cancel = nullptr);
     // Renders until settings.samplesPerPixel, calling progress(done, total) between passes.
-    template <class Progress> bool renderAll(Progress&& progress, const std::atomic<bool>* cancel = nullptr) {
+    template <class Progress>
+    bool renderAll(Progress&& progress, const std::atomic<bool>* cancel = nullptr) {
         while (film_.samplesPerPixel() < settings_.samplesPerPixel) {
             const int n = std::min(passSize(), settings_.samplesPerPixel - film_.samplesPerPixel());
             if (!renderPass(n, cancel)) return false;

@@ -26,7 +26,7 @@ struct MeshDesc {
     std::vector<int> faceVertexIndices;
     std::vector<Vec3> normals;
     std::vector<Vec2> uvs;
-    std::vector<Vec4> tangents; // xyz + handedness sign in w (glTF convention)
+    std::vector<Vec4> tangents;    // xyz + handedness sign in w (glTF convention)
     std::vector<RGB> displayColor; // constant (size 1), per vertex or face-varying
     std::vector<int> holeFaces;
     // When an array's size matches both the vertices and the corners, these say
@@ -38,12 +38,12 @@ struct MeshDesc {
     int refineLevel = 0;
     BoundaryInterpolation boundary = BoundaryInterpolation::EdgeAndCorner;
     FVarInterpolation fvarInterpolation = FVarInterpolation::CornersPlus1;
-    std::vector<int> creaseIndices; // vertex index pairs (an edge per pair)
+    std::vector<int> creaseIndices;     // vertex index pairs (an edge per pair)
     std::vector<float> creaseSharpness; // one per pair
     std::vector<int> cornerIndices;
     std::vector<float> cornerSharpness;
 
-    int material = -1;      // index into SceneDesc::materials; -1 = fallback
+    int material = -1;       // index into SceneDesc::materials; -1 = fallback
     bool weldUvSeams = true; // weld vertices that share a position before subdividing
 };
 
@@ -52,7 +52,7 @@ struct MeshDesc {
 struct InstanceDesc {
     int mesh = 0;
     Mat4 transform{1};
-    int material = -1; // overrides the mesh's material when >= 0
+    int material = -1;       // overrides the mesh's material when >= 0
     uint32_t primId = 0;     // for the primId AOV (Hydra prim index, glTF node index)
     uint32_t instanceId = 0; // for the instanceId AOV
     bool visibleToCamera = true;
@@ -70,8 +70,8 @@ struct LightDesc {
     bool enableColorTemperature = false;
     float colorTemperature = 6500;
     bool normalize = false; // divide by the area (sphere, rect, disk) or the solid angle (distant)
-    float angleDegrees = 0.53f; // distant: angular diameter
-    float radius = 0.5f;        // sphere, disk, cylinder
+    float angleDegrees = 0.53f;  // distant: angular diameter
+    float radius = 0.5f;         // sphere, disk, cylinder
     float width = 1, height = 1; // rect
     float length = 1;            // cylinder
     TextureRef texture;          // dome: lat-long image; empty path = constant colour
@@ -89,8 +89,8 @@ struct CameraDesc {
     bool useScreenWindow = false;
     Vec2 screenMin{-1, -1}, screenMax{1, 1};
     float nearClip = 1e-4f, farClip = 1e30f;
-    float fStop = 0;          // 0 = pinhole
-    float focusDistance = 1;  // scene units
+    float fStop = 0;           // 0 = pinhole
+    float focusDistance = 1;   // scene units
     float focalLength = 0.05f; // scene units (for the aperture radius)
     bool orthographic = false;
 };

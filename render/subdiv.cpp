@@ -20,10 +20,12 @@ namespace {
 template <int N> struct OsdPrimvar {
     float v[N];
     void Clear(void* = nullptr) {
-        for (float& x : v) x = 0;
+        for (float& x : v)
+            x = 0;
     }
     void AddWithWeight(const OsdPrimvar& s, float w) {
-        for (int i = 0; i < N; ++i) v[i] += w * s.v[i];
+        for (int i = 0; i < N; ++i)
+            v[i] += w * s.v[i];
     }
 };
 
@@ -53,7 +55,8 @@ std::vector<T> toCorners(const std::vector<T>& attr, bool faceVaryingHint, size_
     const bool perVertex = !faceVarying && attr.size() == numVerts;
     if (!perVertex && !faceVarying) return out;
     out.reserve(keptCorners.size());
-    for (int c : keptCorners) out.push_back(faceVarying ? attr[c] : attr[srcIdx[c]]);
+    for (int c : keptCorners)
+        out.push_back(faceVarying ? attr[c] : attr[srcIdx[c]]);
     return out;
 }
 
@@ -62,7 +65,8 @@ Polygons validate(const MeshDesc& d) {
     const std::string name = d.name.empty() ? std::string("<unnamed mesh>") : d.name;
     const size_t nv = d.positions.size();
     std::vector<bool> finite(nv);
-    for (size_t i = 0; i < nv; ++i) finite[i] = isFinite(d.positions[i]);
+    for (size_t i = 0; i < nv; ++i)
+        finite[i] = isFinite(d.positions[i]);
     std::vector<int> keptCorners;
     int dropped = 0;
     size_t offset = 0;
@@ -98,8 +102,9 @@ Polygons validate(const MeshDesc& d) {
         offset += size_t(std::max(n, 0));
     }
     if (dropped)
-        logWarning("mesh '" + name + "': dropped " + std::to_string(dropped) +
-                   " face(s) with fewer than 3 vertices, out-of-range indices or NaN/Inf positions");
+        logWarning(
+            "mesh '" + name + "': dropped " + std::to_string(dropped) +
+            " face(s) with fewer than 3 vertices, out-of-range indices or NaN/Inf positions");
     p.positions = d.positions;
     for (size_t i = 0; i < nv; ++i)
         if (!finite[i]) p.positions[i] = Vec3(0); // referenced by no kept face
@@ -113,7 +118,8 @@ Polygons validate(const MeshDesc& d) {
             p.uvs.clear();
             break;
         }
-    for (Vec3& n : p.normals) n = safeNormalize(n, Vec3(0));
+    for (Vec3& n : p.normals)
+        n = safeNormalize(n, Vec3(0));
     if (!d.uvs.empty() && p.uvs.empty())
         logOnce(LogLevel::Warning, "uvsize:" + name,
                 "mesh '" + name + "': uv array size matches neither vertices nor corners; ignored");
@@ -122,7 +128,8 @@ Polygons validate(const MeshDesc& d) {
         if (a < 0 || b < 0 || size_t(a) >= nv || size_t(b) >= nv) continue;
         p.creaseIndices.push_back(a);
         p.creaseIndices.push_back(b);
-        p.creaseSharpness.push_back(i / 2 < d.creaseSharpness.size() ? d.creaseSharpness[i / 2] : 10.f);
+        p.creaseSharpness.push_back(i / 2 < d.creaseSharpness.size() ? d.creaseSharpness[i / 2]
+                                                                     : 10.f);
     }
     for (size_t i = 0; i < d.cornerIndices.size(); ++i) {
         const int a = d.cornerIndices[i];
@@ -142,7 +149,8 @@ void weldByPosition(Polygons& p) {
     };
     struct KeyHash {
         size_t operator()(const Key& k) const {
-            return (size_t(k.x) * 73856093u) ^ (size_t(k.y) * 19349663u) ^ (size_t(k.z) * 83492791u);
+            return (size_t(k.x) * 73856093u) ^ (size_t(k.y) * 19349663u) ^
+                   (size_t(k.z) * 83492791u);
         }
     };
     std::unordered_map<Key, int, KeyHash> first;
@@ -156,9 +164,12 @@ void weldByPosition(Polygons& p) {
         remap[i] = it->second;
     }
     if (welded.size() == p.positions.size()) return;
-    for (int& i : p.indices) i = remap[i];
-    for (int& i : p.creaseIndices) i = remap[i];
-    for (int& i : p.cornerIndices) i = remap[i];
+    for (int& i : p.indices)
+        i = remap[i];
+    for (int& i : p.creaseIndices)
+        i = remap[i];
+    for (int& i : p.cornerIndices)
+        i = remap[i];
     p.positions = std::move(welded);
 }
 
@@ -166,7 +177,8 @@ void triangulate(const Polygons& p, TriMesh& out) {
     out.positions = p.positions;
     size_t corner = 0;
     std::vector<bool> hole(p.counts.size(), false);
-    for (int h : p.holes) hole[h] = true;
+    for (int h : p.holes)
+        hole[h] = true;
     for (size_t f = 0; f < p.counts.size(); ++f) {
         const int n = p.counts[f];
         if (!hole[f]) {
@@ -203,8 +215,8 @@ void fillMissingNormals(TriMesh& m) {
             const Vec3& p0 = m.positions[m.indices[3 * t + k]];
             const Vec3& p1 = m.positions[m.indices[3 * t + (k + 1) % 3]];
             const Vec3& p2 = m.positions[m.indices[3 * t + (k + 2) % 3]];
-            const float angle = safeAcos(glm::dot(safeNormalize(p1 - p0, Vec3(0)),
-                                                  safeNormalize(p2 - p0, Vec3(0))));
+            const float angle = safeAcos(
+                glm::dot(safeNormalize(p1 - p0, Vec3(0)), safeNormalize(p2 - p0, Vec3(0))));
             if (glm::dot(cr, cr) > 0) acc[m.indices[3 * t + k]] += faceN[t] * angle;
         }
     }
@@ -221,7 +233,8 @@ bool refine(const MeshDesc& d, const Polygons& p, int level, TriMesh& out) {
     Sdc::SchemeType scheme = Sdc::SCHEME_CATMARK;
     if (d.scheme == SubdivScheme::Loop) {
         bool allTris = true;
-        for (int c : p.counts) allTris = allTris && c == 3;
+        for (int c : p.counts)
+            allTris = allTris && c == 3;
         if (allTris)
             scheme = Sdc::SCHEME_LOOP;
         else
@@ -236,9 +249,9 @@ bool refine(const MeshDesc& d, const Polygons& p, int level, TriMesh& out) {
                                          ? Sdc::Options::VTX_BOUNDARY_EDGE_ONLY
                                          : Sdc::Options::VTX_BOUNDARY_EDGE_AND_CORNER);
     static const Sdc::Options::FVarLinearInterpolation fvarMap[] = {
-        Sdc::Options::FVAR_LINEAR_NONE,           Sdc::Options::FVAR_LINEAR_CORNERS_ONLY,
-        Sdc::Options::FVAR_LINEAR_CORNERS_PLUS1,  Sdc::Options::FVAR_LINEAR_CORNERS_PLUS2,
-        Sdc::Options::FVAR_LINEAR_BOUNDARIES,     Sdc::Options::FVAR_LINEAR_ALL};
+        Sdc::Options::FVAR_LINEAR_NONE,          Sdc::Options::FVAR_LINEAR_CORNERS_ONLY,
+        Sdc::Options::FVAR_LINEAR_CORNERS_PLUS1, Sdc::Options::FVAR_LINEAR_CORNERS_PLUS2,
+        Sdc::Options::FVAR_LINEAR_BOUNDARIES,    Sdc::Options::FVAR_LINEAR_ALL};
     opts.SetFVarLinearInterpolation(fvarMap[int(d.fvarInterpolation)]);
 
     Far::TopologyDescriptor desc;
@@ -263,7 +276,8 @@ bool refine(const MeshDesc& d, const Polygons& p, int level, TriMesh& out) {
         std::unordered_map<uint64_t, int> seen;
         uvIndex.reserve(p.uvs.size());
         for (const Vec2& uv : p.uvs) {
-            const uint64_t key = (uint64_t(floatToBits(uv.x + 0.0f)) << 32) | floatToBits(uv.y + 0.0f);
+            const uint64_t key =
+                (uint64_t(floatToBits(uv.x + 0.0f)) << 32) | floatToBits(uv.y + 0.0f);
             auto [it, inserted] = seen.emplace(key, int(uvValues.size()));
             if (inserted) uvValues.push_back({{uv.x, uv.y}});
             uvIndex.push_back(it->second);
@@ -337,13 +351,15 @@ bool refine(const MeshDesc& d, const Polygons& p, int level, TriMesh& out) {
         out.positions[i] = Vec3(limitP[i].v[0], limitP[i].v[1], limitP[i].v[2]);
         const Vec3 t1(du[i].v[0], du[i].v[1], du[i].v[2]), t2(dv[i].v[0], dv[i].v[1], dv[i].v[2]);
         vn[i] = safeNormalize(glm::cross(t1, t2), Vec3(0));
-        if (!isFinite(out.positions[i])) out.positions[i] = Vec3(src[i].v[0], src[i].v[1], src[i].v[2]);
+        if (!isFinite(out.positions[i]))
+            out.positions[i] = Vec3(src[i].v[0], src[i].v[1], src[i].v[2]);
     }
     // Map each refined face back to its base face for the elementId AOV.
     for (int f = 0; f < last.GetNumFaces(); ++f) {
         if (last.IsFaceHole(f)) continue;
         int base = f;
-        for (int l = level; l > 0; --l) base = refiner->GetLevel(l).GetFaceParentFace(base);
+        for (int l = level; l > 0; --l)
+            base = refiner->GetLevel(l).GetFaceParentFace(base);
         const auto fvIdx = last.GetFaceVertices(f);
         Far::ConstIndexArray fuv;
         if (!limitUv.empty()) fuv = last.GetFaceFVarValues(f, 0);
@@ -396,7 +412,8 @@ void computeTangents(TriMesh& m) {
     const size_t nt = m.triangleCount();
     m.tangents.assign(nt * 3, Vec4(0));
     if (m.uvs.size() != nt * 3) {
-        for (size_t c = 0; c < nt * 3; ++c) m.tangents[c] = Vec4(Frame(m.normals[c]).t, 1);
+        for (size_t c = 0; c < nt * 3; ++c)
+            m.tangents[c] = Vec4(Frame(m.normals[c]).t, 1);
         return;
     }
     // Accumulate per vertex, separately for each UV handedness, so mirrored
@@ -417,7 +434,8 @@ void computeTangents(TriMesh& m) {
         const Vec3 fn = glm::cross(e1, e2);
         sign[t] = glm::dot(glm::cross(fn, tan), bit) < 0 ? -1.0f : 1.0f;
         if (!isFinite(tan)) continue;
-        for (int k = 0; k < 3; ++k) acc[sign[t] < 0][i[k]] += tan;
+        for (int k = 0; k < 3; ++k)
+            acc[sign[t] < 0][i[k]] += tan;
     }
     for (size_t t = 0; t < nt; ++t)
         for (int k = 0; k < 3; ++k) {

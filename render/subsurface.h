@@ -22,9 +22,9 @@ struct Medium {
 Medium mediumFromMaterial(const ScatteringParams& p, const RGB& albedo);
 
 struct WalkResult {
-    SurfaceHit exit;  // where the path leaves the medium
-    Vec3 exitNormal;  // geometric normal at the exit, pointing out of the medium
-    RGB weight{0};    // throughput of the walk (transmittance and albedo, MIS-weighted)
+    SurfaceHit exit; // where the path leaves the medium
+    Vec3 exitNormal; // geometric normal at the exit, pointing out of the medium
+    RGB weight{0};   // throughput of the walk (transmittance and albedo, MIS-weighted)
     int steps = 0;
 };
 

@@ -12,12 +12,12 @@
 namespace dermis {
 
 struct TriMesh {
-    std::vector<Vec3> positions; // object space, one per vertex
-    std::vector<uint32_t> indices; // three per triangle
-    std::vector<Vec3> normals;   // per corner (3 per triangle), unit
-    std::vector<Vec2> uvs;       // per corner; empty when the mesh has none
-    std::vector<Vec4> tangents;  // per corner; xyz unit, w = handedness (+1 / -1)
-    std::vector<RGB> colors;     // per corner; empty when none
+    std::vector<Vec3> positions;      // object space, one per vertex
+    std::vector<uint32_t> indices;    // three per triangle
+    std::vector<Vec3> normals;        // per corner (3 per triangle), unit
+    std::vector<Vec2> uvs;            // per corner; empty when the mesh has none
+    std::vector<Vec4> tangents;       // per corner; xyz unit, w = handedness (+1 / -1)
+    std::vector<RGB> colors;          // per corner; empty when none
     std::vector<uint32_t> sourceFace; // the input face each triangle comes from (elementId)
 
     size_t triangleCount() const { return indices.size() / 3; }
@@ -27,7 +27,7 @@ struct MeshDesc;
 
 struct RefineStats {
     int levelUsed = 0;
-    bool refined = false; // OpenSubdiv ran
+    bool refined = false;  // OpenSubdiv ran
     bool fellBack = false; // refinement was asked for but the mesh was used unrefined
     double seconds = 0;
 };

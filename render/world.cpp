@@ -60,7 +60,8 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
 
     materials_ = scene.materials;
     textureHandles_.clear();
-    for (const TextureRef& ref : scene.textures) textureHandles_.push_back(textures_->add(ref));
+    for (const TextureRef& ref : scene.textures)
+        textureHandles_.push_back(textures_->add(ref));
     for (MaterialDesc& m : materials_) {
         // Texture indices past the list would read out of bounds: drop them.
         auto fix = [&](int& t) {
@@ -69,12 +70,12 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
                 t = -1;
             }
         };
-        for (int* t : {&m.diffuseColor.texture, &m.emissiveColor.texture, &m.roughness.texture,
-                       &m.ior.texture, &m.opacity.texture, &m.normal.texture,
-                       &m.specularColor.texture, &m.metallic.texture, &m.clearcoat.texture,
-                       &m.clearcoatRoughness.texture, &m.specularIntensity.texture,
-                       &m.diffuseNormal[0].texture, &m.diffuseNormal[1].texture,
-                       &m.diffuseNormal[2].texture, &m.specularNormal.texture})
+        for (int* t :
+             {&m.diffuseColor.texture, &m.emissiveColor.texture, &m.roughness.texture,
+              &m.ior.texture, &m.opacity.texture, &m.normal.texture, &m.specularColor.texture,
+              &m.metallic.texture, &m.clearcoat.texture, &m.clearcoatRoughness.texture,
+              &m.specularIntensity.texture, &m.diffuseNormal[0].texture,
+              &m.diffuseNormal[1].texture, &m.diffuseNormal[2].texture, &m.specularNormal.texture})
             fix(*t);
     }
     for (const MaterialDesc& m : materials_)
@@ -111,7 +112,8 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
             d.refineLevel = options.refineLevelOverride;
         meshes_[i].tri = buildTriMesh(d);
         meshes_[i].material = d.material;
-        for (int c : d.faceVertexCounts) stats_.inputTriangles += c > 2 ? size_t(c - 2) : 0;
+        for (int c : d.faceVertexCounts)
+            stats_.inputTriangles += c > 2 ? size_t(c - 2) : 0;
         stats_.outputTriangles += meshes_[i].tri.triangleCount() * size_t(uses[i]);
     }
     stats_.refineSeconds = secondsSince(tRefine);
@@ -135,8 +137,10 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
             // Used once: bake the transform into the vertices (no instance overhead).
             in.worldSpace = true;
             TriMesh& t = mesh.tri;
-            for (Vec3& p : t.positions) p = Vec3(in.xf * Vec4(p, 1));
-            for (Vec3& n : t.normals) n = safeNormalize(in.normalXf * n, Vec3(0, 0, 1));
+            for (Vec3& p : t.positions)
+                p = Vec3(in.xf * Vec4(p, 1));
+            for (Vec3& n : t.normals)
+                n = safeNormalize(in.normalXf * n, Vec3(0, 0, 1));
             for (Vec4& tg : t.tangents)
                 tg = Vec4(safeNormalize(Mat3(in.xf) * Vec3(tg), Vec3(1, 0, 0)), tg.w);
             // Embree needs a 16-byte readable tail after the last vertex.
@@ -157,8 +161,8 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
             const glm::dmat3 inv = glm::inverse(glm::dmat3(Mat3(in.xf)));
             double invNorm = 0, shift = 0;
             for (int r = 0; r < 3; ++r) {
-                invNorm = std::max(invNorm, std::abs(inv[0][r]) + std::abs(inv[1][r]) +
-                                                std::abs(inv[2][r]));
+                invNorm = std::max(invNorm,
+                                   std::abs(inv[0][r]) + std::abs(inv[1][r]) + std::abs(inv[2][r]));
                 shift = std::max(shift, double(std::abs(in.xf[3][r])));
             }
             const double limit = 0.5 * kEmbreeLarge / std::max(invNorm, 1.0) - shift;
@@ -214,10 +218,11 @@ bool World::validRay(const Ray& r, uint64_t tag) const {
     if (inRange(r.o) && inRange(r.d) && len2 > 0 && std::isfinite(len2) && r.tMin >= 0 &&
         !(r.tMax < r.tMin))
         return true;
-    logOnce(LogLevel::Warning, "badray:" + std::to_string(tag),
-            "invalid ray (NaN/Inf, or beyond the traceable range, origin or direction) from " +
-                (tag == ~0ull ? std::string("the camera or a light") : "prim " + std::to_string(tag)) +
-                "; not traced");
+    logOnce(
+        LogLevel::Warning, "badray:" + std::to_string(tag),
+        "invalid ray (NaN/Inf, or beyond the traceable range, origin or direction) from " +
+            (tag == ~0ull ? std::string("the camera or a light") : "prim " + std::to_string(tag)) +
+            "; not traced");
     return false;
 }
 
@@ -274,7 +279,8 @@ bool World::intersect(const Ray& ray, SurfaceHit* hit, uint64_t tag) const {
     if (hit->hasUv) {
         const Vec2 &t0 = m.uvs[c], &t1 = m.uvs[c + 1], &t2 = m.uvs[c + 2];
         hit->uv = b0 * t0 + b1 * t1 + b2 * t2;
-        const float uvArea = std::abs((t1.x - t0.x) * (t2.y - t0.y) - (t2.x - t0.x) * (t1.y - t0.y));
+        const float uvArea =
+            std::abs((t1.x - t0.x) * (t2.y - t0.y) - (t2.x - t0.x) * (t1.y - t0.y));
         const float worldArea = glm::length(ng);
         hit->uvPerWorld = worldArea > 0 ? std::sqrt(uvArea / worldArea) : 0;
     }

@@ -24,8 +24,8 @@ struct Ray {
 struct SurfaceHit {
     float t = kInfinity;
     Vec3 p, pError;
-    Vec3 ng;        // geometric normal (world), not flipped
-    Vec3 ns;        // interpolated shading normal (world), unit
+    Vec3 ng; // geometric normal (world), not flipped
+    Vec3 ns; // interpolated shading normal (world), unit
     Vec4 tangent{1, 0, 0, 1};
     Vec2 uv{0};
     bool hasUv = false;

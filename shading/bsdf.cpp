@@ -184,7 +184,7 @@ RGB directionalAlbedo(SpecularModel model, float mu, float alpha, const RGB& f0,
     float fa, fm;
     tableCoords(alpha, kAlpha, &a, &fa);
     tableCoords(mu, kMu, &m, &fm);
-    auto bilerp = [&](const float (&tab)[kAlpha][kMu]) {
+    auto bilerp = [&](const float(&tab)[kAlpha][kMu]) {
         return (1 - fa) * ((1 - fm) * tab[a][m] + fm * tab[a][m + 1]) +
                fa * ((1 - fm) * tab[a + 1][m] + fm * tab[a + 1][m + 1]);
     };
@@ -224,8 +224,10 @@ void Bsdf::setDiffuse(const RGB& albedo, const Vec3 normals[3], bool perChannel)
     albedo_ = glm::clamp(albedo, RGB(0), RGB(1));
     hasDiffuse_ = maxComponent(albedo_) > 0;
     perChannel_ = perChannel;
-    for (int k = 0; k < 3; ++k) dn_[k] = bendShadingNormal(normals[perChannel ? k : 0], ng_, wo_);
-    // Three equal normals are one normal: the result is then bit-identical to single-normal shading.
+    for (int k = 0; k < 3; ++k)
+        dn_[k] = bendShadingNormal(normals[perChannel ? k : 0], ng_, wo_);
+    // Three equal normals are one normal: the result is then bit-identical to single-normal
+    // shading.
     if (perChannel_ && dn_[0] == dn_[1] && dn_[1] == dn_[2]) perChannel_ = false;
 }
 
@@ -253,22 +255,25 @@ static SpecularLobe coatLobe(float alpha, const Vec3& n) {
 void Bsdf::finalize() {
     if (spec_.model != SpecularModel::None) {
         const float muO = glm::dot(spec_.n, wo_);
-        specEo_ = microfacet::directionalAlbedo(spec_.model, muO, spec_.alpha, spec_.f0, spec_.scale);
+        specEo_ =
+            microfacet::directionalAlbedo(spec_.model, muO, spec_.alpha, spec_.f0, spec_.scale);
         specEavg_ = microfacet::averageAlbedo(spec_.model, spec_.alpha, spec_.f0, spec_.scale);
         if (spec_.weight2 > 0) {
             const RGB e2 = microfacet::directionalAlbedo(spec_.model, muO, spec_.alpha2, spec_.f0,
                                                          spec_.scale);
-            const RGB a2 = microfacet::averageAlbedo(spec_.model, spec_.alpha2, spec_.f0, spec_.scale);
+            const RGB a2 =
+                microfacet::averageAlbedo(spec_.model, spec_.alpha2, spec_.f0, spec_.scale);
             specEo_ = (1 - spec_.weight2) * specEo_ + spec_.weight2 * e2;
             specEavg_ = (1 - spec_.weight2) * specEavg_ + spec_.weight2 * a2;
         }
     }
     if (coatWeight_ > 0) {
         const float muO = glm::dot(coatN_, wo_);
-        coatEo_ = coatWeight_ *
-                  microfacet::directionalAlbedo(SpecularModel::GGX, muO, coatAlpha_, RGB(0.04f), 1).x;
-        coatEavg_ =
-            coatWeight_ * microfacet::averageAlbedo(SpecularModel::GGX, coatAlpha_, RGB(0.04f), 1).x;
+        coatEo_ =
+            coatWeight_ *
+            microfacet::directionalAlbedo(SpecularModel::GGX, muO, coatAlpha_, RGB(0.04f), 1).x;
+        coatEavg_ = coatWeight_ *
+                    microfacet::averageAlbedo(SpecularModel::GGX, coatAlpha_, RGB(0.04f), 1).x;
     }
     const float below = 1 - coatEo_;
     float pd = hasDiffuse_ ? luminance(albedo_ * (RGB(1) - specEo_)) * below : 0;
@@ -290,7 +295,8 @@ void Bsdf::finalize() {
     lobeProb_[2] = pc / sum;
     if (perChannel_) {
         const float a = albedo_.x + albedo_.y + albedo_.z;
-        for (int k = 0; k < 3; ++k) channelPick_[k] = a > 0 ? albedo_[k] / a : 1.0f / 3;
+        for (int k = 0; k < 3; ++k)
+            channelPick_[k] = a > 0 ? albedo_[k] / a : 1.0f / 3;
     }
 }
 
@@ -306,9 +312,10 @@ RGB Bsdf::eval(const Vec3& wi, float* pdfOut) const {
         const Vec3 lo = f.toLocal(wo_), li = f.toLocal(wi);
         result += coatWeight_ * microfacet::lobeEvalLocal(l, lo, li);
         pdf += lobeProb_[2] * microfacet::lobePdfLocal(l, lo, li);
-        const float eI = coatWeight_ * microfacet::directionalAlbedo(SpecularModel::GGX,
-                                                                      std::max(li.z, 0.0f),
-                                                                      coatAlpha_, RGB(0.04f), 1).x;
+        const float eI =
+            coatWeight_ * microfacet::directionalAlbedo(SpecularModel::GGX, std::max(li.z, 0.0f),
+                                                        coatAlpha_, RGB(0.04f), 1)
+                              .x;
         below *= (1 - coatEo_) * (1 - eI) / std::max(1 - coatEavg_, 1e-4f);
     }
     if (spec_.model != SpecularModel::None) {
@@ -321,9 +328,9 @@ RGB Bsdf::eval(const Vec3& wi, float* pdfOut) const {
                                                    spec_.f0, spec_.scale);
             if (spec_.weight2 > 0)
                 eI = (1 - spec_.weight2) * eI +
-                     spec_.weight2 * microfacet::directionalAlbedo(spec_.model, std::max(li.z, 0.0f),
-                                                                   spec_.alpha2, spec_.f0,
-                                                                   spec_.scale);
+                     spec_.weight2 *
+                         microfacet::directionalAlbedo(spec_.model, std::max(li.z, 0.0f),
+                                                       spec_.alpha2, spec_.f0, spec_.scale);
             below *= (RGB(1) - specEo_) * (RGB(1) - eI) / glm::max(RGB(1) - specEavg_, RGB(1e-4f));
         }
     }
@@ -373,8 +380,8 @@ bool Bsdf::sample(const Vec3 u, BsdfSample* out) const {
         glossy = true;
     } else {
         const Frame f(coatN_);
-        wi = f.toWorld(
-            microfacet::lobeSampleLocal(coatLobe(coatAlpha_, coatN_), f.toLocal(wo_), Vec3(u.x, u.y, 0)));
+        wi = f.toWorld(microfacet::lobeSampleLocal(coatLobe(coatAlpha_, coatN_), f.toLocal(wo_),
+                                                   Vec3(u.x, u.y, 0)));
         glossy = true;
     }
     wi = safeNormalize(wi, ng_);

@@ -26,8 +26,8 @@ struct SpecularLobe {
     float alpha = 0.3f;  // Beckmann m, or GGX alpha (= roughness^2)
     float alpha2 = 0.3f; // second Beckmann lobe (skin), mixed by weight2
     float weight2 = 0.0f;
-    RGB f0{0.028f};      // Schlick reflectance at normal incidence (F90 = 1)
-    float scale = 1.0f;  // rho_s for skin, 1 for UsdPreviewSurface
+    RGB f0{0.028f};     // Schlick reflectance at normal incidence (F90 = 1)
+    float scale = 1.0f; // rho_s for skin, 1 for UsdPreviewSurface
 };
 
 struct BsdfSample {
@@ -56,7 +56,9 @@ class Bsdf {
 
     // Hemispherical albedo estimate for the albedo AOV.
     RGB albedoEstimate() const;
-    bool isBlack() const { return !hasDiffuse_ && spec_.model == SpecularModel::None && coatWeight_ <= 0; }
+    bool isBlack() const {
+        return !hasDiffuse_ && spec_.model == SpecularModel::None && coatWeight_ <= 0;
+    }
     const Vec3& geometricNormal() const { return ng_; }
     const Vec3& diffuseNormal(int k) const { return dn_[k]; }
     bool perChannel() const { return perChannel_; }

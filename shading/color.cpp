@@ -72,7 +72,9 @@ ColorManager& ColorManager::instance() {
     return manager;
 }
 
-const std::string& ColorManager::configPath() const { return impl_->path; }
+const std::string& ColorManager::configPath() const {
+    return impl_->path;
+}
 
 std::string ColorManager::canonicalName(const std::string& cs) const {
     if (!impl_->config) return {};
@@ -99,7 +101,8 @@ std::string ColorManager::toSceneLinear(Image& image, const std::string& cs) con
     if (!impl_->config) {
         if (cs == "sRGB" || cs == "srgb_texture") {
             for (size_t i = 0; i < image.pixels.size(); i += image.channels)
-                for (int c = 0; c < nc; ++c) image.pixels[i + c] = srgbToLinear(image.pixels[i + c]);
+                for (int c = 0; c < nc; ++c)
+                    image.pixels[i + c] = srgbToLinear(image.pixels[i + c]);
             return {};
         }
         return "colour space '" + cs + "' unknown without an OpenColorIO config";
@@ -115,7 +118,8 @@ std::string ColorManager::toSceneLinear(Image& image, const std::string& cs) con
             for (size_t i = 0; i < image.pixels.size(); i += image.channels) {
                 float px[3] = {image.pixels[i], image.pixels[i], image.pixels[i]};
                 cpu->applyRGB(px);
-                for (int c = 0; c < image.channels && c < 3; ++c) image.pixels[i + c] = px[c];
+                for (int c = 0; c < image.channels && c < 3; ++c)
+                    image.pixels[i + c] = px[c];
             }
         }
     } catch (const std::exception& e) {
@@ -135,8 +139,7 @@ std::string ColorManager::toDisplay(const Image& linear, Image& out, const std::
     }
     try {
         const std::string disp = display.empty() ? impl_->config->getDefaultDisplay() : display;
-        const std::string v =
-            view.empty() ? impl_->config->getDefaultView(disp.c_str()) : view;
+        const std::string v = view.empty() ? impl_->config->getDefaultView(disp.c_str()) : view;
         auto transform = OCIO::DisplayViewTransform::Create();
         transform->setSrc(OCIO::ROLE_SCENE_LINEAR);
         transform->setDisplay(disp.c_str());
@@ -152,7 +155,8 @@ std::string ColorManager::toDisplay(const Image& linear, Image& out, const std::
                 out.pixels[i] = px[0];
             }
         }
-        for (float& p : out.pixels) p = std::isfinite(p) ? clamp01(p) : 0.0f;
+        for (float& p : out.pixels)
+            p = std::isfinite(p) ? clamp01(p) : 0.0f;
     } catch (const std::exception& e) {
         return std::string("display transform: ") + e.what();
     }
@@ -180,17 +184,18 @@ RGB blackbodyColor(float kelvin) {
         const float xb = 1.056f * g(lambda, 599.8f, 37.9f, 31.0f) +
                          0.362f * g(lambda, 442.0f, 16.0f, 26.7f) -
                          0.065f * g(lambda, 501.1f, 20.4f, 26.2f);
-        const float yb = 0.821f * g(lambda, 568.8f, 46.9f, 40.5f) +
-                         0.286f * g(lambda, 530.9f, 16.3f, 31.1f);
-        const float zb = 1.217f * g(lambda, 437.0f, 11.8f, 36.0f) +
-                         0.681f * g(lambda, 459.0f, 26.0f, 13.8f);
+        const float yb =
+            0.821f * g(lambda, 568.8f, 46.9f, 40.5f) + 0.286f * g(lambda, 530.9f, 16.3f, 31.1f);
+        const float zb =
+            1.217f * g(lambda, 437.0f, 11.8f, 36.0f) + 0.681f * g(lambda, 459.0f, 26.0f, 13.8f);
         X += planck * xb;
         Y += planck * yb;
         Z += planck * zb;
     }
     if (!(Y > 0)) return RGB(1);
     const float x = float(X / Y), z = float(Z / Y);
-    RGB c(3.2404542f * x - 1.5371385f - 0.4985314f * z, -0.9692660f * x + 1.8760108f + 0.0415560f * z,
+    RGB c(3.2404542f * x - 1.5371385f - 0.4985314f * z,
+          -0.9692660f * x + 1.8760108f + 0.0415560f * z,
           0.0556434f * x - 0.2040259f + 1.0572252f * z);
     c = glm::max(c, RGB(0));
     const float lum = luminance(c);

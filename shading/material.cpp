@@ -21,19 +21,26 @@ bool parseShadingMode(const std::string& s, ShadingMode* out) {
 
 const char* shadingModeName(ShadingMode m) {
     switch (m) {
-    case ShadingMode::Wavelength: return "wavelength";
-    case ShadingMode::NormalMap: return "normal-map";
-    case ShadingMode::Geometry: return "geometry";
-    case ShadingMode::SssRandomWalk: return "sss-randomwalk";
-    case ShadingMode::SssDipole: return "sss-dipole";
+    case ShadingMode::Wavelength:
+        return "wavelength";
+    case ShadingMode::NormalMap:
+        return "normal-map";
+    case ShadingMode::Geometry:
+        return "geometry";
+    case ShadingMode::SssRandomWalk:
+        return "sss-randomwalk";
+    case ShadingMode::SssDipole:
+        return "sss-dipole";
     }
     return "?";
 }
 
 bool parseNormalMapChoice(const std::string& s, NormalMapChoice* out) {
     static const std::pair<const char*, NormalMapChoice> names[] = {
-        {"specular", NormalMapChoice::Specular}, {"red", NormalMapChoice::Red},
-        {"green", NormalMapChoice::Green},       {"blue", NormalMapChoice::Blue},
+        {"specular", NormalMapChoice::Specular},
+        {"red", NormalMapChoice::Red},
+        {"green", NormalMapChoice::Green},
+        {"blue", NormalMapChoice::Blue},
         {"base", NormalMapChoice::Base}};
     for (const auto& [name, c] : names)
         if (s == name) {
@@ -45,11 +52,16 @@ bool parseNormalMapChoice(const std::string& s, NormalMapChoice* out) {
 
 const char* normalMapChoiceName(NormalMapChoice c) {
     switch (c) {
-    case NormalMapChoice::Specular: return "specular";
-    case NormalMapChoice::Red: return "red";
-    case NormalMapChoice::Green: return "green";
-    case NormalMapChoice::Blue: return "blue";
-    case NormalMapChoice::Base: return "base";
+    case NormalMapChoice::Specular:
+        return "specular";
+    case NormalMapChoice::Red:
+        return "red";
+    case NormalMapChoice::Green:
+        return "green";
+    case NormalMapChoice::Blue:
+        return "blue";
+    case NormalMapChoice::Base:
+        return "base";
     }
     return "?";
 }
@@ -116,7 +128,8 @@ Vec3 evalNormal(const NormalInput& in, const TextureStore& store,
     if (rt && m && rt->packedNormals >= 0) {
         const int slot = rt->slot(*m, &in);
         Vec3 v;
-        if (slot >= 0 && store.lookupPacked(rt->packedNormals, ctx.uv, ctx.uvFootprint, slot, 1, &v))
+        if (slot >= 0 &&
+            store.lookupPacked(rt->packedNormals, ctx.uv, ctx.uvFootprint, slot, 1, &v))
             return decodeNormal(v, in, ctx);
     }
     return decodeNormal(Vec3(store.lookup(tex[in.texture], ctx.uv, ctx.uvFootprint)), in, ctx);
@@ -146,16 +159,26 @@ void shadeSkin(const MaterialDesc& m, const TextureStore& store,
     case ShadingMode::SssDipole:
         // Only the specular layer is a surface here: it sees the true surface.
         dn[0] = ctx.ns;
-        specN = evalNormal(m.specularNormal.present() ? m.specularNormal : m.normal, store, tex, ctx, &m, rt);
+        specN = evalNormal(m.specularNormal.present() ? m.specularNormal : m.normal, store, tex,
+                           ctx, &m, rt);
         break;
     case ShadingMode::NormalMap: {
         const NormalInput* choice = &m.specularNormal;
         switch (o.normalMapChoice) {
-        case NormalMapChoice::Red: choice = &m.diffuseNormal[0]; break;
-        case NormalMapChoice::Green: choice = &m.diffuseNormal[1]; break;
-        case NormalMapChoice::Blue: choice = &m.diffuseNormal[2]; break;
-        case NormalMapChoice::Base: choice = &m.normal; break;
-        case NormalMapChoice::Specular: break;
+        case NormalMapChoice::Red:
+            choice = &m.diffuseNormal[0];
+            break;
+        case NormalMapChoice::Green:
+            choice = &m.diffuseNormal[1];
+            break;
+        case NormalMapChoice::Blue:
+            choice = &m.diffuseNormal[2];
+            break;
+        case NormalMapChoice::Base:
+            choice = &m.normal;
+            break;
+        case NormalMapChoice::Specular:
+            break;
         }
         if (!choice->present()) choice = m.specularNormal.present() ? &m.specularNormal : &m.normal;
         dn[0] = evalNormal(*choice, store, tex, ctx, &m, rt);
@@ -167,17 +190,19 @@ void shadeSkin(const MaterialDesc& m, const TextureStore& store,
         if (rt && rt->packedNormals >= 0) {
             // One look-up for the whole set (see MaterialRuntime).
             const int first = rt->packedHasSpecular ? 1 : 0;
-            if (store.lookupPacked(rt->packedNormals, ctx.uv, ctx.uvFootprint, 0, first + 3, packed)) {
-                specN = rt->packedHasSpecular
-                            ? decodeNormal(packed[0], m.specularNormal, ctx)
-                            : evalNormal(m.normal, store, tex, ctx);
-                for (int k = 0; k < 3; ++k) dn[k] = decodeNormal(packed[first + k], m.diffuseNormal[k], ctx);
+            if (store.lookupPacked(rt->packedNormals, ctx.uv, ctx.uvFootprint, 0, first + 3,
+                                   packed)) {
+                specN = rt->packedHasSpecular ? decodeNormal(packed[0], m.specularNormal, ctx)
+                                              : evalNormal(m.normal, store, tex, ctx);
+                for (int k = 0; k < 3; ++k)
+                    dn[k] = decodeNormal(packed[first + k], m.diffuseNormal[k], ctx);
                 perChannel = true;
                 break;
             }
         }
         // The technique. A channel without its own map uses the ordinary map.
-        specN = evalNormal(m.specularNormal.present() ? m.specularNormal : m.normal, store, tex, ctx, &m, rt);
+        specN = evalNormal(m.specularNormal.present() ? m.specularNormal : m.normal, store, tex,
+                           ctx, &m, rt);
         perChannel = hasDistinctChannelNormals(m) && !(rt && rt->identicalDiffuseMaps);
         const int channels = perChannel ? 3 : 1;
         for (int k = 0; k < channels; ++k) {
@@ -188,7 +213,8 @@ void shadeSkin(const MaterialDesc& m, const TextureStore& store,
     }
     }
     // The subsurface modes replace the diffuse layer by light transport in the medium.
-    const bool subsurface = o.mode == ShadingMode::SssRandomWalk || o.mode == ShadingMode::SssDipole;
+    const bool subsurface =
+        o.mode == ShadingMode::SssRandomWalk || o.mode == ShadingMode::SssDipole;
     out->bsdf.setDiffuse(subsurface ? RGB(0) : albedo, dn, perChannel && !subsurface);
     const float rho = clampFinite(evalFloat(m.specularIntensity, store, tex, ctx), 0, 1, 0.18f);
     if (rho > 0) {
@@ -231,7 +257,8 @@ void shadePreview(const MaterialDesc& m, const TextureStore& store,
     out->bsdf.setSpecular(l);
     const float cc = clampFinite(evalFloat(m.clearcoat, store, tex, ctx), 0, 1, 0);
     if (cc > 0) {
-        const float ccr = clampFinite(evalFloat(m.clearcoatRoughness, store, tex, ctx), 0, 1, 0.01f);
+        const float ccr =
+            clampFinite(evalFloat(m.clearcoatRoughness, store, tex, ctx), 0, 1, 0.01f);
         out->bsdf.setClearcoat(cc, ccr * ccr, n);
     }
 }
@@ -273,7 +300,8 @@ MaterialRuntime prepareMaterial(const MaterialDesc& m, TextureStore& store,
     // Distinct files with the same texels and the same decoding are one map.
     auto same = [&](const NormalInput& a, const NormalInput& b) {
         const TextureRef &ra = refs[a.texture], &rb = refs[b.texture];
-        if (a.space != b.space || a.strength != b.strength || ra.scale != rb.scale || ra.bias != rb.bias ||
+        if (a.space != b.space || a.strength != b.strength || ra.scale != rb.scale ||
+            ra.bias != rb.bias ||
             applyUvTransform(ra, Vec2(0.3f, 0.7f)) != applyUvTransform(rb, Vec2(0.3f, 0.7f)) ||
             ra.flipV != rb.flipV || ra.wrapS != rb.wrapS || ra.wrapT != rb.wrapT)
             return false;
@@ -282,7 +310,8 @@ MaterialRuntime prepareMaterial(const MaterialDesc& m, TextureStore& store,
         return readImage(ra.path, ia).ok && readImage(rb.path, ib).ok && ia.width == ib.width &&
                ia.height == ib.height && ia.channels == ib.channels && ia.pixels == ib.pixels;
     };
-    if (same(m.diffuseNormal[0], m.diffuseNormal[1]) && same(m.diffuseNormal[1], m.diffuseNormal[2])) {
+    if (same(m.diffuseNormal[0], m.diffuseNormal[1]) &&
+        same(m.diffuseNormal[1], m.diffuseNormal[2])) {
         rt.identicalDiffuseMaps = true;
         return rt;
     }

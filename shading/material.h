@@ -57,8 +57,8 @@ enum class MaterialType { PreviewSurface, Skin };
 
 // Scattering parameters used by the subsurface comparison modes.
 struct ScatteringParams {
-    // Mean free path per channel in mm (Christensen-Burley / Chiang mapping from albedo), or measured
-    // coefficients when `useCoefficients`.
+    // Mean free path per channel in mm (Christensen-Burley / Chiang mapping from albedo), or
+    // measured coefficients when `useCoefficients`.
     RGB meanFreePathMm{1.0f, 0.45f, 0.25f};
     bool useCoefficients = false;
     RGB sigmaSPrimeMm{0.74f, 0.88f, 1.01f}; // Jensen et al. 2001 Skin1

@@ -14,9 +14,11 @@ PackedTexture::PackedTexture(Image base, TextureWrap wrapS, TextureWrap wrapT)
                 float* d = &dst.texels[(size_t(y) * dst.width + x) * channels_];
                 for (int dy = 0; dy < 2; ++dy)
                     for (int dx = 0; dx < 2; ++dx) {
-                        const int sx = std::min(2 * x + dx, src.width - 1), sy = std::min(2 * y + dy, src.height - 1);
+                        const int sx = std::min(2 * x + dx, src.width - 1),
+                                  sy = std::min(2 * y + dy, src.height - 1);
                         const float* s = &src.texels[(size_t(sy) * src.width + sx) * channels_];
-                        for (int c = 0; c < channels_; ++c) d[c] += 0.25f * s[c];
+                        for (int c = 0; c < channels_; ++c)
+                            d[c] += 0.25f * s[c];
                     }
             }
         levels_.push_back(std::move(dst));
@@ -27,8 +29,10 @@ namespace {
 // Maps an integer texel coordinate into [0, n) per the wrap mode; -1 = black.
 int wrapIndex(int i, int n, TextureWrap w) {
     switch (w) {
-    case TextureWrap::Clamp: return std::clamp(i, 0, n - 1);
-    case TextureWrap::Black: return i < 0 || i >= n ? -1 : i;
+    case TextureWrap::Clamp:
+        return std::clamp(i, 0, n - 1);
+    case TextureWrap::Black:
+        return i < 0 || i >= n ? -1 : i;
     case TextureWrap::Mirror: {
         const int period = 2 * n;
         int m = i % period;
@@ -52,12 +56,14 @@ void PackedTexture::bilinear(const Level& l, Vec2 st, int first, int count, floa
     const float w[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
     const int xs[2] = {wrapIndex(x0, l.width, wrapS_), wrapIndex(x0 + 1, l.width, wrapS_)};
     const int ys[2] = {wrapIndex(y0, l.height, wrapT_), wrapIndex(y0 + 1, l.height, wrapT_)};
-    for (int c = 0; c < count; ++c) out[c] = 0;
+    for (int c = 0; c < count; ++c)
+        out[c] = 0;
     for (int k = 0; k < 4; ++k) {
         const int xi = xs[k & 1], yi = ys[k >> 1];
         if (xi < 0 || yi < 0) continue;
         const float* t = &l.texels[(size_t(yi) * l.width + xi) * channels_ + first];
-        for (int c = 0; c < count; ++c) out[c] += w[k] * t[c];
+        for (int c = 0; c < count; ++c)
+            out[c] += w[k] * t[c];
     }
 }
 
@@ -71,7 +77,8 @@ void PackedTexture::lookup(Vec2 st, float width, int first, int count, float* ou
     if (f > 0 && l0 + 1 < int(levels_.size())) {
         float hi[12];
         bilinear(levels_[l0 + 1], st, first, count, hi);
-        for (int c = 0; c < count; ++c) out[c] = (1 - f) * out[c] + f * hi[c];
+        for (int c = 0; c < count; ++c)
+            out[c] = (1 - f) * out[c] + f * hi[c];
     }
 }
 

@@ -1,8 +1,8 @@
 #include "texture.h"
 
 #include "color.h"
-#include "packed_texture.h"
 #include "core/log.h"
+#include "packed_texture.h"
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
@@ -21,7 +21,7 @@ namespace fs = std::filesystem;
 struct TextureEntry {
     TextureRef ref;
     std::shared_ptr<PackedTexture> packed; // in-memory set (addPacked), else null
-    std::string resolvedPath; // the file the TextureSystem reads
+    std::string resolvedPath;              // the file the TextureSystem reads
     OIIO::TextureSystem::TextureHandle* handle = nullptr;
     int channels = 0;
     bool valid = false;
@@ -48,10 +48,14 @@ std::string hexHash(const std::string& s) {
 
 OIIO::TextureOpt::Wrap toOiio(TextureWrap w) {
     switch (w) {
-    case TextureWrap::Clamp: return OIIO::TextureOpt::WrapClamp;
-    case TextureWrap::Mirror: return OIIO::TextureOpt::WrapMirror;
-    case TextureWrap::Black: return OIIO::TextureOpt::WrapBlack;
-    default: return OIIO::TextureOpt::WrapPeriodic;
+    case TextureWrap::Clamp:
+        return OIIO::TextureOpt::WrapClamp;
+    case TextureWrap::Mirror:
+        return OIIO::TextureOpt::WrapMirror;
+    case TextureWrap::Black:
+        return OIIO::TextureOpt::WrapBlack;
+    default:
+        return OIIO::TextureOpt::WrapPeriodic;
     }
 }
 
@@ -73,10 +77,9 @@ std::string prepareFile(const TextureRef& ref, std::string* error) {
 
     std::error_code ec;
     const auto mtime = fs::last_write_time(ref.path, ec).time_since_epoch().count();
-    const std::string key = hexHash(fs::absolute(ref.path, ec).string() + "|" +
-                                    std::to_string(fs::file_size(ref.path, ec)) + "|" +
-                                    std::to_string(mtime) + "|" + cm.canonicalName(cs) + "|" +
-                                    cm.configPath());
+    const std::string key = hexHash(
+        fs::absolute(ref.path, ec).string() + "|" + std::to_string(fs::file_size(ref.path, ec)) +
+        "|" + std::to_string(mtime) + "|" + cm.canonicalName(cs) + "|" + cm.configPath());
     const fs::path dir = TextureStore::cacheDirectory();
     const fs::path cached = dir / (fs::path(ref.path).stem().string() + "-" + key + ".exr");
     if (fs::exists(cached, ec)) return cached.string();
@@ -96,9 +99,9 @@ std::string prepareFile(const TextureRef& ref, std::string* error) {
         logWarning("texture '" + ref.path + "': " + err + "; used without conversion");
         return ref.path;
     }
-    OIIO::ImageBuf linear(OIIO::ImageSpec(img.width, img.height, img.channels,
-                                          OIIO::TypeDesc::FLOAT),
-                          img.pixels.data());
+    OIIO::ImageBuf linear(
+        OIIO::ImageSpec(img.width, img.height, img.channels, OIIO::TypeDesc::FLOAT),
+        img.pixels.data());
     fs::create_directories(dir, ec);
     const fs::path tmp = dir / (".tmp-" + key + "-" + std::to_string(::getpid()) + ".exr");
     OIIO::ImageSpec config;
@@ -175,8 +178,8 @@ TextureHandle TextureStore::add(const TextureRef& ref) {
                 e.channels = spec->nchannels;
                 e.valid = true;
             } else {
-                error = "texture '" + ref.path + "': unreadable (" + impl_->system->geterror() +
-                        ")";
+                error =
+                    "texture '" + ref.path + "': unreadable (" + impl_->system->geterror() + ")";
             }
         }
         if (!e.valid)
@@ -186,12 +189,18 @@ TextureHandle TextureStore::add(const TextureRef& ref) {
     return TextureHandle(impl_->entries.size() - 1);
 }
 
-const TextureRef& TextureStore::ref(TextureHandle h) const { return impl_->entries.at(h).ref; }
+const TextureRef& TextureStore::ref(TextureHandle h) const {
+    return impl_->entries.at(h).ref;
+}
 bool TextureStore::isValid(TextureHandle h) const {
     return h >= 0 && size_t(h) < impl_->entries.size() && impl_->entries[h].valid;
 }
-int TextureStore::channels(TextureHandle h) const { return impl_->entries.at(h).channels; }
-size_t TextureStore::size() const { return impl_->entries.size(); }
+int TextureStore::channels(TextureHandle h) const {
+    return impl_->entries.at(h).channels;
+}
+size_t TextureStore::size() const {
+    return impl_->entries.size();
+}
 
 Vec2 applyUvTransform(const TextureRef& ref, Vec2 uv) {
     // KHR_texture_transform order: scale, then rotate, then translate.
@@ -287,7 +296,8 @@ bool TextureStore::lookupPacked(TextureHandle h, Vec2 uv, float width, int first
     if (!isFinite(st)) return false;
     float v[12];
     e.packed->lookup(st, width, 3 * first, 3 * count, v);
-    for (int i = 0; i < count; ++i) out[i] = Vec3(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
+    for (int i = 0; i < count; ++i)
+        out[i] = Vec3(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
     return true;
 }
 

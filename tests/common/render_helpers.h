@@ -34,10 +34,24 @@ inline Rendered render(const SceneDesc& scene, const CameraDesc& cam, RenderSett
 
 inline CameraDesc lookAtCamera(const Vec3& eye, const Vec3& target, float fov = 30) {
     CameraDesc c;
-    c.cameraToWorld = lookAt(eye, target, std::abs(glm::normalize(target - eye).y) > 0.99f ? Vec3(0, 0, 1) : Vec3(0, 1, 0));
+    c.cameraToWorld =
+        lookAt(eye, target,
+               std::abs(glm::normalize(target - eye).y) > 0.99f ? Vec3(0, 0, 1) : Vec3(0, 1, 0));
     c.verticalFovDegrees = fov;
     c.nearClip = 0;
     return c;
+}
+
+// A distant light shining from `towards` (its -z axis points the other way).
+inline LightDesc distantLight(const Vec3& towards, float intensity, float angleDegrees = 0) {
+    LightDesc l;
+    l.type = LightType::Distant;
+    l.angleDegrees = angleDegrees;
+    l.intensity = intensity;
+    const Vec3 z = glm::normalize(towards);
+    const Frame f(z);
+    l.transform = Mat4(Vec4(f.t, 0), Vec4(f.b, 0), Vec4(z, 0), Vec4(0, 0, 0, 1));
+    return l;
 }
 
 inline int addMaterial(SceneDesc& s, const MaterialDesc& m) {
@@ -45,7 +59,8 @@ inline int addMaterial(SceneDesc& s, const MaterialDesc& m) {
     return int(s.materials.size() - 1);
 }
 
-inline void addMesh(SceneDesc& s, MeshDesc m, const Mat4& xf = Mat4(1), int material = -1, uint32_t primId = 0) {
+inline void addMesh(SceneDesc& s, MeshDesc m, const Mat4& xf = Mat4(1), int material = -1,
+                    uint32_t primId = 0) {
     m.material = material;
     s.meshes.push_back(std::move(m));
     InstanceDesc inst;
@@ -76,7 +91,11 @@ inline bool allFinite(const Image& img) {
     return true;
 }
 
-inline std::string sharedDir() { return DERMIS_SHARED_DIR; }
-inline std::string sourceDir() { return DERMIS_SOURCE_DIR; }
+inline std::string sharedDir() {
+    return DERMIS_SHARED_DIR;
+}
+inline std::string sourceDir() {
+    return DERMIS_SOURCE_DIR;
+}
 
 } // namespace dermis::test

@@ -61,7 +61,9 @@ TEST(Math, TransformErrorBoundCoversRounding) {
     Vec3 err;
     const Vec3 r = transformPointWithError(m, p, Vec3(0), &err);
     const glm::dvec3 exact(1e3 * 0.1 + 1e4, 0.2 - 3e3, 0.3 + 7.0);
-    for (int i = 0; i < 3; ++i) EXPECT_LE(std::abs(double(r[i]) - exact[i]), double(err[i]) + 1e-3 * std::abs(exact[i]) * 1e-4);
+    for (int i = 0; i < 3; ++i)
+        EXPECT_LE(std::abs(double(r[i]) - exact[i]),
+                  double(err[i]) + 1e-3 * std::abs(exact[i]) * 1e-4);
     EXPECT_GT(err.x, 0);
 }
 
@@ -77,7 +79,8 @@ TEST(Math, AffineAndFiniteChecks) {
 }
 
 TEST(Rng, StreamDependsOnlyOnPixelAndSample) {
-    Rng a = pixelSampleRng(42, 10, 20, 3), b = pixelSampleRng(42, 10, 20, 3), c = pixelSampleRng(42, 10, 20, 4);
+    Rng a = pixelSampleRng(42, 10, 20, 3), b = pixelSampleRng(42, 10, 20, 3),
+        c = pixelSampleRng(42, 10, 20, 4);
     bool differs = false;
     for (int i = 0; i < 100; ++i) {
         const float x = a.next(), y = b.next(), z = c.next();

@@ -66,11 +66,13 @@ TEST(Sampling, DistributionSurvivesNaNAndZeroWeights) {
 TEST(Sampling, Distribution2DPdfIntegratesToOne) {
     const int w = 8, h = 4;
     std::vector<float> f(w * h);
-    for (int i = 0; i < w * h; ++i) f[i] = float(i % 5) + 0.5f;
+    for (int i = 0; i < w * h; ++i)
+        f[i] = float(i % 5) + 0.5f;
     Distribution2D d(f, w, h);
     double integral = 0;
     for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) integral += d.pdf(Vec2((x + 0.5f) / w, (y + 0.5f) / h)) / (w * h);
+        for (int x = 0; x < w; ++x)
+            integral += d.pdf(Vec2((x + 0.5f) / w, (y + 0.5f) / h)) / (w * h);
     EXPECT_NEAR(integral, 1.0, 1e-4);
     Rng rng(1, 1);
     for (int i = 0; i < 1000; ++i) {

@@ -12,8 +12,10 @@ MeshDesc facetedSphere(float r) {
     m.normals.clear();
     for (size_t f = 0; f < m.faceVertexCounts.size(); ++f) {
         const int* i = &m.faceVertexIndices[3 * f];
-        const Vec3 n = glm::normalize(glm::cross(m.positions[i[1]] - m.positions[i[0]], m.positions[i[2]] - m.positions[i[0]]));
-        for (int k = 0; k < 3; ++k) m.normals.push_back(n);
+        const Vec3 n = glm::normalize(glm::cross(m.positions[i[1]] - m.positions[i[0]],
+                                                 m.positions[i[2]] - m.positions[i[0]]));
+        for (int k = 0; k < 3; ++k)
+            m.normals.push_back(n);
     }
     m.uvs.clear();
     m.normalsFaceVarying = true;
@@ -24,17 +26,6 @@ LightDesc dome(float radiance) {
     LightDesc l;
     l.type = LightType::Dome;
     l.intensity = radiance;
-    return l;
-}
-
-LightDesc sun(const Vec3& towardsLight, float irradiance) {
-    LightDesc l;
-    l.type = LightType::Distant;
-    l.angleDegrees = 0;
-    l.intensity = irradiance;
-    const Vec3 z = glm::normalize(towardsLight);
-    const Frame f(z);
-    l.transform = Mat4(Vec4(f.t, 0), Vec4(f.b, 0), Vec4(z, 0), Vec4(0, 0, 0, 1));
     return l;
 }
 
@@ -71,7 +62,8 @@ TEST(Analytic, WhiteFurnaceSphereReturnsItsAlbedo) {
         int n = 0;
         const RGB m = meanOverPrim(*r.renderer, 7, &n);
         ASSERT_GT(n, 500);
-        for (int c = 0; c < 3; ++c) EXPECT_NEAR(m[c], a, a * 0.005f) << "albedo " << a;
+        for (int c = 0; c < 3; ++c)
+            EXPECT_NEAR(m[c], a, a * 0.005f) << "albedo " << a;
     }
 }
 
@@ -80,7 +72,7 @@ TEST(Analytic, PlaneUnderADistantLightMatchesTheClosedForm) {
     for (float theta : {0.0f, 0.7f, 1.3f}) {
         SceneDesc s;
         addMesh(s, makePlane(4), Mat4(1), addMaterial(s, lambert(RGB(a))), 1);
-        s.lights.push_back(sun(Vec3(std::sin(theta), 0, std::cos(theta)), e));
+        s.lights.push_back(distantLight(Vec3(std::sin(theta), 0, std::cos(theta)), e));
         RenderSettings rs;
         rs.width = rs.height = 16;
         rs.samplesPerPixel = 4;
@@ -88,7 +80,8 @@ TEST(Analytic, PlaneUnderADistantLightMatchesTheClosedForm) {
         const float expected = a * e * std::cos(theta) / kPi;
         const Image c = r.color();
         for (int y = 4; y < 12; ++y)
-            for (int x = 4; x < 12; ++x) EXPECT_NEAR(c.rgb(x, y).y, expected, expected * 1e-4f) << theta;
+            for (int x = 4; x < 12; ++x)
+                EXPECT_NEAR(c.rgb(x, y).y, expected, expected * 1e-4f) << theta;
     }
 }
 
@@ -112,11 +105,14 @@ TEST(Analytic, DiskAndSphereLightsMatchTheirIrradiance) {
         rs.samplesPerPixel = 4096;
         CameraDesc cam = lookAtCamera(Vec3(0, -0.001f, 1.0f), Vec3(0), 1.0f);
         const Rendered r = render(s, cam, rs);
-        float expected = type == LightType::Disk ? a * le * R * R / (h * h + R * R) : a * le * (R / h) * (R / h);
+        float expected =
+            type == LightType::Disk ? a * le * R * R / (h * h + R * R) : a * le * (R / h) * (R / h);
         if (type == LightType::Rect) {
-            // Square of side 2R at height h, point below its centre (Sloan's closed form, 4 quarters).
+            // Square of side 2R at height h, point below its centre (Sloan's closed form, 4
+            // quarters).
             const float x = R / h;
-            const float ff = 4 * (x / std::sqrt(1 + x * x) * std::atan(x / std::sqrt(1 + x * x))) / (2 * kPi);
+            const float ff =
+                4 * (x / std::sqrt(1 + x * x) * std::atan(x / std::sqrt(1 + x * x))) / (2 * kPi);
             expected = a * le * ff * 2; // E = pi Le F, L = a E / pi
         }
         const RGB m = meanOverPrim(*r.renderer, 1);
@@ -127,9 +123,10 @@ TEST(Analytic, DiskAndSphereLightsMatchTheirIrradiance) {
 TEST(Analytic, SameImageForAnyThreadCount) {
     SceneDesc s;
     addMesh(s, makeSphere(1), Mat4(1), addMaterial(s, MaterialDesc::defaultSkin()), 1);
-    addMesh(s, makePlane(6), glm::translate(Mat4(1), Vec3(0, 0, -1)), addMaterial(s, lambert(RGB(0.5f))), 2);
+    addMesh(s, makePlane(6), glm::translate(Mat4(1), Vec3(0, 0, -1)),
+            addMaterial(s, lambert(RGB(0.5f))), 2);
     s.lights.push_back(dome(0.5f));
-    s.lights.push_back(sun(Vec3(1, 1, 2), 2));
+    s.lights.push_back(distantLight(Vec3(1, 1, 2), 2));
     RenderSettings rs;
     rs.width = rs.height = 40;
     rs.samplesPerPixel = 8;
@@ -150,14 +147,16 @@ TEST(Analytic, NoSelfIntersectionAcrossScales) {
     for (float scale : {1e-4f, 1e-2f, 1.0f, 1e2f, 1e4f}) {
         SceneDesc s;
         const Vec3 centre = Vec3(3, -2, 5) * scale;
-        addMesh(s, makeSphere(scale, 96, 48), glm::translate(Mat4(1), centre), addMaterial(s, lambert(RGB(0.8f))), 1);
+        addMesh(s, makeSphere(scale, 96, 48), glm::translate(Mat4(1), centre),
+                addMaterial(s, lambert(RGB(0.8f))), 1);
         const Vec3 l = glm::normalize(Vec3(0.3f, 0.4f, 1));
-        s.lights.push_back(sun(l, 1));
+        s.lights.push_back(distantLight(l, 1));
         RenderSettings rs;
         rs.width = rs.height = 64;
         rs.samplesPerPixel = 1;
         const Rendered r = render(s, lookAtCamera(centre + l * (4 * scale), centre), rs);
-        const Image c = r.color(), n = r.renderer->film().resolve(Aov::Normal), p = r.renderer->film().resolve(Aov::PrimId);
+        const Image c = r.color(), n = r.renderer->film().resolve(Aov::Normal),
+                    p = r.renderer->film().resolve(Aov::PrimId);
         int lit = 0, acne = 0;
         for (int y = 0; y < 64; ++y)
             for (int x = 0; x < 64; ++x) {
@@ -175,7 +174,7 @@ TEST(Analytic, NoLightLeaksIntoAClosedBox) {
     for (float scale : {1e-4f, 1.0f, 1e4f}) {
         SceneDesc s;
         addMesh(s, makeBox(scale), Mat4(1), addMaterial(s, lambert(RGB(0.9f))), 1);
-        s.lights.push_back(sun(Vec3(0.2f, 0.5f, 1), 10));
+        s.lights.push_back(distantLight(Vec3(0.2f, 0.5f, 1), 10));
         LightDesc bright = dome(5);
         bright.visibleToCamera = false;
         s.lights.push_back(bright);
@@ -185,7 +184,8 @@ TEST(Analytic, NoLightLeaksIntoAClosedBox) {
         CameraDesc cam = lookAtCamera(Vec3(0.1f, 0.2f, 0.3f) * scale, Vec3(1, 1, -1) * scale, 100);
         const Image c = render(s, cam, rs).color();
         float maxV = 0;
-        for (float v : c.pixels) maxV = std::max(maxV, v);
+        for (float v : c.pixels)
+            maxV = std::max(maxV, v);
         EXPECT_EQ(maxV, 0.0f) << "scale " << scale;
     }
 }
@@ -197,7 +197,8 @@ TEST(Analytic, TexturedDomeIsImportanceSampledWithoutBias) {
     const int w = 64, h = 32;
     Image env(w, h, 3, 0.2f);
     for (int y = 4; y < 9; ++y)
-        for (int x = 40; x < 46; ++x) env.setRgb(x, y, Vec3(30, 20, 10));
+        for (int x = 40; x < 46; ++x)
+            env.setRgb(x, y, Vec3(30, 20, 10));
     ASSERT_EQ(writeImageAtomic(dir + "/env.exr", env, 32), "");
     SceneDesc s;
     // The plane faces +y (the dome's pole) so that the whole upper hemisphere is seen.
@@ -224,7 +225,8 @@ TEST(Analytic, TexturedDomeIsImportanceSampledWithoutBias) {
     rs.samplesPerPixel = 2048;
     const Rendered r = render(s, lookAtCamera(Vec3(0, 0.5f, 0.001f), Vec3(0), 1.0f), rs);
     const RGB m = meanOverPrim(*r.renderer, 1);
-    for (int c = 0; c < 3; ++c) EXPECT_NEAR(m[c], expected[c], expected[c] * 0.02f) << c;
+    for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(m[c], expected[c], expected[c] * 0.02f) << c;
 }
 
 TEST(Analytic, DepthOfFieldBlursOnlyWhatIsOutOfFocus) {
@@ -232,8 +234,10 @@ TEST(Analytic, DepthOfFieldBlursOnlyWhatIsOutOfFocus) {
     auto edgeScene = [](float z) {
         SceneDesc s;
         MeshDesc left = makePlane(2), right = makePlane(2);
-        addMesh(s, left, glm::translate(Mat4(1), Vec3(-1, 0, z)), addMaterial(s, lambert(RGB(0))), 1);
-        addMesh(s, right, glm::translate(Mat4(1), Vec3(1, 0, z)), addMaterial(s, lambert(RGB(1))), 2);
+        addMesh(s, left, glm::translate(Mat4(1), Vec3(-1, 0, z)), addMaterial(s, lambert(RGB(0))),
+                1);
+        addMesh(s, right, glm::translate(Mat4(1), Vec3(1, 0, z)), addMaterial(s, lambert(RGB(1))),
+                2);
         LightDesc d;
         d.type = LightType::Dome;
         d.visibleToCamera = false;
@@ -251,7 +255,8 @@ TEST(Analytic, DepthOfFieldBlursOnlyWhatIsOutOfFocus) {
     };
     CameraDesc cam = lookAtCamera(Vec3(0, 0, 5), Vec3(0, 0, 0), 8);
     cam.fStop = 2;
-    cam.focalLength = 2; // aperture radius 0.5: a circle of confusion of ~5 pixels at twice the focus distance
+    cam.focalLength =
+        2; // aperture radius 0.5: a circle of confusion of ~5 pixels at twice the focus distance
     cam.focusDistance = 5;
     RenderSettings rs;
     rs.width = 64;

@@ -30,10 +30,12 @@ json triangleGltf() {
         }
     }
     if (bits > -6) enc.push_back(b64[((val << 8) >> (bits + 8)) & 0x3F]);
-    while (enc.size() % 4) enc.push_back('=');
+    while (enc.size() % 4)
+        enc.push_back('=');
     json j;
     j["asset"] = {{"version", "2.0"}};
-    j["buffers"] = {{{"byteLength", bytes.size()}, {"uri", "data:application/octet-stream;base64," + enc}}};
+    j["buffers"] = {
+        {{"byteLength", bytes.size()}, {"uri", "data:application/octet-stream;base64," + enc}}};
     j["bufferViews"] = {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
                         {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", 24}}};
     j["accessors"] = {{{"bufferView", 0}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"}},
@@ -84,8 +86,10 @@ TEST(Gltf, SkinExtensionAndTextureTransform) {
     j["images"] = {{{"uri", "n.png"}}};
     j["textures"] = {{{"source", 0}}};
     j["extensionsUsed"] = {"DERMIS_materials_skin", "KHR_texture_transform"};
-    json tt = {{"KHR_texture_transform", {{"offset", {0.5, 0}}, {"scale", {2, 2}}, {"rotation", 0}}}};
-    j["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", 0}, {"extensions", tt}};
+    json tt = {
+        {"KHR_texture_transform", {{"offset", {0.5, 0}}, {"scale", {2, 2}}, {"rotation", 0}}}};
+    j["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", 0},
+                                                                     {"extensions", tt}};
     j["materials"][0]["extensions"]["DERMIS_materials_skin"] = {
         {"diffuseNormalTextures", {{{"index", 0}}, {{"index", 0}, {"scale", 0.5}}, {{"index", 0}}}},
         {"specularNormalTexture", {{"index", 0}}},
@@ -99,7 +103,8 @@ TEST(Gltf, SkinExtensionAndTextureTransform) {
     EXPECT_EQ(m.type, MaterialType::Skin);
     EXPECT_FLOAT_EQ(m.specularIntensity.value, 0.2f);
     EXPECT_FLOAT_EQ(m.roughness.value, 0.35f);
-    for (int k = 0; k < 3; ++k) EXPECT_TRUE(m.diffuseNormal[k].present());
+    for (int k = 0; k < 3; ++k)
+        EXPECT_TRUE(m.diffuseNormal[k].present());
     EXPECT_FLOAT_EQ(m.diffuseNormal[1].strength, 0.5f);
     EXPECT_TRUE(m.specularNormal.present());
     const TextureRef& base = s.textures[m.diffuseColor.texture];
@@ -111,8 +116,11 @@ TEST(Gltf, SkinExtensionAndTextureTransform) {
 
 TEST(Gltf, CamerasAndPunctualLights) {
     json j = triangleGltf();
-    j["cameras"] = {{{"type", "perspective"}, {"name", "cam"}, {"perspective", {{"yfov", 0.5}, {"znear", 0.1}}}}};
-    j["extensions"]["KHR_lights_punctual"]["lights"] = {{{"type", "directional"}, {"intensity", 3}}, {{"type", "point"}, {"intensity", 10}}};
+    j["cameras"] = {{{"type", "perspective"},
+                     {"name", "cam"},
+                     {"perspective", {{"yfov", 0.5}, {"znear", 0.1}}}}};
+    j["extensions"]["KHR_lights_punctual"]["lights"] = {{{"type", "directional"}, {"intensity", 3}},
+                                                        {{"type", "point"}, {"intensity", 10}}};
     j["nodes"].push_back({{"camera", 0}, {"translation", {0, 0, 5}}});
     j["nodes"].push_back({{"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
     j["nodes"].push_back({{"extensions", {{"KHR_lights_punctual", {{"light", 1}}}}}});
@@ -130,8 +138,11 @@ TEST(Gltf, CamerasAndPunctualLights) {
 
 TEST(Gltf, InvalidInputGivesAMessageNotACrash) {
     SceneDesc s;
-    EXPECT_NE(loadGltf("/nonexistent/x.gltf", GltfLoadOptions(), &s).find("file not found"), std::string::npos);
-    EXPECT_NE(loadGltf(write("bad.gltf", "{ this is not json"), GltfLoadOptions(), &s).find("invalid"), std::string::npos);
+    EXPECT_NE(loadGltf("/nonexistent/x.gltf", GltfLoadOptions(), &s).find("file not found"),
+              std::string::npos);
+    EXPECT_NE(
+        loadGltf(write("bad.gltf", "{ this is not json"), GltfLoadOptions(), &s).find("invalid"),
+        std::string::npos);
     // An accessor that reads past its buffer and an index past the vertices.
     json j = triangleGltf();
     j["accessors"][0]["count"] = 1000;
@@ -147,7 +158,8 @@ TEST(Gltf, InvalidInputGivesAMessageNotACrash) {
 
 TEST(Gltf, SharedHeadLoadsWhenPresent) {
     const std::string head = test::sharedDir() + "/data/lee-perry-smith/LeePerrySmith.glb";
-    if (!std::filesystem::exists(head)) GTEST_SKIP() << "shared data absent (" << head << "): skipped";
+    if (!std::filesystem::exists(head))
+        GTEST_SKIP() << "shared data absent (" << head << "): skipped";
     SceneDesc s;
     ASSERT_EQ(loadGltf(head, GltfLoadOptions(), &s), "");
     ASSERT_EQ(s.meshes.size(), 1u);

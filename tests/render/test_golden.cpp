@@ -10,12 +10,6 @@ using namespace dermis::test;
 
 namespace {
 
-Mat4 sunFrame(const Vec3& towards) {
-    const Vec3 z = glm::normalize(towards);
-    const Frame f(z);
-    return Mat4(Vec4(f.t, 0), Vec4(f.b, 0), Vec4(z, 0), Vec4(0, 0, 0, 1));
-}
-
 struct GoldenScene {
     std::string name;
     SceneDesc scene;
@@ -39,19 +33,18 @@ std::vector<GoldenScene> scenes() {
         MaterialDesc coat = MaterialDesc::fallback();
         coat.diffuseColor.value = RGB(0.1f, 0.3f, 0.7f);
         coat.clearcoat.value = 1;
-        addMesh(s, makeSphere(0.7f), glm::translate(Mat4(1), Vec3(-1.6f, 0, 0.7f)), addMaterial(s, MaterialDesc::defaultSkin()), 1);
-        addMesh(s, makeSphere(0.7f), glm::translate(Mat4(1), Vec3(0, 0, 0.7f)), addMaterial(s, metal), 2);
-        addMesh(s, makeSphere(0.7f), glm::translate(Mat4(1), Vec3(1.6f, 0, 0.7f)), addMaterial(s, coat), 3);
+        addMesh(s, makeSphere(0.7f), glm::translate(Mat4(1), Vec3(-1.6f, 0, 0.7f)),
+                addMaterial(s, MaterialDesc::defaultSkin()), 1);
+        addMesh(s, makeSphere(0.7f), glm::translate(Mat4(1), Vec3(0, 0, 0.7f)),
+                addMaterial(s, metal), 2);
+        addMesh(s, makeSphere(0.7f), glm::translate(Mat4(1), Vec3(1.6f, 0, 0.7f)),
+                addMaterial(s, coat), 3);
         addMesh(s, makePlane(10), Mat4(1), addMaterial(s, lambert(RGB(0.5f))), 4);
         LightDesc dome;
         dome.type = LightType::Dome;
         dome.intensity = 0.3f;
         s.lights.push_back(dome);
-        LightDesc sun;
-        sun.type = LightType::Distant;
-        sun.intensity = 2;
-        sun.transform = sunFrame(Vec3(-1, -1, 2));
-        s.lights.push_back(sun);
+        s.lights.push_back(distantLight(Vec3(-1, -1, 2), 2, 0.53f));
         out.push_back(std::move(g));
     }
     {
@@ -66,7 +59,8 @@ std::vector<GoldenScene> scenes() {
         for (int i = 0; i < 4; ++i) {
             InstanceDesc inst;
             inst.mesh = 0;
-            inst.transform = glm::translate(Mat4(1), Vec3((i % 2) * 1.4f - 0.7f, (i / 2) * 1.4f - 0.7f, 0));
+            inst.transform =
+                glm::translate(Mat4(1), Vec3((i % 2) * 1.4f - 0.7f, (i / 2) * 1.4f - 0.7f, 0));
             inst.primId = 10;
             inst.instanceId = uint32_t(i);
             s.instances.push_back(inst);
@@ -101,17 +95,17 @@ std::vector<GoldenScene> scenes() {
         SceneDesc s;
         MaterialDesc skin = MaterialDesc::defaultSkin();
         skin.specularNormal.texture = addNormalTexture(s, maps.specular);
-        for (int k = 0; k < 3; ++k) skin.diffuseNormal[k].texture = addNormalTexture(s, maps.channel[k]);
+        for (int k = 0; k < 3; ++k)
+            skin.diffuseNormal[k].texture = addNormalTexture(s, maps.channel[k]);
         MeshDesc sphere = makeSphere(1, 96, 48);
-        for (Vec2& uv : sphere.uvs) uv *= Vec2(4, 2);
+        for (Vec2& uv : sphere.uvs)
+            uv *= Vec2(4, 2);
         addMesh(s, sphere, Mat4(1), addMaterial(s, skin), 1);
-        LightDesc sun;
-        sun.type = LightType::Distant;
-        sun.intensity = 3;
-        sun.transform = sunFrame(Vec3(1, 0.5f, 0.6f));
-        s.lights.push_back(sun);
-        for (ShadingMode mode : {ShadingMode::Wavelength, ShadingMode::NormalMap, ShadingMode::Geometry}) {
-            GoldenScene g{std::string("skin_") + shadingModeName(mode), s, lookAtCamera(Vec3(0, 0, 3.2f), Vec3(0), 40), rs};
+        s.lights.push_back(distantLight(Vec3(1, 0.5f, 0.6f), 3, 0.53f));
+        for (ShadingMode mode :
+             {ShadingMode::Wavelength, ShadingMode::NormalMap, ShadingMode::Geometry}) {
+            GoldenScene g{std::string("skin_") + shadingModeName(mode), s,
+                          lookAtCamera(Vec3(0, 0, 3.2f), Vec3(0), 40), rs};
             g.settings.shading.mode = mode;
             out.push_back(std::move(g));
         }
@@ -150,20 +144,24 @@ void compareStatistical(const Image& a, const Image& ref, const std::string& wha
                     }
                 ma /= 64;
                 mr /= 64;
-                EXPECT_NEAR(ma, mr, 0.04 * mr + 0.004) << what << " block " << bx << "," << by << " c" << c;
+                EXPECT_NEAR(ma, mr, 0.04 * mr + 0.004)
+                    << what << " block " << bx << "," << by << " c" << c;
             }
 }
 
-void compareExact(const Image& a, const Image& ref, const std::string& what, float tol, double allowedFraction) {
+void compareExact(const Image& a, const Image& ref, const std::string& what, float tol,
+                  double allowedFraction) {
     ASSERT_EQ(a.pixels.size(), ref.pixels.size()) << what;
     size_t bad = 0;
     for (size_t i = 0; i < a.pixels.size(); ++i) {
         const float x = a.pixels[i], y = ref.pixels[i];
-        const bool same = (std::isinf(x) && std::isinf(y)) || std::abs(x - y) <= tol * std::max(1.0f, std::abs(y));
+        const bool same = (std::isinf(x) && std::isinf(y)) ||
+                          std::abs(x - y) <= tol * std::max(1.0f, std::abs(y));
         bad += !same;
     }
     // Silhouette pixels may flip between builds whose floating point differs.
-    EXPECT_LE(double(bad) / a.pixels.size(), allowedFraction) << what << ": " << bad << " values differ";
+    EXPECT_LE(double(bad) / a.pixels.size(), allowedFraction)
+        << what << ": " << bad << " values differ";
 }
 
 } // namespace
@@ -177,18 +175,21 @@ TEST(Golden, ScenesMatchTheirReferences) {
             if (aov == Aov::Depth)
                 for (float& v : img.pixels)
                     if (!std::isfinite(v)) v = -1;
-            const std::string path = std::string(DERMIS_GOLDEN_DIR) + "/" + g.name + "." + aovName(aov) + ".exr";
+            const std::string path =
+                std::string(DERMIS_GOLDEN_DIR) + "/" + g.name + "." + aovName(aov) + ".exr";
             if (update) {
                 ASSERT_EQ(writeImageAtomic(path, img, 32), "");
                 continue;
             }
             const Image ref = readOrEmpty(path);
-            ASSERT_FALSE(ref.empty()) << "missing golden " << path << " (run with DERMIS_UPDATE_GOLDENS=1)";
+            ASSERT_FALSE(ref.empty())
+                << "missing golden " << path << " (run with DERMIS_UPDATE_GOLDENS=1)";
             const std::string what = g.name + " " + aovName(aov);
             if (aov == Aov::Color)
                 compareStatistical(img, ref, what);
             else
-                compareExact(img, ref, what, aov == Aov::Normal || aov == Aov::Depth ? 1e-3f : 0.0f, 0.01);
+                compareExact(img, ref, what, aov == Aov::Normal || aov == Aov::Depth ? 1e-3f : 0.0f,
+                             0.01);
         }
     }
 }

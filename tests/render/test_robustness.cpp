@@ -7,16 +7,7 @@ using namespace dermis::test;
 
 namespace {
 
-LightDesc grazingSun() {
-    LightDesc l;
-    l.type = LightType::Distant;
-    l.angleDegrees = 0.5f;
-    l.intensity = 5;
-    const Vec3 z = glm::normalize(Vec3(1, 0, 0.01f));
-    const Frame f(z);
-    l.transform = Mat4(Vec4(f.t, 0), Vec4(f.b, 0), Vec4(z, 0), Vec4(0, 0, 0, 1));
-    return l;
-}
+LightDesc grazingSun() { return distantLight(Vec3(1, 0, 0.01f), 5, 0.5f); }
 
 void expectFinite(const Rendered& r, const char* what) {
     for (Aov a : {Aov::Color, Aov::Albedo, Aov::Normal})
@@ -36,13 +27,15 @@ TEST(Robustness, DegenerateAndSliverTriangles) {
     SceneDesc s;
     MeshDesc m;
     m.name = "degenerate";
-    m.positions = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {0, 1e-30f, 0}, {1, 1, 0}, {1, 1, 0}, {0, 0, 1e-12f}};
+    m.positions = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0},     {0, 1e-30f, 0},
+                   {1, 1, 0}, {1, 1, 0}, {0, 0, 1e-12f}};
     m.faceVertexCounts = {3, 3, 3, 3};
     m.faceVertexIndices = {0, 1, 2, 0, 1, 3, 4, 5, 4, 0, 6, 1};
     addMesh(s, m, Mat4(1), addMaterial(s, MaterialDesc::defaultSkin()));
     addMesh(s, makePlane(2), Mat4(1), addMaterial(s, MaterialDesc::defaultSkin()));
     s.lights.push_back(grazingSun());
-    expectFinite(render(s, lookAtCamera(Vec3(0.5f, 0.3f, 2), Vec3(0.5f, 0, 0)), small()), "slivers");
+    expectFinite(render(s, lookAtCamera(Vec3(0.5f, 0.3f, 2), Vec3(0.5f, 0, 0)), small()),
+                 "slivers");
 }
 
 TEST(Robustness, CoincidentSurfacesCameraInsideAndExtremeRoughness) {
@@ -120,7 +113,8 @@ TEST(Robustness, NormalMapsPointingBelowTheSurfaceAndNaNTexels) {
     Image below(16, 16, 3);
     for (int y = 0; y < 16; ++y)
         for (int x = 0; x < 16; ++x)
-            below.setRgb(x, y, (glm::normalize(Vec3(x % 2 ? 1 : -1, 0.3f, -0.5f)) + Vec3(1)) * 0.5f);
+            below.setRgb(x, y,
+                         (glm::normalize(Vec3(x % 2 ? 1 : -1, 0.3f, -0.5f)) + Vec3(1)) * 0.5f);
     ASSERT_EQ(writeImageAtomic(dir + "/below.png", below, 8), "");
     Image nan(8, 8, 3, NAN);
     ASSERT_EQ(writeImageAtomic(dir + "/nan.exr", nan, 32), "");
@@ -145,14 +139,16 @@ TEST(Robustness, NormalMapsPointingBelowTheSurfaceAndNaNTexels) {
     skin.diffuseColor.texture = tex(dir + "/nan.exr", "linear", false);
     addMesh(s, makeSphere(1), Mat4(1), addMaterial(s, skin), 1);
     s.lights.push_back(grazingSun());
-    for (ShadingMode mode : {ShadingMode::Wavelength, ShadingMode::NormalMap, ShadingMode::Geometry}) {
+    for (ShadingMode mode :
+         {ShadingMode::Wavelength, ShadingMode::NormalMap, ShadingMode::Geometry}) {
         RenderSettings rs = small();
         rs.shading.mode = mode;
         const Rendered r = render(s, lookAtCamera(Vec3(0, 0, 4), Vec3(0)), rs);
         expectFinite(r, shadingModeName(mode));
         // Lit (not black) where the grazing sun reaches the sphere.
         float maxV = 0;
-        for (float v : r.color().pixels) maxV = std::max(maxV, v);
+        for (float v : r.color().pixels)
+            maxV = std::max(maxV, v);
         EXPECT_GT(maxV, 0.0f) << shadingModeName(mode);
     }
 }
@@ -177,7 +173,8 @@ TEST(Robustness, HugeAndTinyCoordinates) {
     for (float scale : {1e-20f, 1e20f}) {
         SceneDesc s;
         MeshDesc m = makeSphere(1, 16, 8);
-        for (Vec3& p : m.positions) p *= scale;
+        for (Vec3& p : m.positions)
+            p *= scale;
         addMesh(s, m, Mat4(1));
         LightDesc d;
         d.type = LightType::Dome;

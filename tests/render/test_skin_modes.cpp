@@ -21,7 +21,8 @@ BumpyScene bumpySphere(bool equalMaps) {
     MaterialDesc skin = MaterialDesc::defaultSkin();
     skin.specularNormal.texture = addNormalTexture(s, maps.specular);
     for (int k = 0; k < 3; ++k)
-        skin.diffuseNormal[k].texture = addNormalTexture(s, equalMaps ? maps.specular : maps.channel[k]);
+        skin.diffuseNormal[k].texture =
+            addNormalTexture(s, equalMaps ? maps.specular : maps.channel[k]);
     if (equalMaps) {
         // Three distinct texture entries with identical content: the per-channel code path runs.
         for (int k = 0; k < 3; ++k) {
@@ -32,16 +33,10 @@ BumpyScene bumpySphere(bool equalMaps) {
         }
     }
     MeshDesc sphere = makeSphere(1, 96, 48);
-    for (Vec2& uv : sphere.uvs) uv *= Vec2(4, 2);
+    for (Vec2& uv : sphere.uvs)
+        uv *= Vec2(4, 2);
     addMesh(s, sphere, Mat4(1), addMaterial(s, skin), 1);
-    LightDesc sun;
-    sun.type = LightType::Distant;
-    sun.angleDegrees = 0;
-    sun.intensity = 3;
-    const Vec3 z = glm::normalize(Vec3(1, 0.5f, 0.6f));
-    const Frame f(z);
-    sun.transform = Mat4(Vec4(f.t, 0), Vec4(f.b, 0), Vec4(z, 0), Vec4(0, 0, 0, 1));
-    s.lights.push_back(sun);
+    s.lights.push_back(distantLight(Vec3(1, 0.5f, 0.6f), 3));
     b.camera = lookAtCamera(Vec3(0, 0, 3.2f), Vec3(0), 40);
     return b;
 }
@@ -87,7 +82,8 @@ TEST(SkinModes, WavelengthBlursRedMoreThanBlueAndKeepsSpecularDetail) {
     const Image nm = render(b.scene, b.camera, rs).color();
     rs.shading.mode = ShadingMode::Geometry;
     const Image geo = render(b.scene, b.camera, rs).color();
-    for (const Image* img : {&wl, &nm, &geo}) EXPECT_TRUE(allFinite(*img));
+    for (const Image* img : {&wl, &nm, &geo})
+        EXPECT_TRUE(allFinite(*img));
     const double r = detail(wl, 0), g = detail(wl, 1), bl = detail(wl, 2);
     // Red is smoothest, blue keeps most detail; the single map has more than red; geometry least.
     EXPECT_LT(r, g);

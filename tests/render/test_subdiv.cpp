@@ -6,7 +6,8 @@ using namespace dermis;
 namespace {
 float maxAbsCoordinate(const TriMesh& m) {
     float v = 0;
-    for (const Vec3& p : m.positions) v = std::max(v, maxComponent(glm::abs(p)));
+    for (const Vec3& p : m.positions)
+        v = std::max(v, maxComponent(glm::abs(p)));
     return v;
 }
 } // namespace
@@ -34,11 +35,13 @@ TEST(Subdiv, CatmullClarkCubeCornerLimitIsKnown) {
         ASSERT_TRUE(st.refined);
         EXPECT_EQ(m.triangleCount(), size_t(12) << (2 * level));
         float best = 1e9f;
-        for (const Vec3& p : m.positions) best = std::min(best, glm::length(p - Vec3(0.5f)));
+        for (const Vec3& p : m.positions)
+            best = std::min(best, glm::length(p - Vec3(0.5f)));
         EXPECT_LT(best, 1e-5f) << level;
         // Every limit point lies inside the cage and outside the inscribed corner-limit box.
         EXPECT_LE(maxAbsCoordinate(m), 1.0f);
-        for (const Vec3& n : m.normals) EXPECT_NEAR(glm::length(n), 1.0f, 1e-4f);
+        for (const Vec3& n : m.normals)
+            EXPECT_NEAR(glm::length(n), 1.0f, 1e-4f);
     }
 }
 
@@ -46,14 +49,16 @@ TEST(Subdiv, InfinitelySharpCreasesKeepTheCage) {
     MeshDesc box = makeBox(1);
     box.scheme = SubdivScheme::CatmullClark;
     box.refineLevel = 2;
-    const int edges[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3}, {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+    const int edges[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3},
+                              {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
     for (const auto& e : edges) {
         box.creaseIndices.insert(box.creaseIndices.end(), {e[0], e[1]});
         box.creaseSharpness.push_back(10);
     }
     const TriMesh m = buildTriMesh(box);
     float best = 1e9f;
-    for (const Vec3& p : m.positions) best = std::min(best, glm::length(p - Vec3(1)));
+    for (const Vec3& p : m.positions)
+        best = std::min(best, glm::length(p - Vec3(1)));
     EXPECT_LT(best, 1e-4f); // the corner stays where it was
 }
 
@@ -88,9 +93,11 @@ TEST(Subdiv, LoopForTrianglesAndWeldedSeams) {
             edgeUse[{std::min(a, b), std::max(a, b)}]++;
         }
     int boundary = 0;
-    for (const auto& [e, n] : edgeUse) boundary += n != 2;
+    for (const auto& [e, n] : edgeUse)
+        boundary += n != 2;
     EXPECT_EQ(boundary, 0);
-    for (const Vec3& p : m.positions) EXPECT_NEAR(glm::length(p), 1.0f, 0.12f);
+    for (const Vec3& p : m.positions)
+        EXPECT_NEAR(glm::length(p), 1.0f, 0.12f);
 }
 
 TEST(Subdiv, HolesRemoveFaces) {
@@ -109,7 +116,8 @@ TEST(Subdiv, TangentsFollowUvsAndMirroredUvsFlipHandedness) {
         EXPECT_NEAR(t.x, 1.0f, 1e-5f);
         EXPECT_EQ(t.w, 1.0f);
     }
-    for (Vec2& uv : plane.uvs) uv.x = 1 - uv.x; // mirrored in u
+    for (Vec2& uv : plane.uvs)
+        uv.x = 1 - uv.x; // mirrored in u
     m = buildTriMesh(plane);
     for (const Vec4& t : m.tangents) {
         EXPECT_NEAR(t.x, -1.0f, 1e-5f);
@@ -119,17 +127,20 @@ TEST(Subdiv, TangentsFollowUvsAndMirroredUvsFlipHandedness) {
 
 TEST(Subdiv, BadTopologyIsDroppedOrRenderedUnrefined) {
     MeshDesc m = makeBox(1);
-    m.faceVertexIndices[0] = 99;  // out of range
-    m.positions[5] = Vec3(NAN);   // poisons the faces that use it
+    m.faceVertexIndices[0] = 99;     // out of range
+    m.positions[5] = Vec3(NAN);      // poisons the faces that use it
     m.faceVertexCounts.push_back(2); // degenerate face
     m.faceVertexIndices.insert(m.faceVertexIndices.end(), {0, 1});
     m.scheme = SubdivScheme::CatmullClark;
     m.refineLevel = 2;
     const TriMesh t = buildTriMesh(m);
-    for (const Vec3& p : t.positions) EXPECT_TRUE(isFinite(p));
+    for (const Vec3& p : t.positions)
+        EXPECT_TRUE(isFinite(p));
     EXPECT_GT(t.triangleCount(), 0u);
-    for (uint32_t i : t.indices) EXPECT_LT(i, t.positions.size());
-    for (const Vec3& n : t.normals) EXPECT_TRUE(isFinite(n));
+    for (uint32_t i : t.indices)
+        EXPECT_LT(i, t.positions.size());
+    for (const Vec3& n : t.normals)
+        EXPECT_TRUE(isFinite(n));
     // Non-manifold (an edge shared by three faces) with refinement: no crash, something renders.
     MeshDesc nm;
     nm.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}};
@@ -139,7 +150,8 @@ TEST(Subdiv, BadTopologyIsDroppedOrRenderedUnrefined) {
     nm.refineLevel = 2;
     const TriMesh n = buildTriMesh(nm);
     EXPECT_GT(n.triangleCount(), 0u);
-    for (const Vec3& p : n.positions) EXPECT_TRUE(isFinite(p));
+    for (const Vec3& p : n.positions)
+        EXPECT_TRUE(isFinite(p));
 }
 
 TEST(Subdiv, NastyTopologiesRefineOrFallBackCleanly) {
@@ -173,8 +185,11 @@ TEST(Subdiv, NastyTopologiesRefineOrFallBackCleanly) {
             RefineStats st;
             const TriMesh t = buildTriMesh(m, &st);
             EXPECT_TRUE(st.refined || st.fellBack || t.triangleCount() == 0);
-            for (const Vec3& p : t.positions) EXPECT_TRUE(isFinite(p));
-            for (const Vec3& n : t.normals) EXPECT_TRUE(isFinite(n));
-            for (uint32_t i : t.indices) EXPECT_LT(i, t.positions.size());
+            for (const Vec3& p : t.positions)
+                EXPECT_TRUE(isFinite(p));
+            for (const Vec3& n : t.normals)
+                EXPECT_TRUE(isFinite(n));
+            for (uint32_t i : t.indices)
+                EXPECT_LT(i, t.positions.size());
         }
 }

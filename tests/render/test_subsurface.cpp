@@ -34,7 +34,7 @@ double halfSpaceReflectance(float sigmaS, float sigmaA, int photons, uint64_t se
                 break;
             }
             if (rng.next() >= sigmaS / sigmaT) break; // absorbed
-            mu = 1 - 2 * rng.next();                    // isotropic
+            mu = 1 - 2 * rng.next();                  // isotropic
         }
     }
     return double(escaped) / photons;
@@ -43,7 +43,8 @@ double halfSpaceReflectance(float sigmaS, float sigmaA, int photons, uint64_t se
 SceneDesc slabScene(const MaterialDesc& m, float halfSize, float thicknessHalf) {
     SceneDesc s;
     MeshDesc box = makeBox(1);
-    for (Vec3& p : box.positions) p *= Vec3(halfSize, halfSize, thicknessHalf);
+    for (Vec3& p : box.positions)
+        p *= Vec3(halfSize, halfSize, thicknessHalf);
     addMesh(s, box, Mat4(1), addMaterial(s, m), 1);
     return s;
 }
@@ -66,7 +67,8 @@ TEST(Subsurface, SemiInfiniteSlabMatchesA1DSimulation) {
     const Image img = r.color();
     RGB mean(0);
     for (int y = 0; y < 4; ++y)
-        for (int x = 0; x < 4; ++x) mean += img.rgb(x, y) / 16.0f;
+        for (int x = 0; x < 4; ++x)
+            mean += img.rgb(x, y) / 16.0f;
     for (int c = 0; c < 3; ++c) {
         const double ref = halfSpaceReflectance(sS[c], sA[c], 200000, 3 + c);
         EXPECT_NEAR(mean[c], ref, 0.03 * ref + 0.003) << "channel " << c;
@@ -94,7 +96,8 @@ TEST(Subsurface, ThinSlabTransmitsAndSeedsRepeat) {
     const Image b = render(s, cam, rs).color();
     EXPECT_EQ(a.pixels, b.pixels);
     float red = 0;
-    for (int i = 0; i < 16; ++i) red += a.pixels[i * 3];
+    for (int i = 0; i < 16; ++i)
+        red += a.pixels[i * 3];
     EXPECT_GT(red / 16, 0.01f); // light came through the 0.5 mm slab
     EXPECT_TRUE(allFinite(a));
 }

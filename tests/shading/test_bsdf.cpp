@@ -10,7 +10,8 @@ using namespace dermis;
 
 namespace {
 
-Bsdf skinBsdf(const Vec3& wo, float rho, float m, RGB albedo = RGB(1), const Vec3& n = Vec3(0, 0, 1)) {
+Bsdf skinBsdf(const Vec3& wo, float rho, float m, RGB albedo = RGB(1),
+              const Vec3& n = Vec3(0, 0, 1)) {
     Bsdf b;
     b.setGeometry(Vec3(0, 0, 1), wo);
     const Vec3 dn[3] = {n, n, n};
@@ -65,7 +66,9 @@ RGB albedoByQuadrature(const Bsdf& b, int n, uint64_t seed) {
     return sum / float(n);
 }
 
-Vec3 dirFromTheta(float theta) { return Vec3(std::sin(theta), 0, std::cos(theta)); }
+Vec3 dirFromTheta(float theta) {
+    return Vec3(std::sin(theta), 0, std::cos(theta));
+}
 
 } // namespace
 
@@ -73,7 +76,8 @@ TEST(Bsdf, DiffuseOnlyWhiteFurnaceIsExact) {
     for (float theta : {0.0f, 0.5f, 1.0f, 1.4f}) {
         const Bsdf b = skinBsdf(dirFromTheta(theta), 0.0f, 0.3f, RGB(0.8f));
         const RGB a = albedoBySampling(b, 200000, 1);
-        for (int c = 0; c < 3; ++c) EXPECT_NEAR(a[c], 0.8f, 0.8f * 0.01f) << theta;
+        for (int c = 0; c < 3; ++c)
+            EXPECT_NEAR(a[c], 0.8f, 0.8f * 0.01f) << theta;
     }
 }
 
@@ -102,15 +106,20 @@ TEST(Bsdf, PreviewSurfaceWithClearcoatConservesEnergy) {
 TEST(Bsdf, Reciprocity) {
     Rng rng(9, 9);
     for (int i = 0; i < 200; ++i) {
-        const Vec3 a = glm::normalize(sampleCosineHemisphere(Vec2(rng.next(), rng.next())) + Vec3(0, 0, 0.05f));
-        const Vec3 c = glm::normalize(sampleCosineHemisphere(Vec2(rng.next(), rng.next())) + Vec3(0, 0, 0.05f));
+        const Vec3 a = glm::normalize(sampleCosineHemisphere(Vec2(rng.next(), rng.next())) +
+                                      Vec3(0, 0, 0.05f));
+        const Vec3 c = glm::normalize(sampleCosineHemisphere(Vec2(rng.next(), rng.next())) +
+                                      Vec3(0, 0, 0.05f));
         for (int kind = 0; kind < 2; ++kind) {
-            const Bsdf ba = kind ? ggxBsdf(a, 0.3f, RGB(0.6f), 0.5f) : skinBsdf(a, 0.5f, 0.3f, RGB(0.6f, 0.4f, 0.3f));
-            const Bsdf bc = kind ? ggxBsdf(c, 0.3f, RGB(0.6f), 0.5f) : skinBsdf(c, 0.5f, 0.3f, RGB(0.6f, 0.4f, 0.3f));
+            const Bsdf ba = kind ? ggxBsdf(a, 0.3f, RGB(0.6f), 0.5f)
+                                 : skinBsdf(a, 0.5f, 0.3f, RGB(0.6f, 0.4f, 0.3f));
+            const Bsdf bc = kind ? ggxBsdf(c, 0.3f, RGB(0.6f), 0.5f)
+                                 : skinBsdf(c, 0.5f, 0.3f, RGB(0.6f, 0.4f, 0.3f));
             float p;
             // eval includes cos(theta_i): f(a->c) = eval_a(c)/c.z, f(c->a) = eval_c(a)/a.z.
             const RGB fac = ba.eval(c, &p) / c.z, fca = bc.eval(a, &p) / a.z;
-            for (int k = 0; k < 3; ++k) EXPECT_NEAR(fac[k], fca[k], 2e-3f * std::max(1.0f, fac[k])) << kind;
+            for (int k = 0; k < 3; ++k)
+                EXPECT_NEAR(fac[k], fca[k], 2e-3f * std::max(1.0f, fac[k])) << kind;
         }
     }
 }
@@ -126,16 +135,19 @@ static double chiSquare(const Bsdf& b, int n, uint64_t seed, int* dof) {
         const float ct = clamp01(s.wi.z);
         float phi = std::atan2(s.wi.y, s.wi.x);
         if (phi < 0) phi += kTwoPi;
-        observed[std::min(int(ct * nt), nt - 1) * np + std::min(int(phi / kTwoPi * np), np - 1)] += 1;
+        observed[std::min(int(ct * nt), nt - 1) * np + std::min(int(phi / kTwoPi * np), np - 1)] +=
+            1;
     }
-    // Expected counts: integrate the pdf over each cell (cos theta and phi are uniform in solid angle).
+    // Expected counts: integrate the pdf over each cell (cos theta and phi are uniform in solid
+    // angle).
     const int sub = 12;
     for (int t = 0; t < nt; ++t)
         for (int ph = 0; ph < np; ++ph) {
             double acc = 0;
             for (int i = 0; i < sub; ++i)
                 for (int j = 0; j < sub; ++j) {
-                    const float ct = (t + (i + 0.5f) / sub) / nt, phi = (ph + (j + 0.5f) / sub) / np * kTwoPi;
+                    const float ct = (t + (i + 0.5f) / sub) / nt,
+                                phi = (ph + (j + 0.5f) / sub) / np * kTwoPi;
                     const float st = safeSqrt(1 - ct * ct);
                     acc += b.pdf(Vec3(st * std::cos(phi), st * std::sin(phi), ct));
                 }
@@ -176,7 +188,8 @@ TEST(Bsdf, ChiSquareOfEachLobe) {
         // Per-channel diffuse normals: the mixture of three cosine lobes.
         Bsdf b;
         b.setGeometry(Vec3(0, 0, 1), wo);
-        const Vec3 dn[3] = {glm::normalize(Vec3(0.3f, 0, 1)), glm::normalize(Vec3(0, 0.4f, 1)), glm::normalize(Vec3(-0.2f, -0.3f, 1))};
+        const Vec3 dn[3] = {glm::normalize(Vec3(0.3f, 0, 1)), glm::normalize(Vec3(0, 0.4f, 1)),
+                            glm::normalize(Vec3(-0.2f, -0.3f, 1))};
         b.setDiffuse(RGB(0.8f, 0.5f, 0.3f), dn, true);
         b.finalize();
         cases.push_back({"per-channel diffuse", b});

@@ -29,7 +29,8 @@ TEST(Color, RawIsUntouchedAndAcescgConverts) {
     ap1.pixels = {1, 1, 1};
     ASSERT_EQ(ColorManager::instance().toSceneLinear(ap1, "ACEScg"), "");
     // White stays (nearly) white between primaries with the same white point.
-    for (float v : ap1.pixels) EXPECT_NEAR(v, 1.0f, 2e-3f);
+    for (float v : ap1.pixels)
+        EXPECT_NEAR(v, 1.0f, 2e-3f);
     Image red(1, 1, 3);
     red.pixels = {1, 0, 0};
     ASSERT_EQ(ColorManager::instance().toSceneLinear(red, "ACEScg"), "");

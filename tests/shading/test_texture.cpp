@@ -67,7 +67,8 @@ TEST(Texture, CorruptFileGivesFallback) {
 
 TEST(Texture, NaNTexelsAreReplaced) {
     Image img(4, 4, 3, 0.5f);
-    for (float& p : img.pixels) p = NAN;
+    for (float& p : img.pixels)
+        p = NAN;
     const std::string path = tmp("nan.exr");
     ASSERT_EQ(writeImageAtomic(path, img, 32), "");
     TextureStore store;
@@ -95,7 +96,8 @@ TEST(Texture, FloatExrIsLinearAndMipmapFilteringAverages) {
     // zero footprint at a square's centre its value.
     Image img(64, 64, 3);
     for (int y = 0; y < 64; ++y)
-        for (int x = 0; x < 64; ++x) img.setRgb(x, y, Vec3(((x / 8 + y / 8) & 1) ? 1.0f : 0.0f));
+        for (int x = 0; x < 64; ++x)
+            img.setRgb(x, y, Vec3(((x / 8 + y / 8) & 1) ? 1.0f : 0.0f));
     const std::string path = tmp("checker.exr");
     ASSERT_EQ(writeImageAtomic(path, img, 32), "");
     TextureStore store;
