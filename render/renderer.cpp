@@ -40,6 +40,12 @@ std::string validateSettings(RenderSettings& s) {
 Renderer::Renderer(const World& world, const Camera& camera, const RenderSettings& settings)
     : world_(world), camera_(camera), settings_(settings) {
     film_.resize(settings_.width, settings_.height);
+    if (settings_.shading.mode == ShadingMode::SssRandomWalk)
+        for (const std::string& name : world_.openSkinMeshes())
+            logOnce(LogLevel::Warning, "open:" + name,
+                    "mesh '" + name +
+                        "' is not closed: the random walk can leave it through its "
+                        "open boundary, so its subsurface light is too dark near the opening");
 }
 
 int Renderer::passSize() const {

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <map>
+#include <tuple>
 
 namespace dermis {
 
@@ -112,6 +113,7 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
             d.refineLevel = options.refineLevelOverride;
         meshes_[i].tri = buildTriMesh(d);
         meshes_[i].material = d.material;
+        meshes_[i].name = d.name;
         for (int c : d.faceVertexCounts)
             stats_.inputTriangles += c > 2 ? size_t(c - 2) : 0;
         stats_.outputTriangles += meshes_[i].tri.triangleCount() * size_t(uses[i]);
@@ -158,14 +160,22 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
             // Embree intersects an instance with the ray in its object space, where
             // ||inverse(A)|| * (|o| + |t|) must stay within range: lower the ray limit to
             // match (with a factor 2 for rounding), or drop a transform too small to trace.
+            // Embree inverts in float, whose cofactors can overflow where the true inverse is
+            // representable (an infinite object-space ray, found by fuzz_scene): the float
+            // inverse must be finite too.
             const glm::dmat3 inv = glm::inverse(glm::dmat3(Mat3(in.xf)));
+            const Mat3 invF = glm::inverse(Mat3(in.xf));
+            bool finiteInverse = true;
             double invNorm = 0, shift = 0;
             for (int r = 0; r < 3; ++r) {
-                invNorm = std::max(invNorm,
-                                   std::abs(inv[0][r]) + std::abs(inv[1][r]) + std::abs(inv[2][r]));
+                finiteInverse = finiteInverse && isFinite(invF[r]);
+                invNorm = std::max(
+                    {invNorm, std::abs(inv[0][r]) + std::abs(inv[1][r]) + std::abs(inv[2][r]),
+                     double(std::abs(invF[0][r])) + std::abs(invF[1][r]) + std::abs(invF[2][r])});
                 shift = std::max(shift, double(std::abs(in.xf[3][r])));
             }
-            const double limit = 0.5 * kEmbreeLarge / std::max(invNorm, 1.0) - shift;
+            const double limit =
+                finiteInverse ? 0.5 * kEmbreeLarge / std::max(invNorm, 1.0) - shift : -1.0;
             if (!(limit >= 1.0)) {
                 logWarning("mesh '" + scene.meshes[inst.mesh].name +
                            "': transform too small or too far out to trace; instance ignored");
@@ -208,6 +218,37 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
     lights_.build(scene.lights);
     stats_.lights = int(lights_.size());
     return true;
+}
+
+std::vector<std::string> World::openSkinMeshes() const {
+    std::vector<std::string> open;
+    std::vector<bool> checked(meshes_.size(), false);
+    for (const Instance& inst : instances_) {
+        if (checked[inst.mesh] || material(inst.material).type != MaterialType::Skin) continue;
+        checked[inst.mesh] = true;
+        const TriMesh& m = meshes_[inst.mesh].tri;
+        // Weld by exact position: UV seams duplicate vertices without opening the surface.
+        std::map<std::tuple<float, float, float>, uint32_t> ids;
+        std::vector<uint32_t> weld(m.positions.size());
+        for (size_t i = 0; i < m.positions.size(); ++i) {
+            const Vec3& p = m.positions[i];
+            weld[i] =
+                ids.emplace(std::make_tuple(p.x, p.y, p.z), uint32_t(ids.size())).first->second;
+        }
+        std::map<std::pair<uint32_t, uint32_t>, int> edges;
+        for (size_t t = 0; t < m.triangleCount(); ++t)
+            for (int k = 0; k < 3; ++k) {
+                const uint32_t a = weld[m.indices[3 * t + k]],
+                               b = weld[m.indices[3 * t + (k + 1) % 3]];
+                if (a != b) edges[{std::min(a, b), std::max(a, b)}]++;
+            }
+        for (const auto& [e, n] : edges)
+            if (n == 1) {
+                open.push_back(meshes_[inst.mesh].name);
+                break;
+            }
+    }
+    return open;
 }
 
 bool World::validRay(const Ray& r, uint64_t tag) const {

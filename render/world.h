@@ -76,6 +76,10 @@ class World {
     const InstanceDesc& instance(int i) const { return instances_[i].desc; }
     const Mat3& normalMatrix(int instance) const { return instances_[instance].normalXf; }
     const WorldStats& stats() const { return stats_; }
+    // Meshes with a skin material that are not closed (some edge, after welding
+    // by position, has only one face): a random walk inside them can leak out.
+    // Names, for a warning. Computed on demand.
+    std::vector<std::string> openSkinMeshes() const;
     // Axis-aligned bounds of all geometry (world space).
     Vec3 boundsMin() const { return bmin_; }
     Vec3 boundsMax() const { return bmax_; }
@@ -95,6 +99,7 @@ class World {
         TriMesh tri;
         RTCScene scene = nullptr; // own scene when instanced
         int material = -1;
+        std::string name;
     };
     bool validRay(const Ray& ray, uint64_t tag) const;
 

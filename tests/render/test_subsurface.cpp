@@ -101,3 +101,16 @@ TEST(Subsurface, ThinSlabTransmitsAndSeedsRepeat) {
     EXPECT_GT(red / 16, 0.01f); // light came through the 0.5 mm slab
     EXPECT_TRUE(allFinite(a));
 }
+
+TEST(Subsurface, OpenMeshesAreReported) {
+    SceneDesc s;
+    addMesh(s, makePlane(2), Mat4(1), addMaterial(s, MaterialDesc::defaultSkin()), 1);
+    addMesh(s, makeBox(1), glm::translate(Mat4(1), Vec3(5, 0, 0)),
+            addMaterial(s, MaterialDesc::defaultSkin()), 2);
+    World w;
+    std::string err;
+    ASSERT_TRUE(w.build(s, WorldOptions(), &err));
+    const std::vector<std::string> open = w.openSkinMeshes();
+    ASSERT_EQ(open.size(), 1u);
+    EXPECT_EQ(open[0], "plane");
+}
