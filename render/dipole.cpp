@@ -1,0 +1,148 @@
+#include "dipole.h"
+
+#include <algorithm>
+
+namespace dermis {
+
+float fresnelDiffuseReflectance(float eta) {
+    return -1.440f / (eta * eta) + 0.710f / eta + 0.668f + 0.0636f * eta;
+}
+
+DipoleProfile::DipoleProfile(const DipoleMedium& m) {
+    const float fdr = fresnelDiffuseReflectance(std::max(m.eta, 1.0f));
+    A_ = (1 + fdr) / (1 - fdr);
+    for (int c = 0; c < 3; ++c) {
+        const float sp = std::max(m.sigmaSPrime[c], 1e-12f), sa = std::max(m.sigmaA[c], 0.0f);
+        const float st = sp + sa;
+        alphaPrime_[c] = sp / st;
+        sigmaTr_[c] = std::sqrt(3 * sa * st);
+        zr_[c] = 1 / st;
+        zv_[c] = zr_[c] * (1 + 4 * A_ / 3);
+    }
+}
+
+RGB DipoleProfile::rd(float r) const {
+    RGB out;
+    const float r2 = r * r;
+    for (int c = 0; c < 3; ++c) {
+        const float dr = std::sqrt(r2 + zr_[c] * zr_[c]), dv = std::sqrt(r2 + zv_[c] * zv_[c]);
+        const float s = sigmaTr_[c];
+        out[c] = alphaPrime_[c] / (4 * kPi) *
+                 (zr_[c] * (1 + s * dr) * std::exp(-s * dr) / (dr * dr * dr) +
+                  zv_[c] * (1 + s * dv) * std::exp(-s * dv) / (dv * dv * dv));
+    }
+    return out;
+}
+
+RGB DipoleProfile::totalReflectance() const {
+    // Jensen et al. 2001, eq. 5 (the integral of R_d over the plane).
+    RGB out;
+    for (int c = 0; c < 3; ++c) {
+        const float a = alphaPrime_[c];
+        const float root = std::sqrt(3 * (1 - a));
+        out[c] = 0.5f * a * (1 + std::exp(-4.0f / 3.0f * A_ * root)) * std::exp(-root);
+    }
+    return out;
+}
+
+IrradianceTree::IrradianceTree(std::vector<IrradianceSample> samples, int leafSize)
+    : samples_(std::move(samples)), leafSize_(std::max(1, leafSize)) {
+    // Non-finite samples carry no light.
+    samples_.erase(std::remove_if(samples_.begin(), samples_.end(),
+                                  [](const IrradianceSample& s) {
+                                      return !isFinite(s.p) || !isFinite(s.irradiance) ||
+                                             !(s.area >= 0) || !std::isfinite(s.area);
+                                  }),
+                   samples_.end());
+    if (!samples_.empty()) build(0, int(samples_.size()), 0);
+}
+
+int IrradianceTree::build(int first, int count, int depth) {
+    const int index = int(nodes_.size());
+    nodes_.emplace_back();
+    Node n;
+    n.bmin = Vec3(kInfinity);
+    n.bmax = Vec3(-kInfinity);
+    Vec3 weighted(0);
+    float weight = 0;
+    for (int i = first; i < first + count; ++i) {
+        const IrradianceSample& s = samples_[i];
+        n.bmin = glm::min(n.bmin, s.p);
+        n.bmax = glm::max(n.bmax, s.p);
+        n.area += s.area;
+        n.power += s.irradiance * s.area;
+        const float w = s.area * (luminance(s.irradiance) + 1e-12f);
+        weighted += s.p * w;
+        weight += w;
+    }
+    n.centroid = weight > 0 ? weighted / weight : 0.5f * (n.bmin + n.bmax);
+    n.first = first;
+    n.count = count;
+    for (int& c : n.child)
+        c = -1;
+    const Vec3 extent = n.bmax - n.bmin;
+    if (count > leafSize_ && depth < 32 && maxComponent(extent) > 0) {
+        n.leaf = false;
+        const Vec3 mid = 0.5f * (n.bmin + n.bmax);
+        auto octant = [&](const Vec3& p) {
+            return (p.x > mid.x ? 1 : 0) | (p.y > mid.y ? 2 : 0) | (p.z > mid.z ? 4 : 0);
+        };
+        std::sort(samples_.begin() + first, samples_.begin() + first + count,
+                  [&](const IrradianceSample& a, const IrradianceSample& b) {
+                      return octant(a.p) < octant(b.p);
+                  });
+        int start = first;
+        for (int o = 0; o < 8; ++o) {
+            int end = start;
+            while (end < first + count && octant(samples_[end].p) == o)
+                ++end;
+            if (end > start) {
+                const int child = build(start, end - start, depth + 1);
+                n.child[o] = child;
+            }
+            start = end;
+        }
+    }
+    nodes_[index] = n;
+    return index;
+}
+
+RGB IrradianceTree::bruteForce(const Vec3& x, const DipoleProfile& profile) const {
+    RGB sum(0);
+    for (const IrradianceSample& s : samples_)
+        sum += profile.rd(glm::length(x - s.p)) * s.irradiance * s.area;
+    return sum;
+}
+
+RGB IrradianceTree::radiantExitance(const Vec3& x, const DipoleProfile& profile,
+                                    float maxSolidAngle, int* visited) const {
+    RGB sum(0);
+    if (nodes_.empty()) return sum;
+    int stack[512];
+    int top = 0, count = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+        const Node& n = nodes_[stack[--top]];
+        ++count;
+        const bool inside =
+            glm::all(glm::greaterThanEqual(x, n.bmin)) && glm::all(glm::lessThanEqual(x, n.bmax));
+        const float d2 = glm::dot(x - n.centroid, x - n.centroid);
+        if (!inside && d2 > 0 && n.area / d2 < maxSolidAngle) {
+            sum += profile.rd(std::sqrt(d2)) * n.power; // the cluster as one sample
+            continue;
+        }
+        if (n.leaf) {
+            for (int i = n.first; i < n.first + n.count; ++i) {
+                const IrradianceSample& s = samples_[i];
+                sum += profile.rd(glm::length(x - s.p)) * s.irradiance * s.area;
+            }
+            continue;
+        }
+        for (int c : n.child)
+            if (c >= 0 && top < 512) stack[top++] = c;
+    }
+    if (visited) *visited = count;
+    return sum;
+}
+
+} // namespace dermis

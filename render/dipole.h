@@ -1,0 +1,71 @@
+// The dipole diffusion profile (Jensen et al. 2001) and the hierarchical
+// evaluation of Jensen & Buhler 2002: irradiance samples over a surface,
+// clustered in an octree, summed with an error-controlled traversal.
+//
+// Not yet wired into the renderer's `sss-dipole` mode: that needs the
+// irradiance pass over the scene's skin meshes (see the note).
+#pragma once
+
+#include "core/math.h"
+
+#include <vector>
+
+namespace dermis {
+
+// Per colour channel, all in inverse scene units.
+struct DipoleMedium {
+    RGB sigmaSPrime{1}, sigmaA{0.01f};
+    float eta = 1.4f;
+};
+
+class DipoleProfile {
+  public:
+    explicit DipoleProfile(const DipoleMedium& m);
+    // Diffuse reflectance R_d(r) per unit area at distance r from the point of entry.
+    RGB rd(float r) const;
+    // Total diffuse reflectance: the integral of R_d over the plane, in closed form.
+    RGB totalReflectance() const;
+    RGB reducedAlbedo() const { return alphaPrime_; }
+
+  private:
+    RGB alphaPrime_, sigmaTr_, zr_, zv_;
+    float A_;
+};
+
+// Fresnel diffuse reflectance F_dr (Egan & Hilgeman fit, as Jensen et al. use).
+float fresnelDiffuseReflectance(float eta);
+
+struct IrradianceSample {
+    Vec3 p;
+    float area;
+    RGB irradiance;
+};
+
+// An octree of irradiance samples. Evaluates M_o(x) = sum R_d(|x - p_i|) E_i A_i,
+// using a node's aggregate where its solid angle seen from x, A_node / d^2, is
+// below `maxSolidAngle` (Jensen & Buhler's criterion).
+class IrradianceTree {
+  public:
+    IrradianceTree(std::vector<IrradianceSample> samples, int leafSize = 8);
+    RGB radiantExitance(const Vec3& x, const DipoleProfile& profile, float maxSolidAngle,
+                        int* nodesVisited = nullptr) const;
+    // The exact sum over every sample (for tests and for small clouds).
+    RGB bruteForce(const Vec3& x, const DipoleProfile& profile) const;
+    size_t size() const { return samples_.size(); }
+
+  private:
+    struct Node {
+        Vec3 bmin, bmax, centroid; // centroid weighted by area x luminance of irradiance
+        float area = 0;
+        RGB power{0}; // sum of E_i A_i
+        int child[8];
+        int first = 0, count = 0; // leaf range into samples_
+        bool leaf = true;
+    };
+    int build(int first, int count, int depth);
+    std::vector<IrradianceSample> samples_;
+    std::vector<Node> nodes_;
+    int leafSize_;
+};
+
+} // namespace dermis

@@ -1,0 +1,72 @@
+#include "core/rng.h"
+#include "render/dipole.h"
+
+#include <gtest/gtest.h>
+
+using namespace dermis;
+
+namespace {
+DipoleMedium skin1() {
+    DipoleMedium m; // Jensen et al. 2001 Skin1, per mm (the scene in mm)
+    m.sigmaSPrime = RGB(0.74f, 0.88f, 1.01f);
+    m.sigmaA = RGB(0.032f, 0.17f, 0.48f);
+    m.eta = 1.3f;
+    return m;
+}
+} // namespace
+
+TEST(Dipole, ProfileIntegratesToTheClosedFormTotal) {
+    const DipoleProfile p(skin1());
+    // int_0^inf R_d(r) 2 pi r dr, on a log-spaced grid (the profile is sharply peaked at 0).
+    RGB sum(0);
+    double r0 = 0;
+    for (int i = 1; i <= 200000; ++i) {
+        const double r1 = 1e-6 * std::pow(1.0001, i);
+        const double rm = 0.5 * (r0 + r1);
+        sum += p.rd(float(rm)) * float(2 * kPi * rm * (r1 - r0));
+        r0 = r1;
+        if (r1 > 200) break;
+    }
+    const RGB closed = p.totalReflectance();
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(sum[c], closed[c], 0.01f * closed[c]) << c;
+        EXPECT_LT(closed[c], 1.0f);
+        EXPECT_GT(closed[c], 0.0f);
+    }
+    // Red light goes further: its profile is wider.
+    EXPECT_GT(p.rd(2.0f).x / p.rd(0.1f).x, p.rd(2.0f).z / p.rd(0.1f).z);
+}
+
+TEST(Dipole, HierarchicalSumMatchesTheBruteForceSum) {
+    // A lit disk of samples (1 mm spacing on a 60 mm square), exitance at a few points.
+    std::vector<IrradianceSample> samples;
+    Rng rng(4, 4);
+    for (int y = 0; y < 60; ++y)
+        for (int x = 0; x < 60; ++x) {
+            const Vec3 p(x - 30 + rng.next() - 0.5f, y - 30 + rng.next() - 0.5f, 0);
+            samples.push_back({p, 1.0f, RGB(1 + 0.5f * std::sin(p.x * 0.3f))});
+        }
+    const IrradianceTree tree(samples);
+    const DipoleProfile prof(skin1());
+    long visitedTotal = 0;
+    for (const Vec3& x : {Vec3(0), Vec3(10, -5, 0), Vec3(28, 28, 0)}) {
+        int visited = 0;
+        const RGB h = tree.radiantExitance(x, prof, 0.05f, &visited);
+        const RGB b = tree.bruteForce(x, prof);
+        visitedTotal += visited;
+        for (int c = 0; c < 3; ++c)
+            EXPECT_NEAR(h[c], b[c], 0.02f * b[c]) << c;
+    }
+    EXPECT_LT(visitedTotal, 3 * 3600); // fewer nodes than samples: the hierarchy pays
+}
+
+TEST(Dipole, BadSamplesAreIgnored) {
+    std::vector<IrradianceSample> s = {{Vec3(NAN), 1, RGB(1)},
+                                       {Vec3(0), -1, RGB(1)},
+                                       {Vec3(1, 0, 0), 1, RGB(INFINITY)},
+                                       {Vec3(0, 1, 0), 1, RGB(1)}};
+    const IrradianceTree t(s);
+    EXPECT_EQ(t.size(), 1u);
+    const RGB m = t.radiantExitance(Vec3(0), DipoleProfile(skin1()), 0.1f);
+    EXPECT_TRUE(isFinite(m));
+}
