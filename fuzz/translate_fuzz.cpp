@@ -1,0 +1,355 @@
+// The Hydra plugin's USD-free translation layer (plugin/translate.h) on arbitrary input: a
+// material network, a mesh with primvars and subdivision tags, a light and a camera, as the
+// pxr-facing code would hand them over, then the engine on what came out (the mesh builder, a
+// light sample, camera rays).
+//
+// Input layout (every field reads as zero past the end): the network (node count, then per node
+// its shader id, parameters and connections, then the surface terminal), the mesh (points,
+// counts, indices, holes, tags, creases, corners, primvars), the light (type, transform,
+// parameters), the camera (world-to-view, projection, lens).
+#include "fuzz_common.h"
+
+#include "plugin/translate.h"
+#include "render/camera.h"
+#include "render/lights.h"
+#include "render/trimesh.h"
+
+#include <cstdio>
+#include <cstdlib>
+#include <iterator>
+
+using namespace dermis;
+using namespace dermis::hydra;
+using fuzz::ByteReader;
+
+namespace {
+
+template <class T, size_t N> const T& pick(ByteReader& in, const T (&options)[N]) {
+    return options[in.u8() % N];
+}
+
+const char* const kStrings[] = {"",
+                                "sRGB",
+                                "raw",
+                                "auto",
+                                "repeat",
+                                "clamp",
+                                "mirror",
+                                "black",
+                                "useMetadata",
+                                "st",
+                                "st1",
+                                "a.png",
+                                "/nonexistent/b.exr",
+                                "linear",
+                                "rgb"};
+
+ParamValue readParam(ByteReader& in) {
+    switch (in.u8() % 10) {
+    case 0:
+        return std::monostate();
+    case 1:
+        return bool(in.u8() & 1);
+    case 2:
+        return int(in.u32());
+    case 3:
+        return in.coord();
+    case 4: {
+        const float x = in.coord();
+        return Vec2(x, in.coord());
+    }
+    case 5:
+        return in.vec3();
+    case 6: {
+        const Vec3 v = in.vec3();
+        return Vec4(v, in.coord());
+    }
+    case 7:
+        return std::string(pick(in, kStrings));
+    case 8: {
+        AssetPath a;
+        a.authored = pick(in, kStrings);
+        a.resolved = pick(in, kStrings);
+        return a;
+    }
+    default:
+        return UnsupportedValue{"token[]"};
+    }
+}
+
+std::string nodePath(int i) {
+    return "/Materials/M/n" + std::to_string(i);
+}
+
+NetworkDesc readNetwork(ByteReader& in) {
+    static const char* const ids[] = {"UsdPreviewSurface",       "UsdUVTexture",
+                                      "UsdPrimvarReader_float2", "UsdPrimvarReader_float3",
+                                      "UsdPrimvarReader_float",  "UsdTransform2d",
+                                      "UsdPrimvarReader_int",    "NotAShader"};
+    static const char* const params[] = {"diffuseColor",
+                                         "emissiveColor",
+                                         "specularColor",
+                                         "useSpecularWorkflow",
+                                         "metallic",
+                                         "roughness",
+                                         "clearcoat",
+                                         "clearcoatRoughness",
+                                         "opacity",
+                                         "opacityThreshold",
+                                         "ior",
+                                         "normal",
+                                         "displacement",
+                                         "occlusion",
+                                         "file",
+                                         "wrapS",
+                                         "wrapT",
+                                         "fallback",
+                                         "scale",
+                                         "bias",
+                                         "sourceColorSpace",
+                                         "st",
+                                         "varname",
+                                         "in",
+                                         "rotation",
+                                         "translation",
+                                         skin::kSkin,
+                                         skin::kDiffuseNormal[0],
+                                         skin::kDiffuseNormal[1],
+                                         skin::kDiffuseNormal[2],
+                                         skin::kSpecularNormal,
+                                         skin::kSpecularIntensity,
+                                         skin::kRoughness,
+                                         skin::kIor,
+                                         skin::kUnitsPerMm};
+    static const char* const outputs[] = {"rgb",    "r",       "g",    "b", "a",
+                                          "result", "surface", "rgba", "x"};
+    NetworkDesc net;
+    net.name = "/Materials/M";
+    const int nodes = 1 + in.u8() % 6;
+    for (int i = 0; i < nodes; ++i) {
+        ShaderNode node;
+        node.id = pick(in, ids);
+        const int np = in.u8() % 8;
+        for (int k = 0; k < np; ++k) {
+            const std::string name = pick(in, params);
+            node.params[name] = readParam(in);
+        }
+        const int nc = in.u8() % 4;
+        for (int k = 0; k < nc; ++k) {
+            const std::string input = pick(in, params);
+            Connection c;
+            c.node = nodePath(in.u8() % (nodes + 1)); // the last one does not exist
+            c.output = pick(in, outputs);
+            node.connections[input] = c;
+        }
+        net.nodes[nodePath(i)] = node;
+    }
+    const int surface = in.u8() % (nodes + 1);
+    net.surface = surface == nodes ? std::string() : nodePath(surface);
+    return net;
+}
+
+MeshInput readMesh(ByteReader& in) {
+    static const char* const schemes[] = {"none", "catmullClark", "loop", "bilinear", "bogus"};
+    static const char* const vertexRules[] = {"", "none", "edgeOnly", "edgeAndCorner", "bogus"};
+    static const char* const fvarRules[] = {
+        "", "none", "cornersOnly", "cornersPlus1", "cornersPlus2", "boundaries", "all", "bogus"};
+    static const char* const primvars[] = {"normals",        "st",  "displayColor",
+                                           "displayOpacity", "st1", "points"};
+    MeshInput m;
+    m.name = "/World/mesh";
+    const int nv = in.u8() % 32;
+    for (int i = 0; i < nv; ++i)
+        m.points.push_back(in.vec3());
+    const int nf = in.u8() % 24;
+    size_t corners = 0;
+    for (int f = 0; f < nf; ++f) {
+        const uint8_t k = in.u8();
+        const int c = k < 160 ? 3 : k < 208 ? 4 : k < 250 ? k % 9 : k == 250 ? -1 : int(in.u32());
+        m.faceVertexCounts.push_back(c);
+        corners += size_t(std::clamp(c, 0, 16));
+    }
+    if (in.u8() >= 224 && corners) --corners; // one index short
+    for (size_t i = 0; i < corners; ++i)
+        m.faceVertexIndices.push_back(in.index(nv));
+    const int holes = in.u8() % 3;
+    for (int i = 0; i < holes; ++i)
+        m.holeIndices.push_back(in.index(nf));
+    const uint8_t tags = in.u8();
+    m.leftHanded = tags & 1;
+    m.scheme = schemes[(tags >> 1) % 5];
+    m.refineLevel = int(int8_t(in.u8()));
+    m.vertexInterpolationRule = pick(in, vertexRules);
+    m.faceVaryingInterpolationRule = pick(in, fvarRules);
+    const int creases = in.u8() % 3;
+    size_t creaseVerts = 0;
+    for (int i = 0; i < creases; ++i) {
+        const uint8_t k = in.u8();
+        const int len = k < 240 ? k % 5 : k == 240 ? -1 : int(in.u32());
+        m.creaseLengths.push_back(len);
+        creaseVerts += size_t(std::clamp(len, 0, 8));
+    }
+    for (size_t i = 0; i < creaseVerts; ++i)
+        m.creaseIndices.push_back(in.index(nv));
+    const int sharpness = in.u8() % 6; // per crease, per edge or neither
+    for (int i = 0; i < sharpness; ++i)
+        m.creaseSharpnesses.push_back(in.coord());
+    const int cornerCount = in.u8() % 3;
+    for (int i = 0; i < cornerCount; ++i) {
+        m.cornerIndices.push_back(in.index(nv));
+        if (in.u8() & 1) m.cornerSharpnesses.push_back(in.coord());
+    }
+    const int npv = in.u8() % 4;
+    for (int i = 0; i < npv; ++i) {
+        PrimvarInput pv;
+        const std::string name = pick(in, primvars);
+        pv.interpolation = Interpolation(in.u8() % 6);
+        pv.components = in.u8() % 5;
+        pv.typeName = "float" + std::to_string(pv.components);
+        size_t elements;
+        switch (in.u8() % 5) {
+        case 0:
+            elements = size_t(nv);
+            break;
+        case 1:
+            elements = corners;
+            break;
+        case 2:
+            elements = size_t(nf);
+            break;
+        case 3:
+            elements = 1;
+            break;
+        default:
+            elements = in.u8() % 8;
+            break;
+        }
+        const size_t values = std::min<size_t>(elements * size_t(std::max(pv.components, 1)), 512);
+        for (size_t k = 0; k < values; ++k)
+            pv.values.push_back(in.coord());
+        m.primvars[name] = pv;
+    }
+    return m;
+}
+
+Matrix4d readMatrix(ByteReader& in) {
+    Matrix4d m{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+    switch (in.u8() % 4) {
+    case 0:
+        break;
+    case 1: // a translation (Gf row-vector layout: the last row)
+        for (int i = 12; i < 15; ++i)
+            m[i] = in.coord();
+        break;
+    case 2: // a perspective projection from its two scale terms and the clip planes
+        m[0] = in.coord();
+        m[5] = in.coord();
+        m[10] = in.coord();
+        m[11] = -1;
+        m[14] = in.coord();
+        m[15] = 0;
+        break;
+    default:
+        for (double& v : m)
+            v = in.coord();
+        break;
+    }
+    return m;
+}
+
+LightInput readLight(ByteReader& in) {
+    static const char* const names[] = {
+        "intensity", "exposure",     "color", "colorTemperature", "enableColorTemperature",
+        "normalize", "radius",       "width", "height",           "angle",
+        "length",    "texture:file", "bogus"};
+    LightInput l;
+    l.name = "/World/light";
+    l.type = LightType(in.u8() % 6);
+    l.transform = readMatrix(in);
+    const int np = in.u8() % 6;
+    for (int i = 0; i < np; ++i) {
+        const std::string name = pick(in, names);
+        l.params[name] = readParam(in);
+    }
+    return l;
+}
+
+} // namespace
+
+int dermisFuzzOneTranslate(const uint8_t* data, size_t size) {
+    fuzz::init();
+    ByteReader in(data, size);
+
+    const MaterialResult mat = translateMaterialNetwork(readNetwork(in));
+    for (int t : {mat.material.diffuseColor.texture, mat.material.emissiveColor.texture,
+                  mat.material.roughness.texture, mat.material.metallic.texture,
+                  mat.material.opacity.texture, mat.material.normal.texture,
+                  mat.material.specularColor.texture, mat.material.ior.texture,
+                  mat.material.clearcoat.texture, mat.material.clearcoatRoughness.texture,
+                  mat.material.specularIntensity.texture, mat.material.diffuseNormal[0].texture,
+                  mat.material.diffuseNormal[1].texture, mat.material.diffuseNormal[2].texture,
+                  mat.material.specularNormal.texture})
+        if (t < -1 || t >= int(mat.textures.size()))
+            fuzz::fail("material: texture index " + std::to_string(t) + " outside its " +
+                       std::to_string(mat.textures.size()) + " textures");
+    SceneDesc scene;
+    const int mi = appendMaterial(scene, mat.material, mat.textures);
+    if (mi < 0 || size_t(mi) >= scene.materials.size()) fuzz::fail("appendMaterial: bad index");
+
+    const MeshResult mesh = translateMesh(readMesh(in));
+    if (mesh.renderable) {
+        MeshDesc d = mesh.mesh;
+        if (const UvSet* uv = chooseUvSet(mesh, "st")) {
+            d.uvs = uv->uvs;
+            d.uvsFaceVarying = uv->faceVarying;
+        }
+        d.refineLevel = std::min(d.refineLevel, 2); // keep an input cheap
+        // DERMIS_FUZZ_VERBOSE=1: the translated mesh (for writing seeds and reading findings).
+        if (std::getenv("DERMIS_FUZZ_VERBOSE")) {
+            std::fprintf(
+                stderr,
+                "translate: mesh scheme %d level %d boundary %d, %zu creases, %zu corners\n",
+                int(d.scheme), d.refineLevel, int(d.boundary), d.creaseSharpness.size(),
+                d.cornerSharpness.size());
+            for (const Vec3& p : d.positions)
+                std::fprintf(stderr, "  v %g %g %g\n", p.x, p.y, p.z);
+            size_t k = 0;
+            for (int c : d.faceVertexCounts) {
+                std::fprintf(stderr, "  f(%d)", c);
+                for (int j = 0; j < std::clamp(c, 0, 16) && k < d.faceVertexIndices.size(); ++j)
+                    std::fprintf(stderr, " %d", d.faceVertexIndices[k++]);
+                std::fprintf(stderr, "\n");
+            }
+            for (size_t i = 0; i + 1 < d.creaseIndices.size(); i += 2)
+                std::fprintf(stderr, "  crease %d %d %g\n", d.creaseIndices[i],
+                             d.creaseIndices[i + 1],
+                             i / 2 < d.creaseSharpness.size() ? d.creaseSharpness[i / 2] : -1.0f);
+            std::fprintf(stderr, "  uvs %zu (face-varying %d), normals %zu, fvar %d, weld %d\n",
+                         d.uvs.size(), int(d.uvsFaceVarying), d.normals.size(),
+                         int(d.fvarInterpolation), int(d.weldUvSeams));
+            for (int h : d.holeFaces)
+                std::fprintf(stderr, "  hole %d\n", h);
+        }
+        fuzz::checkTriMesh(buildTriMesh(d), d.name);
+    }
+
+    const LightResult light = translateLight(readLight(in));
+    LightSet lights;
+    lights.build({light.light});
+    const Vec3 p = in.vec3();
+    LightSample ls;
+    if (isFinite(p) && lights.sample(p, in.unit(), Vec2(in.unit(), in.unit()), &ls)) {
+        if (!isFinite(ls.wi) || !isFinite(ls.radiance) || !(ls.pdf > 0) || std::isnan(ls.distance))
+            fuzz::fail("light sample: non-finite direction, radiance or pdf");
+    }
+
+    const Matrix4d worldToView = readMatrix(in), projection = readMatrix(in);
+    const float fStop = in.coord(), focus = in.coord(), focal = in.coord();
+    const CameraDesc cd = cameraFromHydra(worldToView, projection, fStop, focus, focal);
+    const Camera camera(cd, 4, 4);
+    for (int k = 0; k < 4; ++k)
+        (void)camera.generateRay(k + 0.5f, k + 0.5f, Vec2(0.5f));
+    (void)hydraDepth(projection, in.coord());
+    fuzz::endInput();
+    return 0;
+}
