@@ -7,7 +7,9 @@ using namespace dermis::test;
 
 namespace {
 
-LightDesc grazingSun() { return distantLight(Vec3(1, 0, 0.01f), 5, 0.5f); }
+LightDesc grazingSun() {
+    return distantLight(Vec3(1, 0, 0.01f), 5, 0.5f);
+}
 
 void expectFinite(const Rendered& r, const char* what) {
     for (Aov a : {Aov::Color, Aov::Albedo, Aov::Normal})
