@@ -4,18 +4,102 @@
 
 #include <atomic>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <unistd.h>
 
 namespace dermis {
 
 namespace OIIO = OIIO_NAMESPACE;
 
+namespace {
+
+// libpng and OpenEXR allocate (and zero-fill) a buffer of a PNG chunk's or an EXR header
+// attribute's declared length, up to 2 GB, before they read it: a few hundred corrupt bytes
+// cost seconds and gigabytes (both found by fuzz_imageset). A file whose chunks or attributes
+// claim more bytes than it holds is refused before OpenImageIO opens it.
+bool pngChunksFit(std::ifstream& f, uint64_t size, std::string* why) {
+    for (uint64_t pos = 8; pos + 12 <= size;) {
+        unsigned char chunk[8];
+        f.seekg(std::streamoff(pos));
+        if (!f.read(reinterpret_cast<char*>(chunk), 8)) break;
+        const uint64_t length = (uint64_t(chunk[0]) << 24) | (uint64_t(chunk[1]) << 16) |
+                                (uint64_t(chunk[2]) << 8) | uint64_t(chunk[3]);
+        const std::string type(reinterpret_cast<const char*>(chunk + 4), 4);
+        if (length > size - pos - 12) {
+            *why = "PNG chunk '" + type + "' claims " + std::to_string(length) +
+                   " bytes, past the end of the file";
+            return false;
+        }
+        if (type == "IEND") break;
+        pos += 12 + length;
+    }
+    return true;
+}
+
+bool exrHeadersFit(std::ifstream& f, uint64_t size, std::string* why) {
+    unsigned char version[4];
+    f.seekg(4);
+    if (!f.read(reinterpret_cast<char*>(version), 4)) return true;
+    const bool multipart = version[1] & 0x10;
+    uint64_t pos = 8;
+    const auto readName = [&](std::string* out) { // false: malformed (OpenEXR reports it)
+        out->clear();
+        for (int c; (c = f.get()) != EOF; ++pos) {
+            if (c == 0) {
+                ++pos;
+                return true;
+            }
+            if (out->size() >= 255) return false;
+            out->push_back(char(c));
+        }
+        return false;
+    };
+    for (bool more = true; more;) {
+        more = false;
+        std::string name, type;
+        while (readName(&name) && !name.empty()) {
+            unsigned char n[4];
+            if (!readName(&type) || !f.read(reinterpret_cast<char*>(n), 4)) return true;
+            pos += 4;
+            const int64_t length = int32_t(uint32_t(n[0]) | (uint32_t(n[1]) << 8) |
+                                           (uint32_t(n[2]) << 16) | (uint32_t(n[3]) << 24));
+            if (length < 0 || uint64_t(length) > size - std::min(pos, size)) {
+                *why = "EXR attribute '" + name + "' claims " + std::to_string(length) +
+                       " bytes, past the end of the file";
+                return false;
+            }
+            pos += uint64_t(length);
+            f.seekg(std::streamoff(pos));
+            more = multipart; // a multi-part file has another header after this one
+        }
+    }
+    return true;
+}
+
+bool headersFit(const std::string& path, std::string* why) {
+    std::ifstream f(path, std::ios::binary);
+    char head[8];
+    if (!f.read(head, 8)) return true;
+    f.seekg(0, std::ios::end);
+    const uint64_t size = uint64_t(f.tellg());
+    if (std::memcmp(head, "\x89PNG\r\n\x1a\n", 8) == 0) return pngChunksFit(f, size, why);
+    if (std::memcmp(head, "\x76\x2f\x31\x01", 4) == 0) return exrHeadersFit(f, size, why);
+    return true;
+}
+
+} // namespace
+
 ImageReadResult readImage(const std::string& path, Image& out) {
     ImageReadResult r;
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) {
         r.error = "image '" + path + "': file not found";
+        return r;
+    }
+    if (std::string why; !headersFit(path, &why)) {
+        r.error = "image '" + path + "': corrupt or truncated (" + why + ")";
         return r;
     }
     auto in = OIIO::ImageInput::open(path);

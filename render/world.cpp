@@ -160,25 +160,31 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
             // Embree intersects an instance with the ray in its object space, where
             // ||inverse(A)|| * (|o| + |t|) must stay within range: lower the ray limit to
             // match (with a factor 2 for rounding), or drop a transform too small to trace.
-            // Embree inverts in float, whose cofactors can overflow where the true inverse is
-            // representable (an infinite object-space ray, found by fuzz_scene): the float
-            // inverse must be finite too.
-            const glm::dmat3 inv = glm::inverse(glm::dmat3(Mat3(in.xf)));
+            // Embree inverts in float, so the matrix must also be far from singular relative
+            // to its scale (a float determinant can pass the test above through cancellation
+            // where the true one is 0) and have finite float cofactors: else its inverse is
+            // infinite or NaN and so is the object-space ray (both found by fuzz_scene).
+            const glm::dmat3 a = glm::dmat3(Mat3(in.xf));
+            const double det = glm::determinant(a);
+            const double scale = glm::length(a[0]) * glm::length(a[1]) * glm::length(a[2]);
             const Mat3 invF = glm::inverse(Mat3(in.xf));
-            bool finiteInverse = true;
+            bool usable = std::isfinite(det) && std::abs(det) > 1e-6 * scale;
+            for (int c = 0; c < 3; ++c)
+                usable = usable && isFinite(invF[c]);
+            const glm::dmat3 inv = usable ? glm::inverse(a) : glm::dmat3(0);
             double invNorm = 0, shift = 0;
             for (int r = 0; r < 3; ++r) {
-                finiteInverse = finiteInverse && isFinite(invF[r]);
                 invNorm = std::max(
                     {invNorm, std::abs(inv[0][r]) + std::abs(inv[1][r]) + std::abs(inv[2][r]),
                      double(std::abs(invF[0][r])) + std::abs(invF[1][r]) + std::abs(invF[2][r])});
                 shift = std::max(shift, double(std::abs(in.xf[3][r])));
             }
             const double limit =
-                finiteInverse ? 0.5 * kEmbreeLarge / std::max(invNorm, 1.0) - shift : -1.0;
+                usable ? 0.5 * kEmbreeLarge / std::max(invNorm, 1.0) - shift : -1.0;
             if (!(limit >= 1.0)) {
                 logWarning("mesh '" + scene.meshes[inst.mesh].name +
-                           "': transform too small or too far out to trace; instance ignored");
+                           "': transform too small, too far out or too nearly singular to trace; "
+                           "instance ignored");
                 continue;
             }
             rayLimit_ = std::min(rayLimit_, float(limit));
@@ -287,6 +293,10 @@ bool World::intersect(const Ray& ray, SurfaceHit* hit, uint64_t tag) const {
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(top_, &ctx, &rh);
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+    // Without RTC_SCENE_FLAG_ROBUST, Embree reports a ray running along the edge of a triangle
+    // whose plane holds it as a hit at t = 0/0 (found by fuzz_scene): no usable hit.
+    if (!(rh.ray.tfar >= ray.tMin) || !std::isfinite(rh.hit.u) || !std::isfinite(rh.hit.v))
+        return false;
     const unsigned topId =
         rh.hit.instID[0] != RTC_INVALID_GEOMETRY_ID ? rh.hit.instID[0] : rh.hit.geomID;
     if (topId >= geomToInstance_.size() || geomToInstance_[topId] < 0) return false;
