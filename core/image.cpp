@@ -127,37 +127,46 @@ ImageReadResult readImage(const std::string& path, Image& out) {
     return r;
 }
 
-std::string writeImageAtomic(const std::string& path, const Image& image, int bits) {
+std::string writeFileAtomic(const std::string& path,
+                            const std::function<std::string(const std::string& tmp)>& write) {
     namespace fs = std::filesystem;
-    if (image.empty()) return "image '" + path + "': nothing to write (empty image)";
     const fs::path target(path);
     std::error_code ec;
     if (target.has_parent_path()) fs::create_directories(target.parent_path(), ec);
     static std::atomic<int> counter{0};
-    // Keep the extension so that OIIO picks the right writer for the temporary file.
     const fs::path tmp =
         target.parent_path() / (".tmp-" + std::to_string(getpid()) + "-" +
                                 std::to_string(counter++) + "-" + target.filename().string());
-    auto outFile = OIIO::ImageOutput::create(tmp.string());
-    if (!outFile) return "image '" + path + "': no writer for this format";
-    OIIO::TypeDesc fmt = bits == 8    ? OIIO::TypeDesc::UINT8
-                         : bits == 16 ? OIIO::TypeDesc::UINT16
-                                      : OIIO::TypeDesc::FLOAT;
-    const std::string ext = target.extension().string();
-    if (bits == 16 && (ext == ".exr" || ext == ".EXR")) fmt = OIIO::TypeDesc::HALF;
-    OIIO::ImageSpec spec(image.width, image.height, image.channels, fmt);
-    if (image.channels == 4) spec.alpha_channel = 3;
-    if (!outFile->open(tmp.string(), spec) ||
-        !outFile->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data()) || !outFile->close()) {
+    const std::string err = write(tmp.string());
+    if (!err.empty()) {
         fs::remove(tmp, ec);
-        return "image '" + path + "': write failed (" + outFile->geterror() + ")";
+        return err;
     }
     fs::rename(tmp, target, ec);
     if (ec) {
         fs::remove(tmp, ec);
-        return "image '" + path + "': cannot rename into place (" + ec.message() + ")";
+        return "file '" + path + "': cannot rename into place (" + ec.message() + ")";
     }
     return {};
+}
+
+std::string writeImageAtomic(const std::string& path, const Image& image, int bits) {
+    if (image.empty()) return "image '" + path + "': nothing to write (empty image)";
+    return writeFileAtomic(path, [&](const std::string& tmp) -> std::string {
+        auto outFile = OIIO::ImageOutput::create(tmp);
+        if (!outFile) return "image '" + path + "': no writer for this format";
+        OIIO::TypeDesc fmt = bits == 8    ? OIIO::TypeDesc::UINT8
+                             : bits == 16 ? OIIO::TypeDesc::UINT16
+                                          : OIIO::TypeDesc::FLOAT;
+        const std::string ext = std::filesystem::path(path).extension().string();
+        if (bits == 16 && (ext == ".exr" || ext == ".EXR")) fmt = OIIO::TypeDesc::HALF;
+        OIIO::ImageSpec spec(image.width, image.height, image.channels, fmt);
+        if (image.channels == 4) spec.alpha_channel = 3;
+        if (!outFile->open(tmp, spec) ||
+            !outFile->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data()) || !outFile->close())
+            return "image '" + path + "': write failed (" + outFile->geterror() + ")";
+        return {};
+    });
 }
 
 } // namespace dermis

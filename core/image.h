@@ -5,6 +5,7 @@
 
 #include "math.h"
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,12 @@ struct ImageReadResult {
 
 // Reads any format OIIO knows into float pixels, as stored (no colour conversion).
 ImageReadResult readImage(const std::string& path, Image& out);
+
+// Runs `write` on a temporary file beside `path` (same extension, so format
+// writers pick it up), then renames it over `path`; on failure nothing is left
+// behind and `path` is untouched. `write` returns "" or a one-line error.
+std::string writeFileAtomic(const std::string& path,
+                            const std::function<std::string(const std::string& tmp)>& write);
 
 // Writes atomically: to a temporary file beside `path`, then renamed over it.
 // Extension picks the format; `bits` 8, 16 or 32 (float; EXR uses half for 16).

@@ -263,11 +263,7 @@ int dermisFuzzOneScene(const uint8_t* data, size_t size) {
     World world;
     std::string error;
     WorldOptions wo;
-    // Always robust (the default, and what every front end uses): without it Embree's triangle
-    // test returns t = 0/0 for a ray running along an edge of a triangle whose plane holds it,
-    // and inside an instance that NaN trips Embree's own ray check (an assertion in Debian's
-    // build) before World::intersect can refuse it. Flag bit 32 is left unused.
-    wo.robustTraversal = true;
+    // Flag bit 32 is left unused (traversal is always robust: see World::build).
     if (!world.build(scene, wo, &error)) fuzz::fail("World::build failed: " + error);
 
     CameraDesc cd;

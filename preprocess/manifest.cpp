@@ -1,5 +1,7 @@
 #include "manifest.h"
 
+#include "core/image.h"
+
 #include <nlohmann/json.hpp>
 
 #include <atomic>
@@ -13,28 +15,12 @@ namespace dermis {
 namespace fs = std::filesystem;
 
 std::string writeTextAtomic(const std::string& path, const std::string& text) {
-    const fs::path target(path);
-    std::error_code ec;
-    if (target.has_parent_path()) fs::create_directories(target.parent_path(), ec);
-    static std::atomic<int> counter{0};
-    const fs::path tmp =
-        target.parent_path() / (".tmp-" + std::to_string(getpid()) + "-" +
-                                std::to_string(counter++) + "-" + target.filename().string());
-    {
+    return writeFileAtomic(path, [&](const std::string& tmp) -> std::string {
         std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
         out << text;
         out.close();
-        if (!out) {
-            fs::remove(tmp, ec);
-            return "file '" + path + "': write failed";
-        }
-    }
-    fs::rename(tmp, target, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        return "file '" + path + "': cannot rename into place (" + ec.message() + ")";
-    }
-    return {};
+        return out ? std::string() : "file '" + path + "': write failed";
+    });
 }
 
 namespace {

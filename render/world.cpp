@@ -122,7 +122,8 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
 
     const auto tBvh = std::chrono::steady_clock::now();
     top_ = rtcNewScene(device_);
-    rtcSetSceneFlags(top_, options.robustTraversal ? RTC_SCENE_FLAG_ROBUST : RTC_SCENE_FLAG_NONE);
+    // Robust traversal always: Debian's Embree asserts on NaN hits that the fast mode can make.
+    rtcSetSceneFlags(top_, RTC_SCENE_FLAG_ROBUST);
     bmin_ = Vec3(kInfinity);
     bmax_ = Vec3(-kInfinity);
     for (const InstanceDesc& inst : placements) {
@@ -191,8 +192,7 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
             if (!mesh.scene) {
                 mesh.tri.positions.reserve(mesh.tri.positions.size() + 2);
                 mesh.scene = rtcNewScene(device_);
-                rtcSetSceneFlags(mesh.scene, options.robustTraversal ? RTC_SCENE_FLAG_ROBUST
-                                                                     : RTC_SCENE_FLAG_NONE);
+                rtcSetSceneFlags(mesh.scene, RTC_SCENE_FLAG_ROBUST);
                 RTCGeometry g = makeTriangleGeometry(device_, mesh.tri);
                 rtcAttachGeometry(mesh.scene, g);
                 rtcReleaseGeometry(g);

@@ -46,7 +46,6 @@ struct WorldStats {
 
 struct WorldOptions {
     int refineLevelOverride = -1; // >= 0 replaces every mesh's level
-    bool robustTraversal = true;
 };
 
 class World {
