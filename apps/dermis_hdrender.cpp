@@ -8,6 +8,7 @@
 #include "cli_common.h"
 
 #include "core/image.h"
+#include "core/metrics.h"
 #include "render/film.h"
 #include "render/output.h"
 
@@ -347,20 +348,6 @@ void frameStage(const UsdStageRefPtr& stage, double aspect, GfMatrix4d* view, Gf
     *proj = f.ComputeProjectionMatrix();
 }
 
-double rmse(const dermis::Image& a, const dermis::Image& b, dermis::Image* diff) {
-    const int c = std::min(a.channels, b.channels);
-    *diff = dermis::Image(a.width, a.height, c);
-    double sum = 0;
-    for (int y = 0; y < a.height; ++y)
-        for (int x = 0; x < a.width; ++x)
-            for (int k = 0; k < c; ++k) {
-                const double d = double(a.at(x, y)[k]) - double(b.at(x, y)[k]);
-                diff->at(x, y)[k] = float(std::abs(d));
-                sum += std::isfinite(d) ? d * d : 1e30;
-            }
-    return std::sqrt(sum / std::max<double>(1, double(a.width) * a.height * c));
-}
-
 struct Harness {
     Options opt;
     UsdStageRefPtr stage;
@@ -611,7 +598,7 @@ int main(int argc, char** argv) {
             rc = 1;
         } else {
             dermis::Image diff;
-            const double e = rmse(first, ref, &diff);
+            const double e = dermis::rmse(first, ref, &diff);
             const bool ok = e <= h.opt.tolerance;
             std::printf("compare: RMSE %.6g against %s (tolerance %.6g): %s\n", e,
                         h.opt.compare.c_str(), h.opt.tolerance, ok ? "ok" : "DIFFERENT");

@@ -32,8 +32,11 @@ const char* kUsage =
     "  --aov LIST           comma-separated: "
     "color,albedo,normal,depth,primId,instanceId,elementId\n"
     "                       (first to OUT, others to OUT's name + .AOV)\n"
-    "  --mode MODE          wavelength | normal-map | geometry | sss-randomwalk (default "
-    "wavelength)\n"
+    "  --mode MODE          wavelength | normal-map | geometry | sss-randomwalk | sss-dipole\n"
+    "                       (default wavelength)\n"
+    "  --dipole-spacing MM  sss-dipole: distance between irradiance samples (default 0.5 mm)\n"
+    "  --dipole-rays N      sss-dipole: light samples per irradiance sample (default 16)\n"
+    "  --dipole-error SR    sss-dipole: octree solid-angle criterion (default 0.05 sr)\n"
     "  --normal-map MAP     map used by normal-map mode: specular|red|green|blue|base\n"
     "  --seed S             random seed (default 0); same seed, same image, any thread count\n"
     "  --threads T          worker threads (default: all cores)\n"
@@ -95,9 +98,22 @@ std::string parseOptions(int argc, char** argv, int first, Args& a) {
             if (a.aovs.empty()) return "--aov needs at least one AOV";
         } else if (k == "--mode") {
             if (!value(&v) || !parseShadingMode(v, &a.settings.shading.mode))
-                return "--mode needs wavelength, normal-map, geometry or sss-randomwalk";
-            if (a.settings.shading.mode == ShadingMode::SssDipole)
-                return "mode 'sss-dipole' is not built yet";
+                return "--mode needs wavelength, normal-map, geometry, sss-randomwalk or "
+                       "sss-dipole";
+        } else if (k == "--dipole-spacing") {
+            float f;
+            if (!value(&v) || !parseFloat(v, &f) || !(f >= 0.01f && f <= 100))
+                return "--dipole-spacing needs millimetres from 0.01 to 100";
+            a.settings.dipole.sampleSpacingMm = f;
+        } else if (k == "--dipole-rays") {
+            if (!value(&v) || !parseInt(v, 1, 4096, &n))
+                return "--dipole-rays needs a whole number from 1 to 4096";
+            a.settings.dipole.irradianceRays = int(n);
+        } else if (k == "--dipole-error") {
+            float f;
+            if (!value(&v) || !parseFloat(v, &f) || !(f > 0 && f <= 4 * kPi))
+                return "--dipole-error needs a solid angle in steradians, above 0 and up to 4 pi";
+            a.settings.dipole.maxSolidAngle = f;
         } else if (k == "--normal-map") {
             if (!value(&v) || !parseNormalMapChoice(v, &a.settings.shading.normalMapChoice))
                 return "--normal-map needs specular, red, green, blue or base";

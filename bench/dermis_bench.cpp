@@ -3,11 +3,14 @@
 //   dermis-bench subdiv [--head PATH]              refinement and BVH build per million triangles
 //   dermis-bench modes  [--head PATH] [--size N] [--spp N]   shading modes at equal spp
 //   dermis-bench texture                            cost of one normal-map look-up
+//   dermis-bench sss    [--head PATH] [--size N] [--spp N] [--ref-spp N]
+//                       time against error of every skin method, against a converged random walk
 // The head is the shared Lee Perry-Smith scan ("Infinite, 3D Head Scan" by Lee
 // Perry-Smith, Infinite Realities, CC BY 3.0); a render of it carries that attribution.
 #include "head_maps.h"
 
 #include "core/log.h"
+#include "core/metrics.h"
 #include "render/framing.h"
 #include "render/gltf_loader.h"
 #include "render/output.h"
@@ -19,6 +22,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 
 using namespace dermis;
 namespace fs = std::filesystem;
@@ -37,7 +41,8 @@ double peakRssMb() {
 
 struct Options {
     std::string head = std::string(DERMIS_SHARED_DIR) + "/data/lee-perry-smith/LeePerrySmith.glb";
-    int size = 1024, spp = 8;
+    int size = 0, spp = 0; // 0: the benchmark's own default
+    int refSpp = 1024;     // sss: the converged reference's samples per pixel
 };
 
 bool loadHead(const Options& o, SceneDesc* s) {
@@ -160,29 +165,53 @@ int benchSubdiv(const Options& o) {
     return 0;
 }
 
-int benchModes(const Options& o) {
+// The head with generated maps under a sun and a dim dome, framed; false (printed) when the
+// head or its maps are unavailable.
+struct HeadSetup {
     SceneDesc scene;
-    if (!loadHead(o, &scene)) return 0;
+    std::unique_ptr<World> world;
+    CameraDesc camera;
+};
+bool headWithMaps(const Options& o, HeadSetup* h, float headHeightMm = 0) {
+    if (!loadHead(o, &h->scene)) return false;
     const std::string dir = (fs::temp_directory_path() / "dermis-bench-maps").string();
-    const std::string err = bench::attachHeadMaps(scene, dir);
+    const std::string err = bench::attachHeadMaps(h->scene, dir);
     if (!err.empty()) {
         std::fprintf(stderr, "maps: %s\n", err.c_str());
-        return 1;
+        return false;
     }
     LightDesc sun;
     sun.type = LightType::Distant;
     sun.intensity = 3;
     sun.angleDegrees = 1;
     sun.transform = lookAt(Vec3(0), Vec3(-0.5f, -0.6f, -0.7f), Vec3(0, 1, 0));
-    scene.lights.push_back(sun);
+    h->scene.lights.push_back(sun);
     LightDesc dome;
     dome.type = LightType::Dome;
     dome.intensity = 0.3f;
-    scene.lights.push_back(dome);
-    World world;
+    h->scene.lights.push_back(dome);
     std::string e;
-    world.build(scene, WorldOptions(), &e);
-    const CameraDesc cd = frameBounds(world.boundsMin(), world.boundsMax(), 30, 1);
+    h->world = std::make_unique<World>();
+    h->world->build(h->scene, WorldOptions(), &e);
+    if (headHeightMm > 0) {
+        // Give the scattering its real scale: the scan's height is headHeightMm.
+        const float units = h->world->boundsMax().y - h->world->boundsMin().y;
+        for (MaterialDesc& m : h->scene.materials)
+            m.scattering.unitsPerMm = units / headHeightMm;
+        h->world = std::make_unique<World>();
+        h->world->build(h->scene, WorldOptions(), &e);
+    }
+    h->camera = frameBounds(h->world->boundsMin(), h->world->boundsMax(), 30, 1);
+    return true;
+}
+
+int benchModes(const Options& o) {
+    HeadSetup head;
+    if (!headWithMaps(o, &head)) return 0;
+    const SceneDesc& scene = head.scene;
+    const World& world = *head.world;
+    const CameraDesc& cd = head.camera;
+    std::string e;
     RenderSettings rs;
     rs.width = rs.height = o.size;
     rs.samplesPerPixel = o.spp;
@@ -226,6 +255,135 @@ int benchModes(const Options& o) {
     std::printf("  wavelength / normal-map : %.3fx (target <= 1.10x)\n", times[0] / times[1]);
     std::printf("  normal-map / geometry   : %.3fx\n", times[1] / times[2]);
     std::printf("  plain / skin geometry   : %.3fx\n", plain / times[2]);
+    return 0;
+}
+
+// Time against error for every skin method on the head, against a converged random walk
+// (relMSE over the pixels that see the head). Each method renders progressively, doubling
+// its samples; the time at each step includes its set-up (the dipole's irradiance pass).
+struct Curve {
+    std::vector<double> seconds, error;
+    std::vector<int> spp;
+};
+// Time at which the log-log curve first reaches `target` (interpolated), or -1.
+double timeToReach(const Curve& c, double target) {
+    for (size_t i = 0; i < c.error.size(); ++i) {
+        if (c.error[i] > target) continue;
+        if (i == 0 || !(c.error[i - 1] > c.error[i])) return c.seconds[i];
+        const double f = std::log(c.error[i - 1] / target) / std::log(c.error[i - 1] / c.error[i]);
+        return std::exp(std::log(c.seconds[i - 1]) +
+                        f * (std::log(c.seconds[i]) - std::log(c.seconds[i - 1])));
+    }
+    return -1;
+}
+
+int benchSss(const Options& o) {
+    HeadSetup head;
+    // About 24 cm from the chin to the top of the head: the scattering's scale in scan units.
+    if (!headWithMaps(o, &head, 240)) return 0;
+    const World& world = *head.world;
+    RenderSettings base;
+    base.width = base.height = o.size;
+    base.maxDepth = 8;
+    const Camera cam(head.camera, o.size, o.size);
+    const int refSpp = std::max(2, o.refSpp);
+    std::printf("sss: head with generated maps, %dx%d, all threads; reference: sss-randomwalk at "
+                "%d spp in two independent halves (seeds 1000, 2000)\n",
+                o.size, o.size, refSpp);
+    auto renderFor = [&](ShadingMode mode, int spp, uint64_t seed, Image* out,
+                         std::vector<uint8_t>* mask) {
+        RenderSettings rs = base;
+        rs.shading.mode = mode;
+        rs.samplesPerPixel = spp;
+        rs.seed = seed;
+        const auto t0 = Clock::now();
+        Renderer r(world, cam, rs);
+        r.renderAll([](int, int) {});
+        *out = r.film().resolve(Aov::Color);
+        if (mask) {
+            const Image ids = r.film().resolve(Aov::PrimId);
+            mask->resize(ids.pixels.size());
+            for (size_t i = 0; i < ids.pixels.size(); ++i)
+                (*mask)[i] = ids.pixels[i] >= 0;
+        }
+        return since(t0);
+    };
+    Image refA, refB;
+    std::vector<uint8_t> mask;
+    const double tRef = renderFor(ShadingMode::SssRandomWalk, refSpp / 2, 1000, &refA, &mask) +
+                        renderFor(ShadingMode::SssRandomWalk, refSpp / 2, 2000, &refB, nullptr);
+    Image ref = refA;
+    for (size_t i = 0; i < ref.pixels.size(); ++i)
+        ref.pixels[i] = 0.5f * (refA.pixels[i] + refB.pixels[i]);
+    // relMSE(A, B) is about twice a half's noise; the mean of the halves has a quarter of it.
+    const double refNoise = relMse(refA, refB, mask) / 4;
+    size_t covered = 0;
+    for (uint8_t m : mask)
+        covered += m;
+    std::printf("  reference: %.1f s, %zu head pixels, its own noise about relMSE %.2e\n", tRef,
+                covered, refNoise);
+
+    struct Method {
+        ShadingMode mode;
+        int maxSpp;
+    };
+    const Method methods[] = {{ShadingMode::SssRandomWalk, std::max(1, refSpp / 4)},
+                              {ShadingMode::SssDipole, o.spp},
+                              {ShadingMode::Wavelength, o.spp},
+                              {ShadingMode::NormalMap, o.spp},
+                              {ShadingMode::Geometry, o.spp}};
+    std::printf("\n  %-15s %6s %9s %10s\n", "method", "spp", "seconds", "relMSE");
+    std::vector<Curve> curves;
+    for (const Method& m : methods) {
+        Curve c;
+        RenderSettings rs = base;
+        rs.shading.mode = m.mode;
+        rs.samplesPerPixel = m.maxSpp;
+        rs.seed = 7; // independent of the reference's seeds
+        const auto t0 = Clock::now();
+        Renderer r(world, cam, rs);
+        for (int spp = 1; spp <= m.maxSpp; spp *= 2) {
+            r.renderPass(spp - r.film().samplesPerPixel());
+            c.seconds.push_back(since(t0));
+            c.spp.push_back(spp);
+            c.error.push_back(relMse(r.film().resolve(Aov::Color), ref, mask));
+            std::printf("  %-15s %6d %9.2f %10.3e\n", shadingModeName(m.mode), spp,
+                        c.seconds.back(), c.error.back());
+        }
+        if (m.mode == ShadingMode::SssRandomWalk)
+            std::printf("  %-15s medium rays %.3g in %.2f s: %.2f Mrays/s inside the medium\n", "",
+                        double(r.counters().mediumRays.load()), c.seconds.back(),
+                        r.counters().mediumRays.load() / c.seconds.back() * 1e-6);
+        if (const DipoleCache* d = r.dipoleCache())
+            std::printf("  %-15s irradiance pass: %zu samples in %.2f s\n", "", d->stats().samples,
+                        d->stats().seconds);
+        if (std::getenv("DERMIS_BENCH_IMAGES"))
+            writeAov(r.film(), Aov::Color,
+                     std::string("bench-sss-") + shadingModeName(m.mode) + ".png");
+        curves.push_back(c);
+    }
+    auto cell = [](double t) {
+        char buf[32];
+        if (t < 0)
+            std::snprintf(buf, sizeof buf, "not reached");
+        else
+            std::snprintf(buf, sizeof buf, "%.2f s", t);
+        return std::string(buf);
+    };
+    std::printf("\n  time against error (relMSE against the reference; floor = error at the "
+                "most samples)\n");
+    std::printf("  %-15s %14s %14s %12s %10s\n", "method", "to relMSE 1%", "to relMSE 0.1%",
+                "floor", "at time");
+    for (size_t i = 0; i < curves.size(); ++i) {
+        const Curve& c = curves[i];
+        std::printf("  %-15s %14s %14s %12.3e %8.2f s\n", shadingModeName(methods[i].mode),
+                    cell(timeToReach(c, 0.01)).c_str(), cell(timeToReach(c, 0.001)).c_str(),
+                    c.error.back(), c.seconds.back());
+    }
+    if (refNoise > 0.0005)
+        std::printf("  note: the reference's own noise (%.1e) is close to the 0.1%% target; raise "
+                    "--ref-spp\n",
+                    refNoise);
     return 0;
 }
 
@@ -284,7 +442,8 @@ int main(int argc, char** argv) {
     if (argc < 2) {
         std::fprintf(
             stderr,
-            "usage: dermis-bench trace|subdiv|modes|texture [--head PATH] [--size N] [--spp N]\n");
+            "usage: dermis-bench trace|subdiv|modes|texture|sss [--head PATH] [--size N] [--spp N] "
+            "[--ref-spp N]\n");
         return 2;
     }
     Options o;
@@ -295,15 +454,19 @@ int main(int argc, char** argv) {
             o.size = std::max(8, std::atoi(argv[i + 1]));
         else if (!std::strcmp(argv[i], "--spp"))
             o.spp = std::max(1, std::atoi(argv[i + 1]));
+        else if (!std::strcmp(argv[i], "--ref-spp"))
+            o.refSpp = std::max(2, std::atoi(argv[i + 1]));
     }
     const std::string cmd = argv[1];
-    if (cmd == "trace") return benchTrace(o);
+    auto defaults = [&o](int size, int spp) {
+        if (o.size == 0) o.size = size;
+        if (o.spp == 0) o.spp = spp;
+    };
+    if (cmd == "trace") return defaults(1024, 1), benchTrace(o);
     if (cmd == "subdiv") return benchSubdiv(o);
     if (cmd == "texture") return benchTexture(o);
-    if (cmd == "modes") {
-        if (argc == 2) o.size = 512;
-        return benchModes(o);
-    }
+    if (cmd == "sss") return defaults(128, 256), benchSss(o);
+    if (cmd == "modes") return defaults(512, 8), benchModes(o);
     std::fprintf(stderr, "unknown benchmark '%s'\n", cmd.c_str());
     return 2;
 }

@@ -67,6 +67,20 @@ inline Vec3 safeNormalize(const Vec3& v, const Vec3& fallback) {
     return v / std::sqrt(len2);
 }
 
+// Unpolarised Fresnel reflectance of a smooth boundary for light arriving at
+// cosine cosI (to the normal, either side) from a medium of index etaI into
+// one of index etaT; 1 beyond the critical angle.
+inline float fresnelDielectric(float cosI, float etaI, float etaT) {
+    cosI = std::clamp(std::abs(cosI), 0.0f, 1.0f);
+    if (!(etaI > 0) || !(etaT > 0)) return 0;
+    const float sinT = etaI / etaT * std::sqrt(std::max(0.0f, 1 - cosI * cosI));
+    if (sinT >= 1) return 1;
+    const float cosT = std::sqrt(std::max(0.0f, 1 - sinT * sinT));
+    const float rs = (etaI * cosI - etaT * cosT) / (etaI * cosI + etaT * cosT);
+    const float rp = (etaT * cosI - etaI * cosT) / (etaT * cosI + etaI * cosT);
+    return std::clamp(0.5f * (rs * rs + rp * rp), 0.0f, 1.0f);
+}
+
 // Right-handed orthonormal basis around a unit normal (Duff et al. 2017).
 struct Frame {
     Vec3 t, b, n;

@@ -1,9 +1,7 @@
 // The dipole diffusion profile (Jensen et al. 2001) and the hierarchical
 // evaluation of Jensen & Buhler 2002: irradiance samples over a surface,
 // clustered in an octree, summed with an error-controlled traversal.
-//
-// Not yet wired into the renderer's `sss-dipole` mode: that needs the
-// irradiance pass over the scene's skin meshes (see the note).
+// The renderer's `sss-dipole` mode drives it through render/dipole_cache.h.
 #pragma once
 
 #include "core/math.h"

@@ -46,7 +46,18 @@ Renderer::Renderer(const World& world, const Camera& camera, const RenderSetting
                     "mesh '" + name +
                         "' is not closed: the random walk can leave it through its "
                         "open boundary, so its subsurface light is too dark near the opening");
+    if (settings_.shading.mode == ShadingMode::SssDipole) {
+        const int rays = std::clamp(settings_.dipole.irradianceRays, 1, 4096);
+        dipole_ = std::make_unique<DipoleCache>(
+            world_, settings_.dipole,
+            [this, rays](const SurfaceHit& at, const Vec3& n, Rng& rng) {
+                return directIrradiance(at, n, rng, rays);
+            },
+            settings_.seed);
+    }
 }
+
+Renderer::~Renderer() = default;
 
 int Renderer::passSize() const {
     // Small passes first for a fast first image, then larger ones for throughput.
@@ -61,6 +72,67 @@ float uvFootprint(const SurfaceHit& h, float coneWidth) {
 }
 } // namespace
 
+RGB Renderer::emitted(const Ray& ray, bool hitSurface, float tHit, bool fromCamera,
+                      float bsdfPdf) const {
+    const LightSet& lights = world_.lights();
+    RGB L(0);
+    // Area lights in front of the surface, then the environment.
+    for (size_t li = 0; li < lights.size(); ++li) {
+        const Light& light = lights[li];
+        if (fromCamera && !light.visibleToCamera()) continue;
+        float t, pdf;
+        RGB Le;
+        if (light.isEnvironment()) {
+            if (hitSurface) continue;
+            Le = light.evalEnvironment(ray.d, &pdf);
+        } else if (!light.intersect(ray.o, ray.d, tHit, &t, &Le, &pdf)) {
+            continue;
+        }
+        if (maxComponent(Le) <= 0) continue;
+        L += Le *
+             (fromCamera ? 1.0f : powerHeuristic(bsdfPdf, pdf * lights.selectionProbability(li)));
+    }
+    return L;
+}
+
+RGB Renderer::directIrradiance(const SurfaceHit& at, const Vec3& n, Rng& rng, int rays) const {
+    const LightSet& lights = world_.lights();
+    if (lights.empty() || rays <= 0) return RGB(0);
+    const uint64_t tag = world_.instance(at.instance).primId;
+    RGB E(0);
+    for (int k = 0; k < rays; ++k) {
+        // A light sample, weighted against the cosine sampling below.
+        const float ul = rng.next();
+        const Vec2 u(rng.next(), rng.next());
+        LightSample ls;
+        if (lights.sample(at.p, ul, u, &ls)) {
+            const float cosT = glm::dot(n, ls.wi);
+            if (cosT > 0 && ls.pdf > 0) {
+                Ray shadow;
+                shadow.o = offsetRayOrigin(at.p, at.pError, n, ls.wi);
+                shadow.d = ls.wi;
+                shadow.tMax = std::isfinite(ls.distance) ? ls.distance * (1 - 1e-4f) : kInfinity;
+                counters_.shadowRays.fetch_add(1, std::memory_order_relaxed);
+                if (!world_.occluded(shadow, tag)) {
+                    const float w = ls.delta ? 1.0f : powerHeuristic(ls.pdf, cosT / kPi);
+                    E += ls.radiance * (cosT * w / ls.pdf);
+                }
+            }
+        }
+        // A cosine-sampled ray: L cos / pdf = pi L, weighted against the light sampling.
+        Ray r;
+        r.d = Frame(n).toWorld(sampleCosineHemisphere(Vec2(rng.next(), rng.next())));
+        r.o = offsetRayOrigin(at.p, at.pError, n, r.d);
+        const float pdf = std::max(glm::dot(n, r.d), 0.0f) / kPi;
+        if (!(pdf > 0)) continue;
+        SurfaceHit h;
+        const bool found = world_.intersect(r, &h, tag);
+        counters_.bounceRays.fetch_add(1, std::memory_order_relaxed);
+        E += kPi * emitted(r, found, found ? h.t : kInfinity, false, pdf);
+    }
+    return E / float(rays);
+}
+
 RGB Renderer::radiance(const Ray& cameraRay, Rng& rng, PixelFirstHit* first, RGB* albedo) const {
     RGB L(0), beta(1);
     Ray ray = cameraRay;
@@ -73,25 +145,7 @@ RGB Renderer::radiance(const Ray& cameraRay, Rng& rng, PixelFirstHit* first, RGB
     for (int depth = 0;;) {
         SurfaceHit hit;
         const bool found = world_.intersect(ray, &hit, sourceTag);
-        const float tHit = found ? hit.t : kInfinity;
-        // Emitters reached by this ray: area lights in front of the surface, then the environment.
-        for (size_t li = 0; li < lights.size(); ++li) {
-            const Light& light = lights[li];
-            if (fromCamera && !light.visibleToCamera()) continue;
-            float t, pdf;
-            RGB Le;
-            if (light.isEnvironment()) {
-                if (found) continue;
-                Le = light.evalEnvironment(ray.d, &pdf);
-            } else if (!light.intersect(ray.o, ray.d, tHit, &t, &Le, &pdf)) {
-                continue;
-            }
-            if (maxComponent(Le) <= 0) continue;
-            const float w =
-                fromCamera ? 1.0f
-                           : powerHeuristic(prevBsdfPdf, pdf * lights.selectionProbability(li));
-            L += beta * Le * w;
-        }
+        L += beta * emitted(ray, found, found ? hit.t : kInfinity, fromCamera, prevBsdfPdf);
         if (!found) break;
         coneWidth += coneSpread * hit.t;
 
@@ -167,6 +221,13 @@ RGB Renderer::radiance(const Ray& cameraRay, Rng& rng, PixelFirstHit* first, RGB
         const Bsdf* bsdf = &surf.bsdf;
         nextEvent(*bsdf, hit);
 
+        if (dipole_ && mat.type == MaterialType::Skin) {
+            // The specular layer is the Bsdf; what passes it comes back out as the dipole's
+            // exitance through a Lambertian exit (the random walk's conventions).
+            const float eSpec = std::clamp(luminance(bsdf->albedoEstimate()), 0.0f, 1.0f);
+            L += beta * (1 - eSpec) *
+                 dipole_->radiantExitance(hit.instance, hit.p, mat, surf.baseColor) / kPi;
+        }
         Bsdf exitBsdf;
         if (settings_.shading.mode == ShadingMode::SssRandomWalk &&
             mat.type == MaterialType::Skin) {

@@ -6,11 +6,13 @@
 #pragma once
 
 #include "camera.h"
+#include "dipole_cache.h"
 #include "film.h"
 #include "world.h"
 
 #include <atomic>
 #include <cstdint>
+#include <memory>
 
 namespace dermis {
 
@@ -21,6 +23,7 @@ struct RenderSettings {
     uint64_t seed = 0;
     int threads = 0; // 0 = all cores
     ShadingOptions shading;
+    DipoleSettings dipole; // the sss-dipole mode's irradiance pass
     bool cameraSeesLights = true;
 };
 
@@ -36,7 +39,9 @@ std::string validateSettings(RenderSettings& s);
 
 class Renderer {
   public:
+    // In the sss-dipole mode this runs the irradiance pass over the skin meshes first.
     Renderer(const World& world, const Camera& camera, const RenderSettings& settings);
+    ~Renderer();
 
     // Adds `samples` samples to every pixel. Returns false when cancelled
     // (then the pass's partial samples are discarded: the film stays whole).
@@ -59,9 +64,19 @@ class Renderer {
 
     // One path's radiance for a camera ray (exposed for tests).
     RGB radiance(const Ray& ray, class Rng& rng, PixelFirstHit* first, RGB* albedo) const;
+    // Direct irradiance E = integral of L cos over the hemisphere of n at a surface point
+    // (lights and environment, shadowed): `rays` light samples and as many cosine-sampled
+    // rays, combined with MIS.
+    RGB directIrradiance(const SurfaceHit& at, const Vec3& n, class Rng& rng, int rays) const;
+    // The sss-dipole irradiance pass, or null in the other modes.
+    const DipoleCache* dipoleCache() const { return dipole_.get(); }
 
   private:
     int passSize() const;
+    // Light emitted towards ray.o along the ray by every emitter in front of the hit (at tHit;
+    // the environment when nothing was hit), MIS-weighted against a BSDF sample of
+    // solid-angle pdf `bsdfPdf` unless the ray comes from the camera.
+    RGB emitted(const Ray& ray, bool hitSurface, float tHit, bool fromCamera, float bsdfPdf) const;
     void renderTile(int x0, int y0, int x1, int y1, int sampleBegin, int sampleEnd,
                     std::vector<RGB>& color, std::vector<RGB>& albedo,
                     PixelFirstHit* firstHits) const;
@@ -70,6 +85,7 @@ class Renderer {
     Camera camera_;
     RenderSettings settings_;
     Film film_;
+    std::unique_ptr<DipoleCache> dipole_;
     mutable RenderCounters counters_;
 };
 

@@ -25,6 +25,7 @@ Medium mediumFromMaterial(const ScatteringParams& p, const RGB& albedo) {
         }
     }
     m.sigmaT = glm::max(m.sigmaT, RGB(1e-12f));
+    m.eta = std::isfinite(p.eta) ? std::clamp(p.eta, 1.0f, 3.0f) : 1.0f;
     return m;
 }
 
@@ -46,8 +47,15 @@ bool randomWalk(const World& world, const SurfaceHit& entry, const Vec3& dirIn, 
             const float pdf = (tr.x + tr.y + tr.z) / 3;
             if (!(pdf > 0)) return false;
             weight *= tr / pdf;
+            const Vec3 outward = glm::dot(hit.ng, ray.d) > 0 ? hit.ng : -hit.ng;
+            if (m.eta != 1 && rng.next() < fresnelDielectric(glm::dot(ray.d, outward), m.eta, 1)) {
+                // Reflected back inside: mirror about the boundary and walk on.
+                ray.d = ray.d - 2 * glm::dot(ray.d, outward) * outward;
+                ray.o = offsetRayOrigin(hit.p, hit.pError, hit.ng, ray.d);
+                continue;
+            }
             out->exit = hit;
-            out->exitNormal = glm::dot(hit.ng, ray.d) > 0 ? hit.ng : -hit.ng;
+            out->exitNormal = outward;
             out->weight = weight;
             out->steps = step + 1;
             return isFinite(weight);

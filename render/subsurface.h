@@ -14,6 +14,7 @@ class Rng;
 
 struct Medium {
     RGB sigmaS{0}, sigmaT{1}; // per scene unit
+    float eta = 1;            // relative index: the boundary reflects light back inside
 };
 
 // Coefficients from a material: measured ones (per mm) when the material says
@@ -29,7 +30,10 @@ struct WalkResult {
 };
 
 // Walks from `entry` (a surface hit) into the medium along `dirIn` (pointing
-// inside). False when the path is absorbed or runs out of steps.
+// inside). At the boundary the path is reflected back inside with the
+// dielectric Fresnel probability for the medium's eta (total internal
+// reflection included), else it leaves. False when the path is absorbed or
+// runs out of steps.
 bool randomWalk(const World& world, const SurfaceHit& entry, const Vec3& dirIn, const Medium& m,
                 Rng& rng, WalkResult* out, int maxSteps = 1024);
 

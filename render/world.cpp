@@ -300,11 +300,29 @@ bool World::intersect(const Ray& ray, SurfaceHit* hit, uint64_t tag) const {
     const unsigned topId =
         rh.hit.instID[0] != RTC_INVALID_GEOMETRY_ID ? rh.hit.instID[0] : rh.hit.geomID;
     if (topId >= geomToInstance_.size() || geomToInstance_[topId] < 0) return false;
-    const int ii = geomToInstance_[topId];
+    surfacePoint(geomToInstance_[topId], rh.hit.primID, rh.hit.u, rh.hit.v, hit);
+    hit->t = rh.ray.tfar;
+    return true;
+}
+
+size_t World::triangleCount(int instance) const {
+    return meshes_[instances_[instance].mesh].tri.triangleCount();
+}
+
+float World::triangleArea(int instance, uint32_t tri) const {
+    const Instance& inst = instances_[instance];
+    const TriMesh& m = meshes_[inst.mesh].tri;
+    const uint32_t* idx = &m.indices[3 * size_t(tri)];
+    Vec3 p[3];
+    for (int k = 0; k < 3; ++k)
+        p[k] = inst.worldSpace ? m.positions[idx[k]] : Vec3(inst.xf * Vec4(m.positions[idx[k]], 1));
+    return 0.5f * glm::length(glm::cross(p[1] - p[0], p[2] - p[0]));
+}
+
+void World::surfacePoint(int ii, uint32_t tri, float b1, float b2, SurfaceHit* hit) const {
     const Instance& inst = instances_[ii];
     const TriMesh& m = meshes_[inst.mesh].tri;
-    const uint32_t tri = rh.hit.primID;
-    const float b1 = rh.hit.u, b2 = rh.hit.v, b0 = 1 - b1 - b2;
+    const float b0 = 1 - b1 - b2;
     const uint32_t* idx = &m.indices[3 * tri];
     const Vec3 &p0 = m.positions[idx[0]], &p1 = m.positions[idx[1]], &p2 = m.positions[idx[2]];
     // Hit point from barycentrics, with its rounding error bound (pbrt-v3 3.9.4).
@@ -320,7 +338,7 @@ bool World::intersect(const Ray& ray, SurfaceHit* hit, uint64_t tag) const {
         ns = inst.normalXf * ns;
         tg = Vec4(Mat3(inst.xf) * Vec3(tg), tg.w);
     }
-    hit->t = rh.ray.tfar;
+    hit->t = 0;
     hit->p = p;
     hit->pError = err;
     hit->ng = safeNormalize(ng, Vec3(0, 0, 1));
@@ -341,7 +359,6 @@ bool World::intersect(const Ray& ray, SurfaceHit* hit, uint64_t tag) const {
     hit->triangle = tri;
     hit->face = tri < m.sourceFace.size() ? m.sourceFace[tri] : tri;
     hit->material = inst.material;
-    return true;
 }
 
 bool World::occluded(const Ray& ray, uint64_t tag) const {

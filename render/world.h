@@ -65,6 +65,16 @@ class World {
     bool intersect(const Ray& ray, SurfaceHit* hit, uint64_t sourceTag = ~0ull) const;
     bool occluded(const Ray& ray, uint64_t sourceTag = ~0ull) const;
 
+    // Instances (placements of meshes) and their triangles, for passes over the
+    // surface (the dipole's irradiance samples).
+    int instanceCount() const { return int(instances_.size()); }
+    int instanceMaterial(int instance) const { return instances_[instance].material; }
+    size_t triangleCount(int instance) const;
+    float triangleArea(int instance, uint32_t triangle) const; // world space
+    // The point at barycentrics (b1, b2) of a triangle, filled in as a hit
+    // there would be (t = 0).
+    void surfacePoint(int instance, uint32_t triangle, float b1, float b2, SurfaceHit* out) const;
+
     const MaterialDesc& material(int index) const;
     const MaterialRuntime* materialRuntime(int index) const {
         return index >= 0 && size_t(index) < runtimes_.size() ? &runtimes_[index] : nullptr;

@@ -4,6 +4,8 @@
 // holds them).
 #include "plugin_test.h"
 
+#include "core/metrics.h"
+
 #include <cmath>
 #include <map>
 #include <set>
@@ -29,15 +31,6 @@ bool allFinite(const Image& img) {
     for (float v : img.pixels)
         if (!std::isfinite(v)) return false;
     return true;
-}
-
-double rmse(const Image& a, const Image& b) {
-    EXPECT_EQ(a.pixels.size(), b.pixels.size());
-    double s = 0;
-    const size_t n = std::min(a.pixels.size(), b.pixels.size());
-    for (size_t i = 0; i < n; ++i)
-        s += double(a.pixels[i] - b.pixels[i]) * (a.pixels[i] - b.pixels[i]);
-    return std::sqrt(s / double(std::max<size_t>(n, 1)));
 }
 
 int id(const Image& img, int x, int y) {

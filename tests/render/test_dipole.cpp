@@ -1,9 +1,12 @@
+#include "common/render_helpers.h"
 #include "core/rng.h"
 #include "render/dipole.h"
+#include "render/dipole_cache.h"
 
 #include <gtest/gtest.h>
 
 using namespace dermis;
+using namespace dermis::test;
 
 namespace {
 DipoleMedium skin1() {
@@ -69,4 +72,68 @@ TEST(Dipole, BadSamplesAreIgnored) {
     EXPECT_EQ(t.size(), 1u);
     const RGB m = t.radiantExitance(Vec3(0), DipoleProfile(skin1()), 0.1f);
     EXPECT_TRUE(isFinite(m));
+}
+
+namespace {
+
+// A thick Skin1 slab (mm) under a uniform white dome, in a render mode, seen from above.
+struct SlabRender {
+    Rendered r;
+    RGB mean{0};
+    MaterialDesc mat;
+};
+
+SlabRender renderSlab(ShadingMode mode, int spp, uint64_t seed = 0) {
+    SlabRender out;
+    out.mat = MaterialDesc::defaultSkin();
+    out.mat.specularIntensity.value = 0;
+    out.mat.scattering.useCoefficients = true;
+    out.mat.scattering.unitsPerMm = 1;
+    SceneDesc s;
+    MeshDesc box = makeBox(1);
+    for (Vec3& p : box.positions)
+        p *= Vec3(20, 20, 10);
+    addMesh(s, box, Mat4(1), addMaterial(s, out.mat), 1);
+    LightDesc dome;
+    dome.type = LightType::Dome;
+    dome.visibleToCamera = false;
+    s.lights.push_back(dome);
+    RenderSettings rs;
+    rs.width = rs.height = 4;
+    rs.samplesPerPixel = spp;
+    rs.seed = seed;
+    rs.shading.mode = mode;
+    // The pixels see 22 mm of the slab: enough irradiance samples to average out their
+    // placement (at a single point, one placement is off by up to ~10% in blue).
+    rs.dipole.sampleSpacingMm = 0.25f;
+    out.r = render(s, lookAtCamera(Vec3(0, 0.01f, 40), Vec3(0, 0, 10), 40.0f), rs);
+    const Image img = out.r.color();
+    for (int i = 0; i < 16; ++i)
+        out.mean += img.rgb(i % 4, i / 4) / 16.0f;
+    return out;
+}
+
+} // namespace
+
+// Under uniform light E on a flat medium, M_o = R_total E everywhere, and the Lambertian
+// exit gives L_o = M_o / pi: with the dome's radiance 1 (E = pi), the pixels are R_total.
+TEST(DipoleMode, SlabUnderUniformLightGivesTheClosedFormTotal) {
+    const SlabRender s = renderSlab(ShadingMode::SssDipole, 4);
+    const DipoleCache* cache = s.r.renderer->dipoleCache();
+    ASSERT_NE(cache, nullptr);
+    EXPECT_GT(cache->stats().samples, 10000u);
+    const RGB total = DipoleProfile(dipoleMediumFromMaterial(s.mat, RGB(0.5f))).totalReflectance();
+    for (int c = 0; c < 3; ++c) {
+        std::printf("channel %d: dipole mode %.4f, closed form %.4f\n", c, s.mean[c], total[c]);
+        EXPECT_NEAR(s.mean[c], total[c], 0.04f * total[c]) << c;
+        EXPECT_LE(s.mean[c], 1.0f);
+    }
+}
+
+TEST(DipoleMode, FixedSeedRepeatsAndOtherModesBuildNoCache) {
+    const SlabRender a = renderSlab(ShadingMode::SssDipole, 2, 7);
+    const SlabRender b = renderSlab(ShadingMode::SssDipole, 2, 7);
+    EXPECT_EQ(a.r.color().pixels, b.r.color().pixels);
+    EXPECT_TRUE(allFinite(a.r.color()));
+    EXPECT_EQ(renderSlab(ShadingMode::Wavelength, 1).r.renderer->dipoleCache(), nullptr);
 }

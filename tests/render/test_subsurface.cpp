@@ -8,9 +8,10 @@ using namespace dermis::test;
 
 namespace {
 
-MaterialDesc skinMedium(RGB sigmaSPrime, RGB sigmaA) {
+MaterialDesc skinMedium(RGB sigmaSPrime, RGB sigmaA, float eta = 1.4f) {
     MaterialDesc m = MaterialDesc::defaultSkin();
-    m.specularIntensity.value = 0; // index-matched boundary: no specular layer
+    m.specularIntensity.value = 0; // no specular layer on top
+    m.scattering.eta = eta;
     m.scattering.useCoefficients = true;
     m.scattering.sigmaSPrimeMm = sigmaSPrime;
     m.scattering.sigmaAMm = sigmaA;
@@ -19,8 +20,9 @@ MaterialDesc skinMedium(RGB sigmaSPrime, RGB sigmaA) {
 }
 
 // Total diffuse reflectance of a half-space with isotropic scattering, light
-// entering with a cosine-weighted direction: analog Monte Carlo in depth only.
-double halfSpaceReflectance(float sigmaS, float sigmaA, int photons, uint64_t seed) {
+// entering with a cosine-weighted direction, reflected back inside at the
+// boundary with the Fresnel probability for eta: analog Monte Carlo in depth only.
+double halfSpaceReflectance(float sigmaS, float sigmaA, float eta, int photons, uint64_t seed) {
     Rng rng(seed, 77);
     const float sigmaT = sigmaS + sigmaA;
     int escaped = 0;
@@ -30,8 +32,12 @@ double halfSpaceReflectance(float sigmaS, float sigmaA, int photons, uint64_t se
             const float t = -std::log(std::max(1 - rng.next(), 1e-30f)) / sigmaT;
             z += mu * t;
             if (z > 0) {
-                ++escaped;
-                break;
+                if (rng.next() >= fresnelDielectric(mu, eta, 1)) {
+                    ++escaped;
+                    break;
+                }
+                z = -z; // mirrored at the boundary: the rest of the flight goes back down
+                mu = -mu;
             }
             if (rng.next() >= sigmaS / sigmaT) break; // absorbed
             mu = 1 - 2 * rng.next();                  // isotropic
@@ -51,9 +57,12 @@ SceneDesc slabScene(const MaterialDesc& m, float halfSize, float thicknessHalf) 
 
 } // namespace
 
-TEST(Subsurface, SemiInfiniteSlabMatchesA1DSimulation) {
+class SemiInfiniteSlab : public ::testing::TestWithParam<float> {};
+
+TEST_P(SemiInfiniteSlab, MatchesA1DSimulation) {
+    const float eta = GetParam();
     const RGB sS(0.74f, 0.88f, 1.01f), sA(0.032f, 0.17f, 0.48f); // Skin1, per mm
-    SceneDesc s = slabScene(skinMedium(sS, sA), 50, 25);
+    SceneDesc s = slabScene(skinMedium(sS, sA, eta), 50, 25);
     LightDesc dome;
     dome.type = LightType::Dome;
     dome.visibleToCamera = false;
@@ -70,13 +79,17 @@ TEST(Subsurface, SemiInfiniteSlabMatchesA1DSimulation) {
         for (int x = 0; x < 4; ++x)
             mean += img.rgb(x, y) / 16.0f;
     for (int c = 0; c < 3; ++c) {
-        const double ref = halfSpaceReflectance(sS[c], sA[c], 200000, 3 + c);
+        const double ref = halfSpaceReflectance(sS[c], sA[c], eta, 200000, 3 + c);
         EXPECT_NEAR(mean[c], ref, 0.03 * ref + 0.003) << "channel " << c;
-        std::printf("channel %d: random walk %.4f, 1D reference %.4f\n", c, mean[c], ref);
+        std::printf("eta %.2f channel %d: random walk %.4f, 1D reference %.4f\n", eta, c, mean[c],
+                    ref);
         EXPECT_LE(mean[c], 1.0f);
     }
     EXPECT_GT(r.renderer->counters().mediumRays.load(), 0u);
 }
+
+// Index-matched, and skin's 1.4 (internal reflection makes the medium darker).
+INSTANTIATE_TEST_SUITE_P(Eta, SemiInfiniteSlab, ::testing::Values(1.0f, 1.4f));
 
 TEST(Subsurface, ThinSlabTransmitsAndSeedsRepeat) {
     const RGB sS(0.74f, 0.88f, 1.01f), sA(0.032f, 0.17f, 0.48f);

@@ -1,0 +1,114 @@
+#include "dipole_cache.h"
+
+#include "core/log.h"
+#include "core/rng.h"
+#include "subsurface.h"
+
+#include <tbb/parallel_for.h>
+
+#include <chrono>
+#include <cmath>
+
+namespace dermis {
+
+DipoleMedium dipoleMediumFromMaterial(const MaterialDesc& mat, const RGB& albedo) {
+    const Medium m = mediumFromMaterial(mat.scattering, albedo);
+    DipoleMedium d;
+    d.sigmaSPrime = m.sigmaS;
+    d.sigmaA = glm::max(m.sigmaT - m.sigmaS, RGB(0));
+    d.eta = m.eta;
+    return d;
+}
+
+namespace {
+
+constexpr uint32_t kTrianglesPerTask = 512;
+
+// Irradiance samples on one instance: per triangle, floor(area / s^2) samples plus one more
+// with the fractional remainder's probability, each standing for s^2 of surface (unbiased
+// in expectation, and no triangle is too small to be sampled). Per-triangle random
+// streams and ordered concatenation keep the result independent of the thread count.
+std::vector<IrradianceSample> sampleInstance(const World& world, int instance, float spacing,
+                                             const IrradianceFn& irradiance, uint64_t seed) {
+    const size_t triangles = world.triangleCount(instance);
+    const size_t tasks = (triangles + kTrianglesPerTask - 1) / kTrianglesPerTask;
+    std::vector<std::vector<IrradianceSample>> parts(tasks);
+    const float cell = spacing * spacing;
+    tbb::parallel_for(size_t(0), tasks, [&](size_t task) {
+        const uint32_t t0 = uint32_t(task * kTrianglesPerTask);
+        const uint32_t t1 = uint32_t(std::min<size_t>(triangles, t0 + kTrianglesPerTask));
+        for (uint32_t tri = t0; tri < t1; ++tri) {
+            Rng rng(hashCombine(seed, (uint64_t(instance) << 32) | tri), 0x5eed);
+            const float expected = world.triangleArea(instance, tri) / cell;
+            if (!std::isfinite(expected) || expected <= 0) continue;
+            const int count = int(expected) + (rng.next() < expected - std::floor(expected));
+            for (int k = 0; k < count; ++k) {
+                const float su = std::sqrt(rng.next()), v = rng.next();
+                SurfaceHit at;
+                world.surfacePoint(instance, tri, su * (1 - v), su * v, &at);
+                // The outside is where the authored normals point.
+                const Vec3 n = glm::dot(at.ng, at.ns) >= 0 ? at.ng : -at.ng;
+                const RGB e = irradiance(at, n, rng);
+                if (isFinite(e)) parts[task].push_back({at.p, cell, glm::max(e, RGB(0))});
+            }
+        }
+    });
+    std::vector<IrradianceSample> samples;
+    for (auto& p : parts)
+        samples.insert(samples.end(), p.begin(), p.end());
+    return samples;
+}
+
+} // namespace
+
+DipoleCache::DipoleCache(const World& world, const DipoleSettings& s,
+                         const IrradianceFn& irradiance, uint64_t seed)
+    : maxSolidAngle_(std::clamp(s.maxSolidAngle, 1e-6f, 4 * kPi)) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const int n = world.instanceCount();
+    trees_.resize(n);
+    // Spacing per instance from its material's scale; widened together if the total is too big.
+    std::vector<float> spacing(n, 0);
+    double expected = 0;
+    for (int i = 0; i < n; ++i) {
+        const MaterialDesc& mat = world.material(world.instanceMaterial(i));
+        if (mat.type != MaterialType::Skin) continue;
+        spacing[i] =
+            std::max(s.sampleSpacingMm, 1e-4f) * std::max(mat.scattering.unitsPerMm, 1e-9f);
+        double area = 0;
+        for (size_t t = 0; t < world.triangleCount(i); ++t)
+            area += world.triangleArea(i, uint32_t(t));
+        expected += area / (double(spacing[i]) * spacing[i]);
+    }
+    const double limit = double(std::max<size_t>(s.maxSamples, 1));
+    float widen = 1;
+    if (expected > limit) {
+        widen = float(std::sqrt(expected / limit));
+        logMessage(LogLevel::Warning,
+                   "sss-dipole: " + std::to_string(size_t(expected)) +
+                       " irradiance samples at the asked spacing exceed the limit of " +
+                       std::to_string(s.maxSamples) + "; spacing widened " + std::to_string(widen) +
+                       "x");
+    }
+    for (int i = 0; i < n; ++i) {
+        if (spacing[i] <= 0) continue;
+        spacing[i] *= widen;
+        stats_.spacingUsed = std::max(stats_.spacingUsed, spacing[i]);
+        std::vector<IrradianceSample> samples =
+            sampleInstance(world, i, spacing[i], irradiance, seed);
+        stats_.samples += samples.size();
+        if (!samples.empty()) trees_[i] = std::make_unique<IrradianceTree>(std::move(samples));
+    }
+    stats_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+DipoleCache::~DipoleCache() = default;
+
+RGB DipoleCache::radiantExitance(int instance, const Vec3& p, const MaterialDesc& mat,
+                                 const RGB& albedo) const {
+    if (instance < 0 || size_t(instance) >= trees_.size() || !trees_[instance]) return RGB(0);
+    const DipoleProfile profile(dipoleMediumFromMaterial(mat, albedo));
+    return trees_[instance]->radiantExitance(p, profile, maxSolidAngle_);
+}
+
+} // namespace dermis
