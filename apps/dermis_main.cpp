@@ -36,7 +36,7 @@ const char* kUsage =
     "                       (default wavelength)\n"
     "  --dipole-spacing MM  sss-dipole: distance between irradiance samples (default 0.5 mm)\n"
     "  --dipole-rays N      sss-dipole: light samples per irradiance sample (default 16)\n"
-    "  --dipole-error SR    sss-dipole: octree solid-angle criterion (default 0.05 sr)\n"
+    "  --dipole-error SR    sss-dipole: octree solid-angle criterion (default 0.2 sr)\n"
     "  --normal-map MAP     map used by normal-map mode: specular|red|green|blue|base\n"
     "  --seed S             random seed (default 0); same seed, same image, any thread count\n"
     "  --threads T          worker threads (default: all cores)\n"

@@ -282,6 +282,7 @@ int benchSss(const Options& o) {
     // About 24 cm from the chin to the top of the head: the scattering's scale in scan units.
     if (!headWithMaps(o, &head, 240)) return 0;
     const World& world = *head.world;
+    head.camera.verticalFovDegrees = 16; // the face fills the frame
     RenderSettings base;
     base.width = base.height = o.size;
     base.maxDepth = 8;

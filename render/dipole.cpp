@@ -8,9 +8,20 @@ float fresnelDiffuseReflectance(float eta) {
     return -1.440f / (eta * eta) + 0.710f / eta + 0.668f + 0.0636f * eta;
 }
 
+namespace {
+// Jensen et al. 2001, eq. 5 (the integral of R_d over the plane).
+float totalReflectanceOf(float alphaPrime, float A) {
+    const float root = std::sqrt(3 * std::max(0.0f, 1 - alphaPrime));
+    return 0.5f * alphaPrime * (1 + std::exp(-4.0f / 3.0f * A * root)) * std::exp(-root);
+}
+float boundaryTerm(float eta) {
+    const float fdr = fresnelDiffuseReflectance(std::max(eta, 1.0f));
+    return (1 + fdr) / (1 - fdr);
+}
+} // namespace
+
 DipoleProfile::DipoleProfile(const DipoleMedium& m) {
-    const float fdr = fresnelDiffuseReflectance(std::max(m.eta, 1.0f));
-    A_ = (1 + fdr) / (1 - fdr);
+    A_ = boundaryTerm(m.eta);
     for (int c = 0; c < 3; ++c) {
         const float sp = std::max(m.sigmaSPrime[c], 1e-12f), sa = std::max(m.sigmaA[c], 0.0f);
         const float st = sp + sa;
@@ -35,12 +46,23 @@ RGB DipoleProfile::rd(float r) const {
 }
 
 RGB DipoleProfile::totalReflectance() const {
-    // Jensen et al. 2001, eq. 5 (the integral of R_d over the plane).
+    RGB out;
+    for (int c = 0; c < 3; ++c)
+        out[c] = totalReflectanceOf(alphaPrime_[c], A_);
+    return out;
+}
+
+RGB dipoleAlbedoForReflectance(const RGB& reflectance, float eta) {
+    const float A = boundaryTerm(eta);
     RGB out;
     for (int c = 0; c < 3; ++c) {
-        const float a = alphaPrime_[c];
-        const float root = std::sqrt(3 * (1 - a));
-        out[c] = 0.5f * a * (1 + std::exp(-4.0f / 3.0f * A_ * root)) * std::exp(-root);
+        const float target = std::isfinite(reflectance[c]) ? reflectance[c] : 0.0f;
+        float lo = 0, hi = 1;
+        for (int it = 0; it < 24; ++it) {
+            const float mid = 0.5f * (lo + hi);
+            (totalReflectanceOf(mid, A) < target ? lo : hi) = mid;
+        }
+        out[c] = 0.5f * (lo + hi);
     }
     return out;
 }

@@ -33,6 +33,12 @@ class DipoleProfile {
 // Fresnel diffuse reflectance F_dr (Egan & Hilgeman fit, as Jensen et al. use).
 float fresnelDiffuseReflectance(float eta);
 
+// The reduced albedo alpha' per channel whose total diffuse reflectance (the
+// closed form) is `reflectance`, for the boundary of index eta (bisection;
+// the total grows monotonically with alpha'). Reflectance is clamped to what
+// alpha' in [0, 1] can give.
+RGB dipoleAlbedoForReflectance(const RGB& reflectance, float eta);
+
 struct IrradianceSample {
     Vec3 p;
     float area;

@@ -14,9 +14,18 @@ namespace dermis {
 DipoleMedium dipoleMediumFromMaterial(const MaterialDesc& mat, const RGB& albedo) {
     const Medium m = mediumFromMaterial(mat.scattering, albedo);
     DipoleMedium d;
-    d.sigmaSPrime = m.sigmaS;
-    d.sigmaA = glm::max(m.sigmaT - m.sigmaS, RGB(0));
     d.eta = m.eta;
+    if (mat.scattering.useCoefficients) {
+        d.sigmaSPrime = m.sigmaS;
+        d.sigmaA = glm::max(m.sigmaT - m.sigmaS, RGB(0));
+        return d;
+    }
+    // The albedo route: the random walk's extinction (the same mean free path), and the
+    // reduced albedo whose closed-form total reflectance is the asset's albedo (Jensen &
+    // Buhler's inversion), so the dipole reproduces the albedo as the walk's fit does.
+    const RGB alpha = dipoleAlbedoForReflectance(albedo, d.eta);
+    d.sigmaSPrime = alpha * m.sigmaT;
+    d.sigmaA = glm::max(m.sigmaT - d.sigmaSPrime, RGB(0));
     return d;
 }
 

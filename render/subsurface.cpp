@@ -25,7 +25,10 @@ Medium mediumFromMaterial(const ScatteringParams& p, const RGB& albedo) {
         }
     }
     m.sigmaT = glm::max(m.sigmaT, RGB(1e-12f));
-    m.eta = std::isfinite(p.eta) ? std::clamp(p.eta, 1.0f, 3.0f) : 1.0f;
+    // Measured media get the dielectric boundary. The albedo route stays index-matched: the
+    // fit above inverts the albedo for such a boundary (as in production renderers), and with
+    // internal reflection the skin would come out darker than its albedo.
+    m.eta = p.useCoefficients && std::isfinite(p.eta) ? std::clamp(p.eta, 1.0f, 3.0f) : 1.0f;
     return m;
 }
 

@@ -64,7 +64,9 @@ struct ScatteringParams {
     RGB sigmaSPrimeMm{0.74f, 0.88f, 1.01f}; // Jensen et al. 2001 Skin1
     RGB sigmaAMm{0.032f, 0.17f, 0.48f};
     float unitsPerMm = 0.1f; // scene units per millimetre (0.1: the scene is in centimetres)
-    float eta = 1.4f;        // relative index of the medium: internal reflection at its boundary
+    // Relative index of a measured medium (useCoefficients): internal reflection at its
+    // boundary. The albedo route is index-matched (see mediumFromMaterial).
+    float eta = 1.4f;
 };
 
 struct MaterialDesc {

@@ -137,3 +137,19 @@ TEST(DipoleMode, FixedSeedRepeatsAndOtherModesBuildNoCache) {
     EXPECT_TRUE(allFinite(a.r.color()));
     EXPECT_EQ(renderSlab(ShadingMode::Wavelength, 1).r.renderer->dipoleCache(), nullptr);
 }
+
+TEST(Dipole, AlbedoInversionReproducesTheReflectance) {
+    for (float eta : {1.0f, 1.4f}) {
+        const RGB want(0.6f, 0.35f, 0.02f);
+        DipoleMedium m;
+        const RGB alpha = dipoleAlbedoForReflectance(want, eta);
+        m.sigmaSPrime = alpha;
+        m.sigmaA = RGB(1) - alpha;
+        m.eta = eta;
+        const RGB got = DipoleProfile(m).totalReflectance();
+        for (int c = 0; c < 3; ++c)
+            EXPECT_NEAR(got[c], want[c], 1e-4f) << "eta " << eta << " channel " << c;
+    }
+    // An unreachable reflectance clamps to the whitest medium instead of failing.
+    EXPECT_NEAR(dipoleAlbedoForReflectance(RGB(2), 1.4f).x, 1.0f, 1e-5f);
+}
