@@ -1,4 +1,5 @@
 add_library(dermis_preprocess STATIC
+  bake.cpp
   filter.cpp
   fusion.cpp
   hashcache.cpp
@@ -9,7 +10,7 @@ add_library(dermis_preprocess STATIC
   photometric.cpp
   profile.cpp)
 target_include_directories(dermis_preprocess PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(dermis_preprocess PUBLIC dermis_core dermis_shading)
+target_link_libraries(dermis_preprocess PUBLIC dermis_core dermis_shading dermis_render)
 
 add_executable(dermis-preprocess main.cpp)
 target_link_libraries(dermis-preprocess PRIVATE dermis_preprocess)

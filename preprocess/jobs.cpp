@@ -1,16 +1,20 @@
 #include "jobs.h"
 
+#include "bake.h"
 #include "core/log.h"
 #include "fusion.h"
 #include "hashcache.h"
 #include "manifest.h"
 #include "normalmap.h"
 #include "profile.h"
+#include "render/gltf_loader.h"
 
 #include <cctype>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+
+#include <glm/gtc/matrix_inverse.hpp>
 
 namespace dermis {
 
@@ -383,6 +387,114 @@ JobOutcome runFuseJob(const FuseJob& spec, const ProgressFn& progress) {
     job.statistic("max_correction_deg", res.maxCorrectionDeg);
     job.statistic("fallback_fraction", res.fallbackFraction);
     job.statistic("empty_fraction", res.emptyFraction);
+    job.finish(start);
+    return outcome;
+}
+
+namespace {
+
+// Every instance of the glTF's meshes with uvs (or only `name`'s), refined as the asset
+// asks and placed in world space, as one mesh.
+bool loadBakeMesh(const std::string& path, const std::string& name, TriMesh& out,
+                  std::vector<std::string>& errors) {
+    SceneDesc scene;
+    const std::string err = loadGltf(path, GltfLoadOptions(), &scene);
+    if (!err.empty()) {
+        errors.push_back(err);
+        return false;
+    }
+    bool nameFound = name.empty();
+    for (const InstanceDesc& inst : scene.instances) {
+        if (inst.mesh < 0 || size_t(inst.mesh) >= scene.meshes.size()) continue;
+        const MeshDesc& desc = scene.meshes[inst.mesh];
+        if (!name.empty() && desc.name != name) continue;
+        nameFound = true;
+        const TriMesh tri = buildTriMesh(desc);
+        if (tri.uvs.size() != 3 * tri.triangleCount()) continue;
+        const uint32_t base = uint32_t(out.positions.size());
+        const Mat3 nxf = glm::inverseTranspose(Mat3(inst.transform));
+        for (const Vec3& p : tri.positions)
+            out.positions.push_back(Vec3(inst.transform * Vec4(p, 1)));
+        for (uint32_t i : tri.indices)
+            out.indices.push_back(base + i);
+        for (const Vec3& n : tri.normals)
+            out.normals.push_back(safeNormalize(nxf * n, Vec3(0, 0, 1)));
+        out.uvs.insert(out.uvs.end(), tri.uvs.begin(), tri.uvs.end());
+        for (const Vec4& t : tri.tangents)
+            out.tangents.push_back(
+                Vec4(safeNormalize(Mat3(inst.transform) * Vec3(t), Vec3(1, 0, 0)), t.w));
+    }
+    if (!nameFound)
+        errors.push_back("'" + path + "' has no mesh named '" + name + "'");
+    else if (out.triangleCount() == 0)
+        errors.push_back("'" + path + "' has no mesh with texture coordinates" +
+                         (name.empty() ? std::string() : " named '" + name + "'"));
+    return errors.empty();
+}
+
+} // namespace
+
+JobOutcome runBakeJob(const BakeJob& spec, const ProgressFn& progress) {
+    const Clock::time_point start = Clock::now();
+    JobOutcome outcome;
+    if (spec.outputDir.empty()) outcome.errors.push_back("bake: no output directory");
+    if (spec.mesh.empty()) outcome.errors.push_back("bake: no mesh");
+    if (!outcome.errors.empty()) return outcome;
+    const std::string& dir = spec.outputDir;
+    Job job("bake", (fs::path(dir) / "manifest.json").string(), spec.png16, outcome);
+    job.parameter("width", std::to_string(spec.width));
+    job.parameter("height", std::to_string(spec.height));
+    job.parameter("padding", std::to_string(spec.padding));
+    job.parameter("mesh_name", spec.meshName);
+    job.parameter("png16", boolString(spec.png16));
+    job.input("mesh", spec.mesh);
+    job.output("normal_mesh", imagePath(dir, "normal_mesh", spec.png16), OutputKind::Normal);
+    for (const char* stem : {"position", "tangent", "curvature", "charts"})
+        job.output(stem, imagePath(dir, stem, false), OutputKind::Data);
+    if (job.upToDate(spec.force) || job.failed()) return outcome;
+
+    Clock::time_point t0 = Clock::now();
+    TriMesh mesh;
+    std::vector<std::string> errors;
+    if (!loadBakeMesh(spec.mesh, spec.meshName, mesh, errors)) {
+        job.errors(errors);
+        return outcome;
+    }
+    job.timing("load", secondsSince(t0));
+    t0 = Clock::now();
+    BakeParams params;
+    params.width = spec.width;
+    params.height = spec.height;
+    params.padding = spec.padding;
+    BakeResult res;
+    if (!bakeMesh(mesh, params, res, errors, progress)) {
+        for (std::string& e : errors)
+            e = "bake '" + spec.mesh + "': " + e;
+        job.errors(errors);
+        return outcome;
+    }
+    job.timing("compute", secondsSince(t0));
+    t0 = Clock::now();
+    Image charts(res.charts.width, res.charts.height, 1);
+    for (size_t i = 0; i < res.charts.ids.size(); ++i)
+        charts.pixels[i] = float(res.charts.ids[i]);
+    job.write("normal_mesh", res.normal);
+    job.write("position", res.position);
+    job.write("tangent", res.tangent);
+    job.write("curvature", res.curvature);
+    job.write("charts", charts);
+    job.timing("write", secondsSince(t0));
+    job.statistic("width", spec.width);
+    job.statistic("height", spec.height);
+    job.statistic("triangles", double(mesh.triangleCount()));
+    job.statistic("charts", res.chartCount);
+    job.statistic("coverage", res.coverage);
+    job.statistic("overlap_fraction", res.overlapFraction);
+    job.statistic("texel_world_size", res.texelWorldSize);
+    if (res.overlapFraction > 0.01)
+        logMessage(LogLevel::Warning, "bake '" + spec.mesh + "': " +
+                                          std::to_string(int(res.overlapFraction * 100 + 0.5)) +
+                                          "% of the covered texels lie under overlapping uvs");
     job.finish(start);
     return outcome;
 }

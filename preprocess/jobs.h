@@ -64,4 +64,16 @@ JobOutcome runFuseJob(const FuseJob& job, const ProgressFn& progress = {});
 // Path of the manifest that runFuseJob writes for `output`.
 std::string fuseManifestPath(const std::string& output);
 
+// Bakes a glTF mesh into its UV space (bake.h). Outputs in the output folder:
+// normal_mesh (.exr, or .png with png16), and always float EXR: position,
+// tangent, curvature, charts (-1 = empty); manifest.json. `meshName` picks one
+// mesh; empty: every mesh with uvs, placed in world space, into one atlas.
+struct BakeJob {
+    std::string mesh, meshName, outputDir;
+    int width = 1024, height = 1024, padding = 4;
+    bool png16 = false;
+    bool force = false;
+};
+JobOutcome runBakeJob(const BakeJob& job, const ProgressFn& progress = {});
+
 } // namespace dermis

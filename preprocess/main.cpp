@@ -43,7 +43,12 @@ commands:
   fuse --measured MAP --mesh-normals MAP [--charts MAP] --sigma f -o OUT [--force]
       Replaces the measured map's low frequencies by the mesh's (Nehab et al.
       2005); sigma in texels; OUT ends in .exr (float) or .png (16-bit).
-  bake: not built yet.
+  bake --mesh FILE.gltf|.glb -o OUTDIR [--mesh-name NAME] [--size N | --width W --height H]
+       [--padding N] [--png16] [--force]
+      The mesh's normals (normal_mesh), positions, tangents, mean curvature and
+      chart ids in its UV space (default 1024x1024, 4 texels of padding around
+      charts). Every mesh with uvs goes into one atlas unless --mesh-name picks
+      one. --png16 applies to normal_mesh; the others are float EXR.
 
 Normal maps in 8/16-bit files are 0.5 n + 0.5; chart maps hold a chart id per
 texel (float: -1 = empty; 8/16-bit: 0 = empty). Outputs are float EXR unless
@@ -218,6 +223,48 @@ int runSynthesize(int argc, char** argv) {
     return report(runSynthesizeJob(job, terminalProgress()));
 }
 
+// A whole-number option in [lo, hi]; `error` is set when present but not one.
+bool optionalInt(const Args& args, const std::string& key, int lo, int hi, int& out,
+                 std::string& error) {
+    if (!args.has(key)) return true;
+    const std::string v = args.get(key);
+    char* end = nullptr;
+    const long n = std::strtol(v.c_str(), &end, 10);
+    if (v.empty() || end != v.c_str() + v.size() || n < lo || n > hi) {
+        error = key + " needs a whole number from " + std::to_string(lo) + " to " +
+                std::to_string(hi) + ", got '" + v + "'";
+        return false;
+    }
+    out = int(n);
+    return true;
+}
+
+int runBake(int argc, char** argv) {
+    Args args;
+    std::string error;
+    if (!parseArgs(
+            argc, argv,
+            {"--mesh", "--mesh-name", "--size", "--width", "--height", "--padding", "--output"},
+            {"--png16", "--force"}, args, error))
+        return usageError(error);
+    BakeJob job;
+    job.mesh = args.get("--mesh");
+    job.meshName = args.get("--mesh-name");
+    job.outputDir = args.get("--output");
+    job.png16 = args.flags.count("--png16") > 0;
+    job.force = args.flags.count("--force") > 0;
+    if (job.mesh.empty()) return usageError("bake needs --mesh FILE.gltf");
+    if (job.outputDir.empty()) return usageError("bake needs -o OUTDIR");
+    int size = 0;
+    if (!optionalInt(args, "--size", 1, 32768, size, error) ||
+        !optionalInt(args, "--width", 1, 32768, job.width, error) ||
+        !optionalInt(args, "--height", 1, 32768, job.height, error) ||
+        !optionalInt(args, "--padding", 0, 1024, job.padding, error))
+        return usageError(error);
+    if (size > 0) job.width = job.height = size;
+    return report(runBakeJob(job, terminalProgress()));
+}
+
 int runFuse(int argc, char** argv) {
     Args args;
     std::string error;
@@ -268,7 +315,7 @@ int main(int argc, char** argv) {
         {"photometric", runPhotometric},
         {"synthesize", runSynthesize},
         {"fuse", runFuse},
-        {"bake", [](int, char**) { return notBuiltYet("bake"); }},
+        {"bake", runBake},
     };
     const auto it = commands.find(command);
     if (it == commands.end()) return usageError("unknown command '" + command + "'");

@@ -63,11 +63,23 @@ TEST(Cli, UsageAndBadArguments) {
     EXPECT_TRUE(mentions(r, "--texel-mm"));
 }
 
-TEST(Cli, StagesNotBuiltYetExitWithTwo) {
+TEST(Cli, BakeUsageErrors) {
     CliRun r = run("bake --anything");
     EXPECT_EQ(r.status, 2);
-    EXPECT_TRUE(mentions(r, "not built yet"));
-    r = run("synthesize --route simulate --normal a.exr --texel-mm 0.1 -o out");
+    EXPECT_TRUE(mentions(r, "unknown argument '--anything'"));
+    r = run("bake --mesh a.gltf");
+    EXPECT_EQ(r.status, 2);
+    EXPECT_TRUE(mentions(r, "-o OUTDIR"));
+    r = run("bake --mesh a.gltf -o out --size 0");
+    EXPECT_EQ(r.status, 2);
+    EXPECT_TRUE(mentions(r, "--size needs a whole number from 1 to 32768"));
+    r = run("bake --mesh /nonexistent/a.gltf -o out");
+    EXPECT_EQ(r.status, 1);
+    EXPECT_TRUE(mentions(r, "/nonexistent/a.gltf"));
+}
+
+TEST(Cli, StagesNotBuiltYetExitWithTwo) {
+    CliRun r = run("synthesize --route simulate --normal a.exr --texel-mm 0.1 -o out");
     EXPECT_EQ(r.status, 2);
     EXPECT_TRUE(mentions(r, "not built yet"));
 }
