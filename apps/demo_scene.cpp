@@ -2,8 +2,10 @@
 
 #include "core/image.h"
 #include "core/rng.h"
+#include "preprocess/asset.h"
 #include "preprocess/normalmap.h"
 #include "preprocess/profile.h"
+#include "render/gltf_loader.h"
 
 #include <nlohmann/json.hpp>
 
@@ -260,6 +262,24 @@ std::string generateDemoScene(const std::string& directory, DemoScene* out, cons
     }
     out->gltfPath = gltf.string();
     out->skyPath = (dir / "sky.exr").string();
+
+    // The USD form of the same asset (the mesh and material; lights and camera stay glTF's).
+    SceneDesc scene;
+    if (std::string e = loadGltf(out->gltfPath, GltfLoadOptions(), &scene); !e.empty())
+        return "demo: " + e;
+    SkinAssetMaps maps;
+    maps.albedo = (dir / "albedo.png").string();
+    maps.specularNormal = (dir / "specular_normal.png").string();
+    maps.normalR = (dir / names[0]).string();
+    maps.normalG = (dir / names[1]).string();
+    maps.normalB = (dir / names[2]).string();
+    SkinAssetParams params;
+    params.specularIntensity = 0.4f;
+    params.roughness = 0.22f;
+    params.unitsPerMm = 0.1f;
+    out->usdaPath = (dir / "skin_patch.usda").string();
+    if (std::string e = writeSkinUsda(scene, maps, params, out->usdaPath); !e.empty())
+        return "demo: " + e;
     return {};
 }
 

@@ -3,7 +3,8 @@
 // itself: albedo, specular normal map (the true surface) and the three
 // per-channel diffuse normal maps from the profile-convolution route of
 // dermis-preprocess, written as a glTF asset with DERMIS_materials_skin, plus
-// a procedural sky (lat-long EXR) and a low sun.
+// a procedural sky (lat-long EXR) and a low sun. The same asset is written as
+// skin_patch.usda (UsdPreviewSurface with the DermisSkinAPI inputs) for Hydra.
 #pragma once
 
 #include <string>
@@ -12,6 +13,7 @@ namespace dermis {
 
 struct DemoScene {
     std::string gltfPath;
+    std::string usdaPath;
     std::string skyPath;
 };
 

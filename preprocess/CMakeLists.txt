@@ -1,4 +1,5 @@
 add_library(dermis_preprocess STATIC
+  asset.cpp
   bake.cpp
   filter.cpp
   fusion.cpp

@@ -130,6 +130,13 @@ class Job {
         }
     }
 
+    // A file written by the job itself (not an image through write()).
+    void recordWritten(const std::string& role, const std::string& path,
+                       const std::string& encoding) {
+        outcome_.written.push_back(path);
+        manifest_.outputs.push_back({role, fs::path(path).filename().string(), encoding});
+    }
+
     // The manifest goes last: a run that died half-way is never taken as up to date.
     void finish(Clock::time_point start) {
         if (failed()) return;
@@ -495,6 +502,76 @@ JobOutcome runBakeJob(const BakeJob& spec, const ProgressFn& progress) {
         logMessage(LogLevel::Warning, "bake '" + spec.mesh + "': " +
                                           std::to_string(int(res.overlapFraction * 100 + 0.5)) +
                                           "% of the covered texels lie under overlapping uvs");
+    job.finish(start);
+    return outcome;
+}
+
+JobOutcome runAssetJob(const AssetJob& spec) {
+    const Clock::time_point start = Clock::now();
+    JobOutcome outcome;
+    if (spec.mesh.empty()) outcome.errors.push_back("asset: no mesh");
+    if (spec.outputGltf.empty()) outcome.errors.push_back("asset: no glTF output");
+    if (!outcome.errors.empty()) return outcome;
+    SkinAssetMaps maps = spec.mapsDir.empty() ? SkinAssetMaps() : findSkinMaps(spec.mapsDir);
+    auto override = [](std::string& slot, const std::string& given) {
+        if (!given.empty()) slot = given;
+    };
+    override(maps.albedo, spec.maps.albedo);
+    override(maps.normalR, spec.maps.normalR);
+    override(maps.normalG, spec.maps.normalG);
+    override(maps.normalB, spec.maps.normalB);
+    override(maps.specularNormal, spec.maps.specularNormal);
+    override(maps.specularIntensity, spec.maps.specularIntensity);
+    if (maps.normalR.empty() && maps.normalG.empty() && maps.normalB.empty())
+        outcome.errors.push_back("asset: no diffuse normal map (normal_r/g/b in '" + spec.mapsDir +
+                                 "', or given one by one)");
+    const SkinAssetParams& p = spec.params;
+    for (float v : {p.specularIntensity, p.roughness, p.ior, p.unitsPerMm})
+        if (!std::isfinite(v) || v < 0) {
+            outcome.errors.push_back("asset: parameters must be finite and not negative");
+            break;
+        }
+    if (!outcome.errors.empty()) return outcome;
+
+    Job job("asset", fs::path(spec.outputGltf).replace_extension(".manifest.json").string(), false,
+            outcome);
+    job.parameter("specular_intensity", canonicalNumber(p.specularIntensity));
+    job.parameter("roughness", canonicalNumber(p.roughness));
+    job.parameter("ior", canonicalNumber(p.ior));
+    job.parameter("units_per_mm", canonicalNumber(p.unitsPerMm));
+    job.parameter("normal_space", p.objectSpaceNormals ? "object" : "tangent");
+    job.parameter("gltf", fs::path(spec.outputGltf).filename().string());
+    job.parameter("usda", fs::path(spec.outputUsda).filename().string());
+    job.input("mesh", spec.mesh);
+    job.input("albedo", maps.albedo);
+    job.input("normal_r", maps.normalR);
+    job.input("normal_g", maps.normalG);
+    job.input("normal_b", maps.normalB);
+    job.input("normal_specular", maps.specularNormal);
+    job.input("albedo_specular", maps.specularIntensity);
+    job.output("gltf", spec.outputGltf, OutputKind::Data);
+    if (!spec.outputUsda.empty()) job.output("usda", spec.outputUsda, OutputKind::Data);
+    if (job.upToDate(spec.force) || job.failed()) return outcome;
+
+    // Everything is checked before anything is written.
+    SceneDesc scene;
+    if (!spec.outputUsda.empty()) {
+        const std::string err = loadGltf(spec.mesh, GltfLoadOptions(), &scene);
+        if (!err.empty()) job.error("asset: " + err);
+    }
+    if (job.failed()) return outcome;
+    if (std::string err = writeSkinGltf(spec.mesh, maps, p, spec.outputGltf); !err.empty()) {
+        job.error(err);
+        return outcome;
+    }
+    job.recordWritten("gltf", spec.outputGltf, "glTF 2.0 + DERMIS_materials_skin");
+    if (!spec.outputUsda.empty()) {
+        if (std::string err = writeSkinUsda(scene, maps, p, spec.outputUsda); !err.empty()) {
+            job.error(err);
+            return outcome;
+        }
+        job.recordWritten("usda", spec.outputUsda, "usda + DermisSkinAPI");
+    }
     job.finish(start);
     return outcome;
 }

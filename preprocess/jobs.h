@@ -4,6 +4,7 @@
 // before writing anything, writes its outputs atomically and then its manifest.
 #pragma once
 
+#include "asset.h"
 #include "imageset.h"
 #include "photometric.h"
 #include "progress.h"
@@ -75,5 +76,16 @@ struct BakeJob {
     bool force = false;
 };
 JobOutcome runBakeJob(const BakeJob& job, const ProgressFn& progress = {});
+
+// An asset that renders the maps (asset.h): `outputGltf` (.gltf) and, when
+// given, `outputUsda` (.usda); a manifest <gltf stem>.manifest.json beside it.
+// `maps` entries override what `mapsDir` holds by the preprocessor's names.
+struct AssetJob {
+    std::string mesh, mapsDir, outputGltf, outputUsda;
+    SkinAssetMaps maps;
+    SkinAssetParams params;
+    bool force = false;
+};
+JobOutcome runAssetJob(const AssetJob& job);
 
 } // namespace dermis

@@ -49,6 +49,15 @@ commands:
       chart ids in its UV space (default 1024x1024, 4 texels of padding around
       charts). Every mesh with uvs goes into one atlas unless --mesh-name picks
       one. --png16 applies to normal_mesh; the others are float EXR.
+  asset --mesh FILE.gltf|.glb --maps DIR -o OUT.gltf [--usda OUT.usda]
+        [--albedo P] [--normal-r P] [--normal-g P] [--normal-b P] [--specular-normal P]
+        [--specular-albedo P] [--specular-intensity f] [--roughness f] [--ior f]
+        [--units-per-mm f] [--object-space] [--force]
+      An asset that renders the maps: the mesh's glTF with every material shaded
+      as skin (DERMIS_materials_skin) and, with --usda, the meshes in USD with a
+      UsdPreviewSurface carrying the DermisSkinAPI inputs. DIR is searched for
+      normal_r/g/b, normal_specular (else normal_mesh), albedo_diffuse and
+      albedo_specular (.exr or .png); the options name maps one by one.
 
 Normal maps in 8/16-bit files are 0.5 n + 0.5; chart maps hold a chart id per
 texel (float: -1 = empty; 8/16-bit: 0 = empty). Outputs are float EXR unless
@@ -265,6 +274,38 @@ int runBake(int argc, char** argv) {
     return report(runBakeJob(job, terminalProgress()));
 }
 
+int runAsset(int argc, char** argv) {
+    Args args;
+    std::string error;
+    if (!parseArgs(argc, argv,
+                   {"--mesh", "--maps", "--output", "--usda", "--albedo", "--normal-r",
+                    "--normal-g", "--normal-b", "--specular-normal", "--specular-albedo",
+                    "--specular-intensity", "--roughness", "--ior", "--units-per-mm"},
+                   {"--object-space", "--force"}, args, error))
+        return usageError(error);
+    AssetJob job;
+    job.mesh = args.get("--mesh");
+    job.mapsDir = args.get("--maps");
+    job.outputGltf = args.get("--output");
+    job.outputUsda = args.get("--usda");
+    job.maps.albedo = args.get("--albedo");
+    job.maps.normalR = args.get("--normal-r");
+    job.maps.normalG = args.get("--normal-g");
+    job.maps.normalB = args.get("--normal-b");
+    job.maps.specularNormal = args.get("--specular-normal");
+    job.maps.specularIntensity = args.get("--specular-albedo");
+    job.params.objectSpaceNormals = args.flags.count("--object-space") > 0;
+    job.force = args.flags.count("--force") > 0;
+    if (job.mesh.empty()) return usageError("asset needs --mesh FILE.gltf");
+    if (job.outputGltf.empty()) return usageError("asset needs -o OUT.gltf");
+    optionalFloat(args, "--specular-intensity", job.params.specularIntensity, error);
+    optionalFloat(args, "--roughness", job.params.roughness, error);
+    optionalFloat(args, "--ior", job.params.ior, error);
+    optionalFloat(args, "--units-per-mm", job.params.unitsPerMm, error);
+    if (!error.empty()) return usageError(error);
+    return report(runAssetJob(job));
+}
+
 int runFuse(int argc, char** argv) {
     Args args;
     std::string error;
@@ -316,6 +357,7 @@ int main(int argc, char** argv) {
         {"synthesize", runSynthesize},
         {"fuse", runFuse},
         {"bake", runBake},
+        {"asset", runAsset},
     };
     const auto it = commands.find(command);
     if (it == commands.end()) return usageError("unknown command '" + command + "'");

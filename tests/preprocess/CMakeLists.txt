@@ -1,5 +1,6 @@
 dermis_add_test(dermis_preprocess_tests
   SOURCES
+    test_asset.cpp
     test_bake.cpp
     test_photometric.cpp
     test_profile.cpp

@@ -1,0 +1,39 @@
+// An asset that renders the map set: the mesh's glTF with every material
+// shaded as skin (the DERMIS_materials_skin extension, docs/gltf-extension.md),
+// and a .usda with the same meshes and a UsdPreviewSurface carrying the
+// DermisSkinAPI inputs (usd_schemas/). Both keep an ordinary normal map (the
+// specular one), so viewers without Dermis still show the detail.
+#pragma once
+
+#include "render/scene.h"
+
+#include <string>
+
+namespace dermis {
+
+// Map paths, absolute or relative to the current directory; empty = absent.
+struct SkinAssetMaps {
+    std::string albedo, normalR, normalG, normalB, specularNormal, specularIntensity;
+};
+
+struct SkinAssetParams {
+    float specularIntensity = 0.18f, roughness = 0.3f, ior = 1.4f;
+    float unitsPerMm = 0.1f;
+    bool objectSpaceNormals = false; // the maps are object-space (else tangent-space)
+};
+
+// Finds the preprocessor's outputs in `dir`: normal_r/g/b, normal_specular
+// (else normal_mesh), albedo_diffuse, albedo_specular, as .exr or .png.
+SkinAssetMaps findSkinMaps(const std::string& dir);
+
+// Writes `out` (.gltf, with a .bin beside it for a .glb input's buffer) from the
+// glTF or GLB `meshIn`. Returns "" or a one-line error.
+std::string writeSkinGltf(const std::string& meshIn, const SkinAssetMaps& maps,
+                          const SkinAssetParams& params, const std::string& out);
+
+// Writes `out` (.usda) with the scene's meshes (as placed by its instances) bound to one
+// skin material. Returns "" or a one-line error.
+std::string writeSkinUsda(const SceneDesc& scene, const SkinAssetMaps& maps,
+                          const SkinAssetParams& params, const std::string& out);
+
+} // namespace dermis
