@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -114,6 +115,16 @@ ImageReadResult readImage(const std::string& path, Image& out) {
                   std::to_string(spec.height) + "x" + std::to_string(spec.nchannels);
         return r;
     }
+    // Twice: our float copy and the reader's own buffer in the file's format.
+    const double bytes = 2.0 * double(spec.width) * spec.height * spec.nchannels * sizeof(float);
+    if (bytes > double(imageMemoryLimit())) {
+        r.error = "image '" + path + "': " + std::to_string(spec.width) + "x" +
+                  std::to_string(spec.height) + "x" + std::to_string(spec.nchannels) +
+                  " would need " + std::to_string(int64_t(bytes / (1 << 20))) +
+                  " MB, over the limit of " + std::to_string(imageMemoryLimit() >> 20) +
+                  " MB (DERMIS_MAX_IMAGE_MB raises it)";
+        return r;
+    }
     Image img(spec.width, spec.height, spec.nchannels);
     if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.pixels.data())) {
         r.error = "image '" + path + "': corrupt or truncated (" + in->geterror() + ")";
@@ -125,6 +136,24 @@ ImageReadResult readImage(const std::string& path, Image& out) {
     out = std::move(img);
     r.ok = true;
     return r;
+}
+
+namespace {
+std::atomic<size_t>& memoryLimit() {
+    static std::atomic<size_t> limit{[] {
+        const char* env = std::getenv("DERMIS_MAX_IMAGE_MB");
+        const long long mb = env ? std::atoll(env) : 0;
+        return mb > 0 ? size_t(mb) << 20 : size_t(4) << 30;
+    }()};
+    return limit;
+}
+} // namespace
+
+void setImageMemoryLimit(size_t bytes) {
+    memoryLimit() = bytes;
+}
+size_t imageMemoryLimit() {
+    return memoryLimit();
 }
 
 std::string writeFileAtomic(const std::string& path,

@@ -47,6 +47,12 @@ struct ImageReadResult {
 // Reads any format OIIO knows into float pixels, as stored (no colour conversion).
 ImageReadResult readImage(const std::string& path, Image& out);
 
+// The most memory one decoded image may take (as float pixels): larger ones are
+// refused with a message before anything is allocated. Default 4 GiB
+// (16384 x 16384 RGBA), or DERMIS_MAX_IMAGE_MB from the environment.
+void setImageMemoryLimit(size_t bytes);
+size_t imageMemoryLimit();
+
 // Runs `write` on a temporary file beside `path` (same extension, so format
 // writers pick it up), then renames it over `path`; on failure nothing is left
 // behind and `path` is untouched. `write` returns "" or a one-line error.

@@ -1,5 +1,6 @@
 #include "fuzz_common.h"
 
+#include "core/image.h"
 #include "core/log.h"
 #include "render/trimesh.h"
 
@@ -39,6 +40,9 @@ void init() {
         std::atexit(removeScratch);
         // Embedded glTF images are written to the texture cache: keep them in the scratch folder.
         setenv("DERMIS_TEXTURE_CACHE", (gScratch + "/texture-cache").c_str(), 1);
+        // Images over 64 MB are refused: a header may claim any size, and what the fuzzer
+        // should explore is the refusal, not gigabyte allocations (libFuzzer's malloc limit).
+        setImageMemoryLimit(size_t(64) << 20);
         // The project's own colour config, whatever the environment says.
         unsetenv("OCIO");
 #ifdef DERMIS_OCIO_CONFIG_PATH
