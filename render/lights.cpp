@@ -11,8 +11,6 @@ RGB LightDesc::radianceScale() const {
     return c;
 }
 
-namespace {
-// Lat-long convention (UsdLux): +Y is the pole, the image centre looks down -Z.
 Vec2 dirToLatLong(const Vec3& d) {
     const float phi = std::atan2(d.x, -d.z);
     const float theta = safeAcos(d.y);
@@ -24,7 +22,6 @@ Vec3 latLongToDir(Vec2 uv) {
     const float s = std::sin(theta);
     return Vec3(s * std::sin(phi), std::cos(theta), -s * std::cos(phi));
 }
-} // namespace
 
 bool Light::init(const LightDesc& d, std::string* why) {
     type_ = d.type;

@@ -11,6 +11,11 @@
 
 namespace dermis {
 
+// The dome's lat-long convention (UsdLux): +Y is the pole, the image centre
+// looks down -Z; uv in [0,1]^2 with v = 0 at the top row.
+Vec2 dirToLatLong(const Vec3& d);
+Vec3 latLongToDir(Vec2 uv);
+
 struct LightSample {
     Vec3 wi;        // towards the light
     float distance; // to the sampled point (kInfinity for dome and distant)

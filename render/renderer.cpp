@@ -67,10 +67,26 @@ int Renderer::passSize() const {
 
 namespace {
 constexpr int kMaxTransparentSteps = 64;
-float uvFootprint(const SurfaceHit& h, float coneWidth) {
-    return coneWidth * h.uvPerWorld;
-}
 } // namespace
+
+ShadingContext Renderer::shadingContext(const SurfaceHit& hit, const Vec3& wo,
+                                        float coneWidth) const {
+    ShadingContext ctx;
+    ctx.p = hit.p;
+    ctx.wo = wo;
+    const bool frontFacing = glm::dot(hit.ng, ctx.wo) >= 0;
+    ctx.ng = frontFacing ? hit.ng : -hit.ng;
+    // The interpolated normal follows the geometric side (two-sided shading).
+    ctx.ns = glm::dot(hit.ns, ctx.ng) >= 0 ? hit.ns : -hit.ns;
+    const Vec3 t = safeNormalize(Vec3(hit.tangent) - ctx.ns * glm::dot(ctx.ns, Vec3(hit.tangent)),
+                                 Frame(ctx.ns).t);
+    ctx.tangent = t;
+    ctx.bitangent = glm::cross(ctx.ns, t) * (hit.tangent.w < 0 ? -1.0f : 1.0f);
+    ctx.normalToWorld = world_.normalMatrix(hit.instance);
+    ctx.uv = hit.uv;
+    ctx.uvFootprint = coneWidth * hit.uvPerWorld;
+    return ctx;
+}
 
 RGB Renderer::emitted(const Ray& ray, bool hitSurface, float tHit, bool fromCamera,
                       float bsdfPdf) const {
@@ -150,20 +166,7 @@ RGB Renderer::radiance(const Ray& cameraRay, Rng& rng, PixelFirstHit* first, RGB
         coneWidth += coneSpread * hit.t;
 
         const MaterialDesc& mat = world_.material(hit.material);
-        ShadingContext ctx;
-        ctx.p = hit.p;
-        ctx.wo = -ray.d;
-        const bool frontFacing = glm::dot(hit.ng, ctx.wo) >= 0;
-        ctx.ng = frontFacing ? hit.ng : -hit.ng;
-        // The interpolated normal follows the geometric side (two-sided shading).
-        ctx.ns = glm::dot(hit.ns, ctx.ng) >= 0 ? hit.ns : -hit.ns;
-        const Vec3 t = safeNormalize(
-            Vec3(hit.tangent) - ctx.ns * glm::dot(ctx.ns, Vec3(hit.tangent)), Frame(ctx.ns).t);
-        ctx.tangent = t;
-        ctx.bitangent = glm::cross(ctx.ns, t) * (hit.tangent.w < 0 ? -1.0f : 1.0f);
-        ctx.normalToWorld = world_.normalMatrix(hit.instance);
-        ctx.uv = hit.uv;
-        ctx.uvFootprint = uvFootprint(hit, coneWidth);
+        const ShadingContext ctx = shadingContext(hit, -ray.d, coneWidth);
         ShadedSurface surf;
         shadeSurface(mat, world_.textures(), world_.textureHandles(), ctx, settings_.shading, &surf,
                      world_.materialRuntime(hit.material));

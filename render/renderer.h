@@ -73,6 +73,8 @@ class Renderer {
 
   private:
     int passSize() const;
+    // Shading frame at a hit seen from wo (two-sided: normals turned to wo's side).
+    ShadingContext shadingContext(const SurfaceHit& hit, const Vec3& wo, float coneWidth) const;
     // Light emitted towards ray.o along the ray by every emitter in front of the hit (at tHit;
     // the environment when nothing was hit), MIS-weighted against a BSDF sample of
     // solid-angle pdf `bsdfPdf` unless the ray comes from the camera.

@@ -4,11 +4,13 @@ dermis_add_test(dermis_preprocess_tests
     test_bake.cpp
     test_photometric.cpp
     test_profile.cpp
+    test_rendered_capture.cpp
     test_fusion.cpp
     test_jobs.cpp
     test_cli.cpp
   LIBS dermis_preprocess
   LABELS preprocess)
+target_include_directories(dermis_preprocess_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 # test_cli.cpp runs the real executable.
 target_compile_definitions(dermis_preprocess_tests PRIVATE
   DERMIS_PREPROCESS_EXE="$<TARGET_FILE:dermis-preprocess>")
