@@ -3,6 +3,7 @@
 //   dermis-bench subdiv [--head PATH]              refinement and BVH build per million triangles
 //   dermis-bench modes  [--head PATH] [--size N] [--spp N]   shading modes at equal spp
 //   dermis-bench texture                            cost of one normal-map look-up
+//   dermis-bench preprocess [--head PATH] [--size N]   every preprocessing stage on N^2 maps
 //   dermis-bench sss    [--head PATH] [--size N] [--spp N] [--ref-spp N]
 //                       time against error of every skin method, against a converged random walk
 // The head is the shared Lee Perry-Smith scan ("Infinite, 3D Head Scan" by Lee
@@ -17,6 +18,8 @@
 #include "render/renderer.h"
 
 #include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
@@ -388,6 +391,126 @@ int benchSss(const Options& o) {
     return 0;
 }
 
+// Throughput of every preprocessing stage at one map size, each run as its own
+// dermis-preprocess process (so its peak memory is its own): bake of the head (or a sphere),
+// synthesize --route convolution of a detail map, fuse of the result with the baked normals,
+// and photometric on a generated capture (4 cross- and 4 parallel-polarised images of a
+// Lambertian-plus-mirror sphere, half-float EXR).
+struct StageRun {
+    double seconds = 0, peakMb = 0;
+    int status = -1;
+};
+StageRun runStage(const std::vector<std::string>& args) {
+    StageRun r;
+    std::vector<char*> argv;
+    for (const std::string& a : args)
+        argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    const auto t0 = Clock::now();
+    const pid_t pid = fork();
+    if (pid == 0) {
+        if (FILE* null = std::fopen("/dev/null", "w")) dup2(fileno(null), STDOUT_FILENO);
+        execv(argv[0], argv.data());
+        _exit(127);
+    }
+    int status = 0;
+    rusage u{};
+    if (pid > 0 && wait4(pid, &status, 0, &u) == pid) {
+        r.seconds = since(t0);
+        r.peakMb = u.ru_maxrss / 1024.0;
+        r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    }
+    return r;
+}
+
+int benchPreprocess(const Options& o) {
+    const int n = o.size;
+    const fs::path dir =
+        fs::temp_directory_path() / ("dermis-bench-preprocess-" + std::to_string(n));
+    fs::create_directories(dir);
+    const std::string exe = DERMIS_PREPROCESS_EXE;
+    std::printf("preprocess: %dx%d maps, each stage its own process (%s)\n", n, n, exe.c_str());
+    // Inputs, made here: a detail normal map (pores and wrinkles) and a capture.
+    SceneDesc unused;
+    if (const std::string e = bench::attachHeadMaps(unused, (dir / "detail").string(), n, 0.1f);
+        !e.empty()) {
+        std::fprintf(stderr, "maps: %s\n", e.c_str());
+        return 1;
+    }
+    {
+        const Vec3 view(0, 0, 1);
+        const char* roles[4] = {"c", "x", "y", "z"};
+        fs::create_directories(dir / "capture");
+        for (int polar = 0; polar < 2; ++polar)
+            for (int p = 0; p < 4; ++p) {
+                Image img(n, n, 3);
+                for (int y = 0; y < n; ++y)
+                    for (int x = 0; x < n; ++x) {
+                        const float u = (x + 0.5f) / n * 2 - 1, v = 1 - (y + 0.5f) / n * 2;
+                        const float r2 = u * u + v * v;
+                        if (r2 >= 1) continue;
+                        const Vec3 nn(u, v, std::sqrt(1 - r2));
+                        auto pattern = [&](const Vec3& d) {
+                            return p == 0 ? 1.0f : 0.5f * (1 + d[p - 1]);
+                        };
+                        // Lambertian under the pattern: rho (1/2 + n_i / 3) (or rho for P_c).
+                        const float diffuse = 0.5f * (p == 0 ? 1.0f : 0.5f + nn[p - 1] / 3);
+                        const Vec3 refl = 2 * glm::dot(nn, view) * nn - view;
+                        const float spec = polar ? 0.05f * pattern(refl) : 0.0f;
+                        img.setRgb(x, y, RGB(diffuse + spec));
+                    }
+                const std::string name = std::string(polar ? "parallel_" : "cross_") + roles[p];
+                if (const std::string e =
+                        writeImageAtomic((dir / "capture" / (name + ".exr")).string(), img, 16);
+                    !e.empty()) {
+                    std::fprintf(stderr, "%s\n", e.c_str());
+                    return 1;
+                }
+            }
+    }
+    const std::string mesh = fs::exists(o.head) ? o.head : "";
+    if (mesh.empty()) std::printf("  (the head scan is absent: bake is skipped)\n");
+    struct Stage {
+        const char* name;
+        std::vector<std::string> args;
+    };
+    const std::string d = dir.string();
+    std::vector<Stage> stages;
+    if (!mesh.empty())
+        stages.push_back({"bake",
+                          {exe, "bake", "--mesh", mesh, "--size", std::to_string(n), "-o",
+                           d + "/bake", "--force"}});
+    stages.push_back({"synthesize",
+                      {exe, "synthesize", "--normal", d + "/detail/spec.exr", "--texel-mm", "0.1",
+                       "-o", d + "/synth", "--force"}});
+    if (!mesh.empty())
+        stages.push_back({"fuse",
+                          {exe, "fuse", "--measured", d + "/synth/normal_r.exr", "--mesh-normals",
+                           d + "/bake/normal_mesh.exr", "--charts", d + "/bake/charts.exr",
+                           "--sigma", "16", "-o", d + "/fused_r.exr", "--force"}});
+    stages.push_back(
+        {"photometric",
+         {exe, "photometric", "--input", d + "/capture", "-o", d + "/photometric", "--force"}});
+    const double mpix = double(n) * n * 1e-6;
+    std::printf("  %-12s %9s %10s %12s\n", "stage", "seconds", "Mpixel/s", "peak RSS MB");
+    int failures = 0;
+    for (const Stage& st : stages) {
+        const StageRun r = runStage(st.args);
+        if (r.status != 0) {
+            std::printf("  %-12s FAILED (exit %d)\n", st.name, r.status);
+            ++failures;
+            continue;
+        }
+        std::printf("  %-12s %9.2f %10.2f %12.0f\n", st.name, r.seconds, mpix / r.seconds,
+                    r.peakMb);
+    }
+    std::printf("  (fuse pairs the synthesized red map with the baked mesh normals: a "
+                "throughput figure, not a meaningful fusion)\n");
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+    return failures ? 1 : 0;
+}
+
 // Cost of one normal-map look-up: OIIO TextureSystem (3 channels), and the
 // packed in-memory set (3 and 12 channels), on the head's generated maps.
 int benchTexture(const Options&) {
@@ -441,10 +564,9 @@ int main(int argc, char** argv) {
         if (l >= LogLevel::Warning) std::fprintf(stderr, "dermis: %s\n", m.c_str());
     });
     if (argc < 2) {
-        std::fprintf(
-            stderr,
-            "usage: dermis-bench trace|subdiv|modes|texture|sss [--head PATH] [--size N] [--spp N] "
-            "[--ref-spp N]\n");
+        std::fprintf(stderr, "usage: dermis-bench trace|subdiv|modes|texture|sss|preprocess "
+                             "[--head PATH] [--size N] [--spp N] "
+                             "[--ref-spp N]\n");
         return 2;
     }
     Options o;
@@ -467,6 +589,7 @@ int main(int argc, char** argv) {
     if (cmd == "subdiv") return benchSubdiv(o);
     if (cmd == "texture") return benchTexture(o);
     if (cmd == "sss") return defaults(128, 256), benchSss(o);
+    if (cmd == "preprocess") return defaults(4096, 1), benchPreprocess(o);
     if (cmd == "modes") return defaults(512, 8), benchModes(o);
     std::fprintf(stderr, "unknown benchmark '%s'\n", cmd.c_str());
     return 2;
