@@ -85,6 +85,10 @@ std::string readGltfJson(const std::string& path, json* j, std::string* bin) {
 
 } // namespace
 
+bool validSubdivisionScheme(const std::string& s) {
+    return s == "none" || s == "catmullClark" || s == "loop" || s == "bilinear";
+}
+
 SkinAssetMaps findSkinMaps(const std::string& dir) {
     SkinAssetMaps m;
     const fs::path d(dir);
@@ -225,6 +229,10 @@ std::string writeSkinUsda(const SceneDesc& scene, const SkinAssetMaps& maps,
                           const SkinAssetParams& params, const std::string& out) {
     if (lower(fs::path(out).extension().string()) != ".usda")
         return "asset: the USD output '" + out + "' must end in .usda";
+    const std::string& scheme = params.subdivisionScheme;
+    if (!validSubdivisionScheme(scheme))
+        return "asset: subdivision scheme '" + scheme +
+               "' is not one of none, catmullClark, loop, bilinear";
     if (params.objectSpaceNormals)
         return "asset: DermisSkinAPI takes tangent-space maps; these are object-space (write the "
                "glTF only, or convert them)";
@@ -242,7 +250,7 @@ std::string writeSkinUsda(const SceneDesc& scene, const SkinAssetMaps& maps,
         const MeshDesc& m = scene.meshes[inst.mesh];
         o << "    def Mesh \"" << primName(m.name, "mesh") << "_" << index++
           << "\" (\n        prepend apiSchemas = [\"MaterialBindingAPI\"]\n    )\n    {\n";
-        o << "        uniform token subdivisionScheme = \"none\"\n";
+        o << "        uniform token subdivisionScheme = \"" << params.subdivisionScheme << "\"\n";
         o << "        int[] faceVertexCounts = [";
         for (size_t i = 0; i < m.faceVertexCounts.size(); ++i)
             o << (i ? ", " : "") << m.faceVertexCounts[i];

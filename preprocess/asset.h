@@ -20,7 +20,12 @@ struct SkinAssetParams {
     float specularIntensity = 0.18f, roughness = 0.3f, ior = 1.4f;
     float unitsPerMm = 0.1f;
     bool objectSpaceNormals = false; // the maps are object-space (else tangent-space)
+    // The .usda meshes' subdivisionScheme: none (as glTF), catmullClark, loop or bilinear.
+    std::string subdivisionScheme = "none";
 };
+
+// none, catmullClark, loop or bilinear (what UsdGeomMesh accepts).
+bool validSubdivisionScheme(const std::string& scheme);
 
 // Finds the preprocessor's outputs in `dir`: normal_r/g/b, normal_specular
 // (else normal_mesh), albedo_diffuse, albedo_specular, as .exr or .png.

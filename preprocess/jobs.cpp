@@ -531,6 +531,9 @@ JobOutcome runAssetJob(const AssetJob& spec) {
             outcome.errors.push_back("asset: parameters must be finite and not negative");
             break;
         }
+    if (!validSubdivisionScheme(p.subdivisionScheme))
+        outcome.errors.push_back("asset: subdivision scheme '" + p.subdivisionScheme +
+                                 "' is not one of none, catmullClark, loop, bilinear");
     if (!outcome.errors.empty()) return outcome;
 
     Job job("asset", fs::path(spec.outputGltf).replace_extension(".manifest.json").string(), false,
@@ -540,6 +543,7 @@ JobOutcome runAssetJob(const AssetJob& spec) {
     job.parameter("ior", canonicalNumber(p.ior));
     job.parameter("units_per_mm", canonicalNumber(p.unitsPerMm));
     job.parameter("normal_space", p.objectSpaceNormals ? "object" : "tangent");
+    job.parameter("subdivision", p.subdivisionScheme);
     job.parameter("gltf", fs::path(spec.outputGltf).filename().string());
     job.parameter("usda", fs::path(spec.outputUsda).filename().string());
     job.input("mesh", spec.mesh);

@@ -52,7 +52,8 @@ commands:
   asset --mesh FILE.gltf|.glb --maps DIR -o OUT.gltf [--usda OUT.usda]
         [--albedo P] [--normal-r P] [--normal-g P] [--normal-b P] [--specular-normal P]
         [--specular-albedo P] [--specular-intensity f] [--roughness f] [--ior f]
-        [--units-per-mm f] [--object-space] [--force]
+        [--units-per-mm f] [--subdivision none|catmullClark|loop|bilinear]
+        [--object-space] [--force]
       An asset that renders the maps: the mesh's glTF with every material shaded
       as skin (DERMIS_materials_skin) and, with --usda, the meshes in USD with a
       UsdPreviewSurface carrying the DermisSkinAPI inputs. DIR is searched for
@@ -280,7 +281,8 @@ int runAsset(int argc, char** argv) {
     if (!parseArgs(argc, argv,
                    {"--mesh", "--maps", "--output", "--usda", "--albedo", "--normal-r",
                     "--normal-g", "--normal-b", "--specular-normal", "--specular-albedo",
-                    "--specular-intensity", "--roughness", "--ior", "--units-per-mm"},
+                    "--specular-intensity", "--roughness", "--ior", "--units-per-mm",
+                    "--subdivision"},
                    {"--object-space", "--force"}, args, error))
         return usageError(error);
     AssetJob job;
@@ -295,6 +297,7 @@ int runAsset(int argc, char** argv) {
     job.maps.specularNormal = args.get("--specular-normal");
     job.maps.specularIntensity = args.get("--specular-albedo");
     job.params.objectSpaceNormals = args.flags.count("--object-space") > 0;
+    if (args.has("--subdivision")) job.params.subdivisionScheme = args.get("--subdivision");
     job.force = args.flags.count("--force") > 0;
     if (job.mesh.empty()) return usageError("asset needs --mesh FILE.gltf");
     if (job.outputGltf.empty()) return usageError("asset needs -o OUT.gltf");
