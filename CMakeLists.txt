@@ -76,6 +76,12 @@ add_subdirectory(apps)
 # OpenUSD is optional: the Hydra plugin and the USD tests are built only where it is found.
 set(DERMIS_HAVE_USD OFF)
 if(DERMIS_BUILD_PLUGIN)
+  # OpenUSD's config asks for exactly the Python it was built with (Debian's /usr/bin/python3
+  # here); a Python first on PATH (pyenv, a venv) would be another version and fail it.
+  if(NOT DEFINED Python3_ROOT_DIR AND NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_ROOT_DIR /usr)
+    set(Python3_FIND_STRATEGY LOCATION)
+  endif()
   find_package(pxr CONFIG QUIET)
   if(pxr_FOUND)
     set(DERMIS_HAVE_USD ON)

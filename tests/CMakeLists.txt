@@ -3,14 +3,19 @@ find_package(GTest REQUIRED)
 # dermis_add_test(NAME SOURCES a.cpp b.cpp LIBS lib1 lib2 [LABELS l])
 # One GoogleTest executable per module; each test case is registered with ctest.
 function(dermis_add_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS;FIXTURES" ${ARGN})
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS;FIXTURES;ENVIRONMENT" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     DERMIS_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     DERMIS_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared")
   include(GoogleTest)
-  set(_props ENVIRONMENT "OCIO=;DERMIS_OCIO_CONFIG=${DERMIS_OCIO_CONFIG_DIR}/config.ocio;DERMIS_TEXTURE_CACHE=${CMAKE_CURRENT_BINARY_DIR}/texture-cache")
+  # The environment goes through `cmake -E env` as the tests' launcher: gtest_discover_tests
+  # would split an ENVIRONMENT list into separate property names (only the first survived).
+  set(_env OCIO= DERMIS_OCIO_CONFIG=${DERMIS_OCIO_CONFIG_DIR}/config.ocio
+    DERMIS_TEXTURE_CACHE=${CMAKE_CURRENT_BINARY_DIR}/texture-cache ${T_ENVIRONMENT})
+  set_target_properties(${name} PROPERTIES CROSSCOMPILING_EMULATOR "${CMAKE_COMMAND};-E;env;${_env}")
+  set(_props "")
   if(T_LABELS)
     list(APPEND _props LABELS "${T_LABELS}")
   endif()

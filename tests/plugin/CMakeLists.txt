@@ -10,7 +10,9 @@ set_tests_properties(plugin_demo_asset PROPERTIES FIXTURES_SETUP demo_asset
   ENVIRONMENT "DERMIS_TEXTURE_CACHE=${CMAKE_CURRENT_BINARY_DIR}/texture-cache")
 
 dermis_add_test(test_plugin SOURCES test_schema.cpp test_hdrender.cpp
-  LIBS dermis_core usdShade usdGeom usd sdf plug tf vt gf LABELS plugin FIXTURES demo_asset)
+  LIBS dermis_core usdShade usdGeom usd sdf plug tf vt gf LABELS plugin FIXTURES demo_asset
+  # USD's plugin registry may start before a test body runs: the path must be there first.
+  ENVIRONMENT "PXR_PLUGINPATH_NAME=${DERMIS_PLUGIN_DIR}")
 target_compile_definitions(test_plugin PRIVATE
   DERMIS_PLUGIN_DIR="${DERMIS_PLUGIN_DIR}"
   DERMIS_HDRENDER="$<TARGET_FILE:dermis-hdrender>"
