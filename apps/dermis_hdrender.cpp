@@ -328,7 +328,7 @@ std::string writeOutput(const dermis::Image& img, const std::string& aovName,
     return dermis::writeAov(film, aov, path);
 }
 
-// Camera framing the stage's bounds from +Z (the stage's up axis kept up).
+// Camera framing the stage's bounds from the front, 24 degrees above (the up axis kept up).
 void frameStage(const UsdStageRefPtr& stage, double aspect, GfMatrix4d* view, GfMatrix4d* proj) {
     UsdGeomBBoxCache cache(UsdTimeCode::Default(),
                            {UsdGeomTokens->default_, UsdGeomTokens->render, UsdGeomTokens->proxy},
@@ -340,7 +340,7 @@ void frameStage(const UsdStageRefPtr& stage, double aspect, GfMatrix4d* view, Gf
     const bool zUp = UsdGeomGetStageUpAxis(stage) == UsdGeomTokens->z;
     const GfVec3d up = zUp ? GfVec3d(0, 0, 1) : GfVec3d(0, 1, 0);
     const GfVec3d dir =
-        zUp ? GfVec3d(0, -1, 0.15).GetNormalized() : GfVec3d(0, 0.15, 1).GetNormalized();
+        zUp ? GfVec3d(0, -1, 0.45).GetNormalized() : GfVec3d(0, 0.45, 1).GetNormalized();
     const double fov = 30, dist = radius / std::sin(0.5 * fov * M_PI / 180) * 1.05;
     view->SetLookAt(center + dir * dist, center, up);
     GfFrustum f;
