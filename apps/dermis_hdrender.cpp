@@ -38,7 +38,10 @@
 #include "pxr/usd/usd/stage.h"
 #include "pxr/usd/usdGeom/bboxCache.h"
 #include "pxr/usd/usdGeom/camera.h"
+#include "pxr/usd/usdGeom/gprim.h"
+#include "pxr/usd/usdGeom/imageable.h"
 #include "pxr/usd/usdGeom/metrics.h"
+#include "pxr/usd/usdGeom/xformable.h"
 #include "pxr/usdImaging/usdImaging/delegate.h"
 #include "pxr/usdImaging/usdImaging/sceneIndices.h"
 #include "pxr/usdImaging/usdImaging/stageSceneIndex.h"
@@ -48,6 +51,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <random>
 #include <sstream>
 #include <thread>
 
@@ -74,13 +78,17 @@ const char* kUsage =
     "  --compare REF.exr      compare the first AOV with REF (RMSE); beyond --tolerance T\n"
     "                         (default 0.01) write OUT's name + .diff.exr and exit 1\n"
     "  --scene-index          UsdImagingStageSceneIndex instead of UsdImagingDelegate\n"
+    "  --stress N             N random cycles of edit (move, hide, show a prim), Pause, Resume,\n"
+    "                         Stop, Restart and render steps; then the converged image must equal "
+    "a\n"
+    "                         fresh render of the final stage (exit 1 if an edit was lost)\n"
     "  --timeout SECONDS      give up a render after this long (default 600)\n"
     "EXR files hold the render buffers as they are (depth in Hydra's [0,1] NDC convention);\n"
     "PNG goes through the engine's display transform.\n";
 
 struct Options {
     std::string stage, out, camera, renderer = "Dermis", edit, compare;
-    int width = 512, height = 0, refine = 0;
+    int width = 512, height = 0, refine = 0, stress = 0;
     double tolerance = 0.01, timeout = 600;
     bool sceneIndex = false;
     std::vector<std::string> aovs{"color"};
@@ -141,6 +149,12 @@ std::string parseArgs(int argc, char** argv, Options* o) {
             if (!value() || !dermis::parseInt(v, 0, 8, &n))
                 return "--refine needs a level from 0 to 8";
             o->refine = int(n);
+        } else if (k == "--stress") {
+            if (!value()) return "--stress needs a number of cycles";
+            char* end = nullptr;
+            const long n = std::strtol(v.c_str(), &end, 10);
+            if (*end || n < 1 || n > 1000000) return "--stress needs 1 to 1000000 cycles";
+            o->stress = int(n);
         } else if (k == "--edit") {
             if (!value()) return "--edit needs a layer";
             o->edit = v;
@@ -565,10 +579,84 @@ struct Harness {
             stage->GetSessionLayer()->InsertSubLayerPath(layer->GetIdentifier(), 0);
             std::printf("edit: %s inserted as a sublayer\n", opt.edit.c_str());
         }
+        applyPendingUpdates();
+        return {};
+    }
+
+    void applyPendingUpdates() {
         if (sceneDelegate)
             sceneDelegate->ApplyPendingUpdates();
         else
             sceneIndices.stageSceneIndex->ApplyPendingUpdates();
+    }
+
+    // Random edits, Pause, Resume, Stop and render steps while the render runs (a fixed
+    // sequence for a given count). Returns "" or an error.
+    std::string stress(int cycles) {
+        std::vector<UsdPrim> movable;
+        for (const UsdPrim& p : stage->Traverse())
+            if (p.IsA<UsdGeomGprim>()) movable.push_back(p);
+        if (movable.empty()) return "--stress: the stage has no gprim to edit";
+        std::mt19937 rng(12345);
+        HdTaskSharedPtrVector tasks{task};
+        int counts[7] = {0, 0, 0, 0, 0, 0, 0};
+        for (int i = 0; i < cycles; ++i) {
+            const int action = int(rng() % 7);
+            ++counts[action];
+            UsdPrim prim = movable[rng() % movable.size()];
+            switch (action) {
+            case 0: { // move: a translate op of its own in the edit layer
+                UsdEditContext context(stage, edits);
+                const double dx = double(rng() % 1000) / 1000.0 - 0.5;
+                UsdGeomXformable x(prim);
+                UsdAttribute t = prim.GetAttribute(TfToken("xformOp:translate:dermisStress"));
+                if (!t) {
+                    x.AddTranslateOp(UsdGeomXformOp::PrecisionDouble, TfToken("dermisStress"))
+                        .Set(GfVec3d(dx * 0.1, 0, 0));
+                } else {
+                    GfVec3d v;
+                    t.Get(&v);
+                    t.Set(GfVec3d(v[0] + dx * 0.1, v[1], v[2]));
+                }
+                applyPendingUpdates();
+                break;
+            }
+            case 1: { // hide or show
+                UsdEditContext context(stage, edits);
+                UsdGeomImageable im(prim);
+                TfToken vis;
+                im.GetVisibilityAttr().Get(&vis);
+                im.GetVisibilityAttr().Set(vis == UsdGeomTokens->invisible
+                                               ? UsdGeomTokens->inherited
+                                               : UsdGeomTokens->invisible);
+                applyPendingUpdates();
+                break;
+            }
+            case 2:
+                delegate->Pause();
+                break;
+            case 3:
+                delegate->Resume();
+                break;
+            case 4:
+                delegate->Stop(rng() % 2 == 0);
+                break;
+            case 5: // Hydra's way out of Stop
+                delegate->Restart();
+                break;
+            default:
+                engine.Execute(index.get(), &tasks);
+                break;
+            }
+            if (rng() % 4 == 0) engine.Execute(index.get(), &tasks);
+        }
+        // Running again, as a host would leave it: Restart after a Stop, Resume after a Pause.
+        delegate->Restart();
+        delegate->Resume();
+        std::printf("stress: %d cycles (%d moves, %d visibility edits, %d pauses, %d resumes, "
+                    "%d stops, %d restarts, %d render steps)\n",
+                    cycles, counts[0], counts[1], counts[2], counts[3], counts[4], counts[5],
+                    counts[6]);
         return {};
     }
 };
@@ -584,6 +672,30 @@ int main(int argc, char** argv) {
     }
     if (!err.empty()) return fail(err + "\n" + kUsage);
     if (const std::string e = h.setUp(); !e.empty()) return fail(e);
+    if (h.opt.stress > 0) {
+        // After the cycles, the render must be the one a fresh pipeline makes of the final
+        // stage: any edit lost on the way (or a render stuck paused) shows as a difference.
+        if (const std::string e = h.stress(h.opt.stress); !e.empty()) return fail(e);
+        dermis::Image stressed, fresh;
+        if (const std::string e = h.renderAndWrite(h.opt.out, "after stress", &stressed);
+            !e.empty())
+            return fail(e);
+        const std::string flat = withSuffix(h.opt.out, "final", ".usda");
+        if (!h.stage->Export(flat)) return fail("cannot write " + flat);
+        Harness check;
+        check.opt = h.opt;
+        check.opt.stage = flat;
+        check.opt.stress = 0;
+        if (const std::string e = check.setUp(); !e.empty()) return fail(e);
+        if (const std::string e =
+                check.renderAndWrite(withSuffix(h.opt.out, "fresh"), "fresh render", &fresh);
+            !e.empty())
+            return fail(e);
+        const double e = dermis::rmse(stressed, fresh);
+        std::printf("stress: RMSE %.6g between the stressed and the fresh render: %s\n", e,
+                    e <= 1e-6 ? "same" : "DIFFERENT (an edit was lost)");
+        return e <= 1e-6 ? 0 : 1;
+    }
     dermis::Image first;
     if (const std::string e = h.renderAndWrite(h.opt.out, "render", &first); !e.empty())
         return fail(e);

@@ -3,13 +3,19 @@ if(NOT DERMIS_HAVE_USD)
   return()
 endif()
 
+# usdrecord comes with OpenUSD's Python tools (an install without Python has none).
+set(_usdrecord "")
+if(EXISTS "${pxr_DIR}/bin/usdrecord")
+  set(_usdrecord "${pxr_DIR}/bin/usdrecord")
+endif()
+
 # The demo asset's .usda (the README's authoring pattern), written by `dermis demo`.
 set(_demo ${CMAKE_CURRENT_BINARY_DIR}/demo)
 add_test(NAME plugin_demo_asset COMMAND dermis demo -o ${_demo} --spp 1 --width 16 --height 16 --quiet)
 set_tests_properties(plugin_demo_asset PROPERTIES FIXTURES_SETUP demo_asset
   ENVIRONMENT "DERMIS_TEXTURE_CACHE=${CMAKE_CURRENT_BINARY_DIR}/texture-cache")
 
-dermis_add_test(test_plugin SOURCES test_schema.cpp test_hdrender.cpp
+dermis_add_test(test_plugin SOURCES test_schema.cpp test_hdrender.cpp test_golden.cpp
   LIBS dermis_core usdShade usdGeom usd sdf plug tf vt gf LABELS plugin FIXTURES demo_asset
   # USD's plugin registry may start before a test body runs: the path must be there first.
   ENVIRONMENT "PXR_PLUGINPATH_NAME=${DERMIS_PLUGIN_DIR}")
@@ -18,7 +24,26 @@ target_compile_definitions(test_plugin PRIVATE
   DERMIS_HDRENDER="$<TARGET_FILE:dermis-hdrender>"
   DERMIS_SCENES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenes"
   DERMIS_EXAMPLES_DIR="${_demo}"
-  DERMIS_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/out")
+  DERMIS_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/out"
+  DERMIS_PLUGIN_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden"
+  DERMIS_USDRECORD="$<$<BOOL:${_usdrecord}>:${_usdrecord}>"
+  DERMIS_USD_PYTHONPATH="${pxr_DIR}/lib/python")
+if(DERMIS_SANITIZE)
+  target_compile_definitions(test_plugin PRIVATE DERMIS_SANITIZED=1)
+endif()
 target_compile_options(test_plugin PRIVATE -Wno-deprecated) # pxr's <ext/hash_map>, as in plugin/
 set_target_properties(test_plugin PROPERTIES BUILD_RPATH "${pxr_DIR}/lib")
 add_dependencies(test_plugin hdDermis dermis-hdrender)
+
+# usdview with the plugin under Xvfb: a screenshot of its viewport, checked by the script.
+find_program(DERMIS_XVFB_RUN xvfb-run)
+if(EXISTS "${pxr_DIR}/bin/testusdview" AND DERMIS_XVFB_RUN AND NOT DERMIS_SANITIZE)
+  add_test(NAME usdview_screenshot
+    COMMAND ${DERMIS_XVFB_RUN} -a -s "-screen 0 1280x1024x24"
+      ${pxr_DIR}/bin/testusdview --testScript ${CMAKE_CURRENT_SOURCE_DIR}/usdview_screenshot.py
+      --renderer Dermis ${CMAKE_CURRENT_SOURCE_DIR}/scenes/light_dome.usda)
+  set_tests_properties(usdview_screenshot PROPERTIES LABELS plugin TIMEOUT 300
+    ENVIRONMENT "PXR_PLUGINPATH_NAME=${DERMIS_PLUGIN_DIR};PYTHONPATH=${pxr_DIR}/lib/python;DERMIS_USDVIEW_SHOT=${CMAKE_CURRENT_BINARY_DIR}/out/usdview_screenshot.png;DERMIS_OCIO_CONFIG=${DERMIS_OCIO_CONFIG_DIR}/config.ocio")
+else()
+  message(STATUS "Dermis: usdview screenshot test skipped (needs testusdview, xvfb-run and a build without sanitizers)")
+endif()

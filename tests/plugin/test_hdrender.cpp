@@ -353,3 +353,15 @@ TEST(HdRender, ExampleSkinPatchRenders) {
     renderOk(std::string(DERMIS_EXAMPLES_DIR) + "/skin_patch.usda -o " + out + kQuick);
     EXPECT_TRUE(allFinite(readExr(out)));
 }
+
+// 1000 random edits (moves, visibility), Pause, Resume, Stop, Restart and render steps while
+// the render runs: no crash, no deadlock (the harness times out), and no lost edit (the final
+// image equals a fresh render of the final stage).
+TEST(HdRender, StressEditsPauseResumeStop) {
+    const std::string out = outPath("stress.exr");
+    const RunResult r = hdrender(scene("instancer.usda") + " -o " + out +
+                                 " --width 48 --height 32 --spp 4 --stress 1000 --timeout 120");
+    EXPECT_EQ(r.exitCode, 0) << r.output;
+    EXPECT_NE(r.output.find("stress: 1000 cycles"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("fresh render: same"), std::string::npos) << r.output;
+}
