@@ -99,7 +99,7 @@ void HdDermisRenderDelegate::_Initialize() {
         {"Samples per pixel", HdRenderSettingsTokens->convergedSamplesPerPixel, VtValue(64)},
         {"Samples per pixel (Dermis)", HdDermisRenderSettingsTokens->spp, VtValue(64)},
         {"Maximum path depth", HdDermisRenderSettingsTokens->maxDepth, VtValue(d.maxDepth)},
-        {"Shading mode (wavelength, normal-map, geometry)",
+        {"Shading mode (wavelength, normal-map, geometry, sss-randomwalk, sss-dipole)",
          HdDermisRenderSettingsTokens->shadingMode, VtValue(std::string("wavelength"))},
         {"Normal map in normal-map mode (specular, red, green, blue, base)",
          HdDermisRenderSettingsTokens->normalMapChoice, VtValue(std::string("specular"))},
@@ -170,14 +170,12 @@ void HdDermisRenderDelegate::ReadSettings(dermis::RenderSettings* s, bool* dome)
     const std::string mode =
         GetRenderSetting<std::string>(HdDermisRenderSettingsTokens->shadingMode, "wavelength");
     dermis::ShadingMode m;
-    if (dermis::parseShadingMode(mode, &m) &&
-        (m == dermis::ShadingMode::Wavelength || m == dermis::ShadingMode::NormalMap ||
-         m == dermis::ShadingMode::Geometry))
+    if (dermis::parseShadingMode(mode, &m))
         s->shading.mode = m;
     else
-        TF_WARN(
-            "Dermis: dermis:shadingMode '%s' is not wavelength, normal-map or geometry; keeping %s",
-            mode.c_str(), dermis::shadingModeName(s->shading.mode));
+        TF_WARN("Dermis: dermis:shadingMode '%s' is not wavelength, normal-map, geometry, "
+                "sss-randomwalk or sss-dipole; keeping %s",
+                mode.c_str(), dermis::shadingModeName(s->shading.mode));
     const std::string choice =
         GetRenderSetting<std::string>(HdDermisRenderSettingsTokens->normalMapChoice, "specular");
     if (!dermis::parseNormalMapChoice(choice, &s->shading.normalMapChoice))

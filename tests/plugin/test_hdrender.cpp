@@ -250,7 +250,8 @@ TEST(HdRender, SkinNormalMapsChangeTheImageByShadingMode) {
     const std::string dir = copyScene("skin.usda", "skin");
     writeBumpMaps(dir);
     std::map<std::string, Image> images;
-    for (const char* mode : {"wavelength", "normal-map", "geometry"}) {
+    for (const char* mode :
+         {"wavelength", "normal-map", "geometry", "sss-randomwalk", "sss-dipole"}) {
         const std::string out = outPath(std::string(mode) + ".exr");
         const std::string log = renderOk(dir + "/skin.usda -o " + out +
                                          " --setting dermis:shadingMode=" + mode + kQuick);
@@ -260,6 +261,9 @@ TEST(HdRender, SkinNormalMapsChangeTheImageByShadingMode) {
     }
     EXPECT_GT(rmse(images["wavelength"], images["geometry"]), 1e-3);
     EXPECT_GT(rmse(images["wavelength"], images["normal-map"]), 1e-4);
+    // The subsurface references are reached from Hydra too (a render setting).
+    EXPECT_GT(rmse(images["wavelength"], images["sss-dipole"]), 1e-3);
+    EXPECT_GT(rmse(images["wavelength"], images["sss-randomwalk"]), 1e-3);
 }
 
 TEST(HdRender, InstancingGivesInstanceIds) {
