@@ -47,3 +47,10 @@ if(EXISTS "${pxr_DIR}/bin/testusdview" AND DERMIS_XVFB_RUN AND NOT DERMIS_SANITI
 else()
   message(STATUS "Dermis: usdview screenshot test skipped (needs testusdview, xvfb-run and a build without sanitizers)")
 endif()
+
+# `cmake --install` lays out the delegate and the schema so that one PXR_PLUGINPATH_NAME entry
+# finds both: render through the installed delegate, and find the installed schema files.
+set(_prefix ${CMAKE_CURRENT_BINARY_DIR}/install-test)
+add_test(NAME install_layout COMMAND sh -c
+  "rm -rf '${_prefix}' && '${CMAKE_COMMAND}' --install '${CMAKE_BINARY_DIR}' --prefix '${_prefix}' > /dev/null && test -f '${_prefix}/plugin/usd/dermisSchemas/resources/generatedSchema.usda' && PXR_PLUGINPATH_NAME='${_prefix}/plugin/usd' '${_prefix}/bin/dermis-hdrender' '${CMAKE_CURRENT_SOURCE_DIR}/scenes/light_dome.usda' -o '${_prefix}/out.exr' --width 16 --height 12 --spp 1")
+set_tests_properties(install_layout PROPERTIES LABELS plugin)
