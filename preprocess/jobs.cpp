@@ -73,8 +73,9 @@ class Job {
     }
     bool failed() const { return !outcome_.errors.empty(); }
     void error(const std::string& line) { outcome_.errors.push_back(line); }
-    void errors(const std::vector<std::string>& lines) {
-        outcome_.errors.insert(outcome_.errors.end(), lines.begin(), lines.end());
+    void errors(const std::vector<std::string>& lines, const std::string& prefix = "") {
+        for (const std::string& line : lines)
+            outcome_.errors.push_back(prefix + line);
     }
 
     // Refuses outputs over inputs, hashes, and tells whether the work can be
@@ -307,9 +308,7 @@ JobOutcome runSynthesizeJob(const SynthesizeJob& spec, const ProgressFn& progres
     std::vector<std::string> errors;
     if (!convolveWithProfile(normals, charts.empty() ? nullptr : &charts, spec.texelMm,
                              skinProfile(), res, errors, progress)) {
-        for (std::string& e : errors)
-            e = "'" + spec.normalMap + "': " + e;
-        job.errors(errors);
+        job.errors(errors, "'" + spec.normalMap + "': ");
         return outcome;
     }
     job.timing("compute", secondsSince(t0));
@@ -379,9 +378,7 @@ JobOutcome runFuseJob(const FuseJob& spec, const ProgressFn& progress) {
     std::vector<std::string> errors;
     if (!fuseLowFrequency(measured, mesh, charts.empty() ? nullptr : &charts, params, res, errors,
                           progress)) {
-        for (std::string& e : errors)
-            e = "fuse '" + spec.measured + "': " + e;
-        job.errors(errors);
+        job.errors(errors, "fuse '" + spec.measured + "': ");
         return outcome;
     }
     job.timing("compute", secondsSince(t0));
@@ -475,9 +472,7 @@ JobOutcome runBakeJob(const BakeJob& spec, const ProgressFn& progress) {
     params.padding = spec.padding;
     BakeResult res;
     if (!bakeMesh(mesh, params, res, errors, progress)) {
-        for (std::string& e : errors)
-            e = "bake '" + spec.mesh + "': " + e;
-        job.errors(errors);
+        job.errors(errors, "bake '" + spec.mesh + "': ");
         return outcome;
     }
     job.timing("compute", secondsSince(t0));

@@ -70,6 +70,14 @@ inline void addMesh(SceneDesc& s, MeshDesc m, const Mat4& xf = Mat4(1), int mate
     s.instances.push_back(inst);
 }
 
+// A constant white dome of radiance 1 (irradiance pi on an open plane), unseen by the camera.
+inline LightDesc uniformDome() {
+    LightDesc dome;
+    dome.type = LightType::Dome;
+    dome.visibleToCamera = false;
+    return dome;
+}
+
 inline MaterialDesc lambert(RGB albedo) {
     MaterialDesc m;
     m.type = MaterialType::Skin; // skin with no specular: a pure Lambertian

@@ -18,7 +18,11 @@ set_tests_properties(plugin_demo_asset PROPERTIES FIXTURES_SETUP demo_asset
 dermis_add_test(test_plugin SOURCES test_schema.cpp test_hdrender.cpp test_golden.cpp
   LIBS dermis_core usdShade usdGeom usd sdf plug tf vt gf LABELS plugin FIXTURES demo_asset
   # USD's plugin registry may start before a test body runs: the path must be there first.
-  ENVIRONMENT "PXR_PLUGINPATH_NAME=${DERMIS_PLUGIN_DIR}")
+  # Under the sanitizers, full stacks for allocations, so that OpenUSD's never-freed registry
+  # entries (allocated inside libstdc++, whose frames have no frame pointers) match the
+  # libusd_ suppression in tools/lsan.supp; the other options are tools/test.sh's.
+  ENVIRONMENT "PXR_PLUGINPATH_NAME=${DERMIS_PLUGIN_DIR}"
+    "ASAN_OPTIONS=abort_on_error=1:detect_leaks=1:fast_unwind_on_malloc=0")
 target_compile_definitions(test_plugin PRIVATE
   DERMIS_PLUGIN_DIR="${DERMIS_PLUGIN_DIR}"
   DERMIS_HDRENDER="$<TARGET_FILE:dermis-hdrender>"

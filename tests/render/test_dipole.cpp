@@ -94,10 +94,7 @@ SlabRender renderSlab(ShadingMode mode, int spp, uint64_t seed = 0) {
     for (Vec3& p : box.positions)
         p *= Vec3(20, 20, 10);
     addMesh(s, box, Mat4(1), addMaterial(s, out.mat), 1);
-    LightDesc dome;
-    dome.type = LightType::Dome;
-    dome.visibleToCamera = false;
-    s.lights.push_back(dome);
+    s.lights.push_back(uniformDome());
     RenderSettings rs;
     rs.width = rs.height = 4;
     rs.samplesPerPixel = spp;

@@ -63,10 +63,7 @@ TEST_P(SemiInfiniteSlab, MatchesA1DSimulation) {
     const float eta = GetParam();
     const RGB sS(0.74f, 0.88f, 1.01f), sA(0.032f, 0.17f, 0.48f); // Skin1, per mm
     SceneDesc s = slabScene(skinMedium(sS, sA, eta), 50, 25);
-    LightDesc dome;
-    dome.type = LightType::Dome;
-    dome.visibleToCamera = false;
-    s.lights.push_back(dome);
+    s.lights.push_back(uniformDome());
     RenderSettings rs;
     rs.width = rs.height = 4;
     rs.samplesPerPixel = 2048;
