@@ -299,6 +299,24 @@ struct Loader {
                             1e-4f, float(sc.Get("meanFreePathMm").Get(k).GetNumberAsDouble()));
                 m.scattering.unitsPerMm =
                     std::max(1e-9f, number(sc, "unitsPerMm", m.scattering.unitsPerMm));
+                m.scattering.eta = std::clamp(number(sc, "eta", m.scattering.eta), 1.0f, 3.0f);
+                // Measured media: a named preset, or the coefficients themselves (per mm).
+                if (sc.Has("preset") && sc.Get("preset").IsString() &&
+                    !setMeasuredSkin(sc.Get("preset").Get<std::string>(), &m.scattering))
+                    logOnce(LogLevel::Warning, "preset:" + sc.Get("preset").Get<std::string>(),
+                            "glTF: scattering preset '" + sc.Get("preset").Get<std::string>() +
+                                "' is not skin1 or skin2; using the albedo");
+                auto rgb3 = [&](const char* key, RGB* out) {
+                    if (!sc.Has(key) || sc.Get(key).ArrayLen() != 3) return false;
+                    for (int k = 0; k < 3; ++k) {
+                        const double v = sc.Get(key).Get(k).GetNumberAsDouble();
+                        (*out)[k] = std::isfinite(v) ? std::max(0.0f, float(v)) : 0.0f;
+                    }
+                    return true;
+                };
+                const bool sp = rgb3("sigmaSPrimeMm", &m.scattering.sigmaSPrimeMm);
+                const bool sa = rgb3("sigmaAMm", &m.scattering.sigmaAMm);
+                if (sp || sa) m.scattering.useCoefficients = true;
             }
         }
         scene.materials.push_back(m);

@@ -4,6 +4,20 @@
 
 namespace dermis {
 
+bool setMeasuredSkin(const std::string& name, ScatteringParams* p) {
+    if (name == "skin1") {
+        p->sigmaSPrimeMm = RGB(0.74f, 0.88f, 1.01f);
+        p->sigmaAMm = RGB(0.032f, 0.17f, 0.48f);
+    } else if (name == "skin2") {
+        p->sigmaSPrimeMm = RGB(1.09f, 1.59f, 1.79f);
+        p->sigmaAMm = RGB(0.013f, 0.070f, 0.145f);
+    } else {
+        return false;
+    }
+    p->useCoefficients = true;
+    return true;
+}
+
 bool parseShadingMode(const std::string& s, ShadingMode* out) {
     static const std::pair<const char*, ShadingMode> names[] = {
         {"wavelength", ShadingMode::Wavelength},

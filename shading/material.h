@@ -69,6 +69,10 @@ struct ScatteringParams {
     float eta = 1.4f;
 };
 
+// The measured skins of Jensen et al. 2001 (TECHNIQUE section 6), per mm: "skin1" or
+// "skin2" set useCoefficients and the coefficients; false for another name.
+bool setMeasuredSkin(const std::string& name, ScatteringParams* p);
+
 struct MaterialDesc {
     std::string name;
     MaterialType type = MaterialType::PreviewSurface;

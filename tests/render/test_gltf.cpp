@@ -94,7 +94,8 @@ TEST(Gltf, SkinExtensionAndTextureTransform) {
         {"diffuseNormalTextures", {{{"index", 0}}, {{"index", 0}, {"scale", 0.5}}, {{"index", 0}}}},
         {"specularNormalTexture", {{"index", 0}}},
         {"specularIntensity", 0.2},
-        {"roughness", 0.35}};
+        {"roughness", 0.35},
+        {"scattering", {{"preset", "skin2"}, {"eta", 1.3}, {"unitsPerMm", 1}}}};
     const std::string path = dir + "/skin.gltf";
     std::ofstream(path) << j.dump();
     SceneDesc s;
@@ -103,6 +104,10 @@ TEST(Gltf, SkinExtensionAndTextureTransform) {
     EXPECT_EQ(m.type, MaterialType::Skin);
     EXPECT_FLOAT_EQ(m.specularIntensity.value, 0.2f);
     EXPECT_FLOAT_EQ(m.roughness.value, 0.35f);
+    EXPECT_TRUE(m.scattering.useCoefficients); // Jensen et al.'s Skin2
+    EXPECT_FLOAT_EQ(m.scattering.sigmaSPrimeMm.y, 1.59f);
+    EXPECT_FLOAT_EQ(m.scattering.sigmaAMm.z, 0.145f);
+    EXPECT_FLOAT_EQ(m.scattering.eta, 1.3f);
     for (int k = 0; k < 3; ++k)
         EXPECT_TRUE(m.diffuseNormal[k].present());
     EXPECT_FLOAT_EQ(m.diffuseNormal[1].strength, 0.5f);
