@@ -193,17 +193,21 @@ bool headWithMaps(const Options& o, HeadSetup* h, float headHeightMm = 0) {
     dome.type = LightType::Dome;
     dome.intensity = 0.3f;
     h->scene.lights.push_back(dome);
+    if (headHeightMm > 0) {
+        // Give the scattering its real scale: the scan's height is headHeightMm.
+        float ymin = kInfinity, ymax = -kInfinity;
+        for (const InstanceDesc& inst : h->scene.instances)
+            for (const Vec3& p : h->scene.meshes[inst.mesh].positions) {
+                const float y = (inst.transform * Vec4(p, 1)).y;
+                ymin = std::min(ymin, y);
+                ymax = std::max(ymax, y);
+            }
+        for (MaterialDesc& m : h->scene.materials)
+            m.scattering.unitsPerMm = (ymax - ymin) / headHeightMm;
+    }
     std::string e;
     h->world = std::make_unique<World>();
     h->world->build(h->scene, WorldOptions(), &e);
-    if (headHeightMm > 0) {
-        // Give the scattering its real scale: the scan's height is headHeightMm.
-        const float units = h->world->boundsMax().y - h->world->boundsMin().y;
-        for (MaterialDesc& m : h->scene.materials)
-            m.scattering.unitsPerMm = units / headHeightMm;
-        h->world = std::make_unique<World>();
-        h->world->build(h->scene, WorldOptions(), &e);
-    }
     h->camera = frameBounds(h->world->boundsMin(), h->world->boundsMax(), 30, 1);
     return true;
 }

@@ -85,8 +85,9 @@ std::string readGltfJson(const std::string& path, json* j, std::string* bin) {
 
 } // namespace
 
-bool validSubdivisionScheme(const std::string& s) {
-    return s == "none" || s == "catmullClark" || s == "loop" || s == "bilinear";
+std::string subdivisionSchemeError(const std::string& s) {
+    if (s == "none" || s == "catmullClark" || s == "loop" || s == "bilinear") return "";
+    return "asset: subdivision scheme '" + s + "' is not one of none, catmullClark, loop, bilinear";
 }
 
 SkinAssetMaps findSkinMaps(const std::string& dir) {
@@ -229,10 +230,8 @@ std::string writeSkinUsda(const SceneDesc& scene, const SkinAssetMaps& maps,
                           const SkinAssetParams& params, const std::string& out) {
     if (lower(fs::path(out).extension().string()) != ".usda")
         return "asset: the USD output '" + out + "' must end in .usda";
-    const std::string& scheme = params.subdivisionScheme;
-    if (!validSubdivisionScheme(scheme))
-        return "asset: subdivision scheme '" + scheme +
-               "' is not one of none, catmullClark, loop, bilinear";
+    if (std::string err = subdivisionSchemeError(params.subdivisionScheme); !err.empty())
+        return err;
     if (params.objectSpaceNormals)
         return "asset: DermisSkinAPI takes tangent-space maps; these are object-space (write the "
                "glTF only, or convert them)";

@@ -24,8 +24,8 @@ struct SkinAssetParams {
     std::string subdivisionScheme = "none";
 };
 
-// none, catmullClark, loop or bilinear (what UsdGeomMesh accepts).
-bool validSubdivisionScheme(const std::string& scheme);
+// "" for none, catmullClark, loop or bilinear (what UsdGeomMesh accepts), else the error.
+std::string subdivisionSchemeError(const std::string& scheme);
 
 // Finds the preprocessor's outputs in `dir`: normal_r/g/b, normal_specular
 // (else normal_mesh), albedo_diffuse, albedo_specular, as .exr or .png.

@@ -526,9 +526,8 @@ JobOutcome runAssetJob(const AssetJob& spec) {
             outcome.errors.push_back("asset: parameters must be finite and not negative");
             break;
         }
-    if (!validSubdivisionScheme(p.subdivisionScheme))
-        outcome.errors.push_back("asset: subdivision scheme '" + p.subdivisionScheme +
-                                 "' is not one of none, catmullClark, loop, bilinear");
+    if (std::string err = subdivisionSchemeError(p.subdivisionScheme); !err.empty())
+        outcome.errors.push_back(err);
     if (!outcome.errors.empty()) return outcome;
 
     Job job("asset", fs::path(spec.outputGltf).replace_extension(".manifest.json").string(), false,

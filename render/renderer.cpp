@@ -67,6 +67,11 @@ int Renderer::passSize() const {
 
 namespace {
 constexpr int kMaxTransparentSteps = 64;
+// What the skin's specular layer reflects (the subsurface modes' Bsdf is that layer alone);
+// the rest enters the medium.
+float specularLayerAlbedo(const Bsdf& specularOnly) {
+    return std::clamp(luminance(specularOnly.albedoEstimate()), 0.0f, 1.0f);
+}
 } // namespace
 
 ShadingContext Renderer::shadingContext(const SurfaceHit& hit, const Vec3& wo,
@@ -227,7 +232,7 @@ RGB Renderer::radiance(const Ray& cameraRay, Rng& rng, PixelFirstHit* first, RGB
         if (dipole_ && mat.type == MaterialType::Skin) {
             // The specular layer is the Bsdf; what passes it comes back out as the dipole's
             // exitance through a Lambertian exit (the random walk's conventions).
-            const float eSpec = std::clamp(luminance(bsdf->albedoEstimate()), 0.0f, 1.0f);
+            const float eSpec = specularLayerAlbedo(*bsdf);
             L += beta * (1 - eSpec) *
                  dipole_->radiantExitance(hit.instance, hit.p, mat, surf.baseColor) / kPi;
         }
@@ -236,7 +241,7 @@ RGB Renderer::radiance(const Ray& cameraRay, Rng& rng, PixelFirstHit* first, RGB
             mat.type == MaterialType::Skin) {
             // The specular layer reflects E_spec; the rest enters the medium (diffuse
             // transmission), walks, and leaves through a Lambertian exit.
-            const float eSpec = std::clamp(luminance(bsdf->albedoEstimate()), 0.0f, 1.0f);
+            const float eSpec = specularLayerAlbedo(*bsdf);
             const float pSpec = eSpec > 0 ? std::clamp(eSpec, 0.05f, 0.95f) : 0.0f;
             if (rng.next() >= pSpec) {
                 beta *= (1 - eSpec) / (1 - pSpec);

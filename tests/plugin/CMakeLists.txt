@@ -30,7 +30,7 @@ target_compile_definitions(test_plugin PRIVATE
   DERMIS_EXAMPLES_DIR="${_demo}"
   DERMIS_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/out"
   DERMIS_PLUGIN_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden"
-  DERMIS_USDRECORD="$<$<BOOL:${_usdrecord}>:${_usdrecord}>"
+  DERMIS_USDRECORD="${_usdrecord}"
   DERMIS_USD_PYTHONPATH="${pxr_DIR}/lib/python")
 if(DERMIS_SANITIZE)
   target_compile_definitions(test_plugin PRIVATE DERMIS_SANITIZED=1)
