@@ -520,6 +520,23 @@ struct Harness {
         return true;
     }
 
+    // Dermis's account of how the scene (or its last edit) was built, when the delegate gives one.
+    void printWorldStats(const std::string& label) const {
+        const VtDictionary stats = delegate->GetRenderStats();
+        auto get = [&](const char* key) -> VtValue {
+            auto it = stats.find(key);
+            return it == stats.end() ? VtValue() : it->second;
+        };
+        const VtValue built = get("dermis:meshesBuilt");
+        if (built.IsEmpty()) return;
+        std::printf("%s: meshes %d built, %d refitted, %d reused (refine %.4f s, BVH %.4f s)\n",
+                    label.c_str(), VtValue::Cast<int>(built).GetWithDefault<int>(0),
+                    VtValue::Cast<int>(get("dermis:meshesRefit")).GetWithDefault<int>(0),
+                    VtValue::Cast<int>(get("dermis:meshesReused")).GetWithDefault<int>(0),
+                    VtValue::Cast<double>(get("dermis:refineSeconds")).GetWithDefault<double>(0),
+                    VtValue::Cast<double>(get("dermis:bvhSeconds")).GetWithDefault<double>(0));
+    }
+
     // Renders and writes every AOV (first to `out`). Returns "" or an error.
     std::string renderAndWrite(const std::string& out, const std::string& label,
                                dermis::Image* first) {
@@ -528,6 +545,7 @@ struct Harness {
             return "render did not converge within " + std::to_string(opt.timeout) + " s";
         std::printf("%s: time to first image %.3f s, total %.3f s (%s, %dx%d)\n", label.c_str(),
                     ttfi, total, opt.renderer.c_str(), opt.width, opt.height);
+        printWorldStats(label);
         for (size_t i = 0; i < buffers.size(); ++i) {
             const dermis::Image img = readBuffer(buffers[i]);
             const std::string path = i == 0 ? out : withSuffix(out, opt.aovs[i]);

@@ -19,7 +19,8 @@ namespace {
 // libpng and OpenEXR allocate (and zero-fill) a buffer of a PNG chunk's or an EXR header
 // attribute's declared length, up to 2 GB, before they read it: a few hundred corrupt bytes
 // cost seconds and gigabytes (both found by fuzz_imageset). A file whose chunks or attributes
-// claim more bytes than it holds is refused before OpenImageIO opens it.
+// claim more bytes than it holds is refused before OpenImageIO opens it, and so is an EXR
+// whose data window is over the memory limit (OpenEXR sizes its buffers on opening).
 bool pngChunksFit(std::ifstream& f, uint64_t size, std::string* why) {
     for (uint64_t pos = 8; pos + 12 <= size;) {
         unsigned char chunk[8];
@@ -29,8 +30,8 @@ bool pngChunksFit(std::ifstream& f, uint64_t size, std::string* why) {
                                 (uint64_t(chunk[2]) << 8) | uint64_t(chunk[3]);
         const std::string type(reinterpret_cast<const char*>(chunk + 4), 4);
         if (length > size - pos - 12) {
-            *why = "PNG chunk '" + type + "' claims " + std::to_string(length) +
-                   " bytes, past the end of the file";
+            *why = "corrupt or truncated (PNG chunk '" + type + "' claims " +
+                   std::to_string(length) + " bytes, past the end of the file)";
             return false;
         }
         if (type == "IEND") break;
@@ -57,6 +58,7 @@ bool exrHeadersFit(std::ifstream& f, uint64_t size, std::string* why) {
         }
         return false;
     };
+    int channels = 0;
     for (bool more = true; more;) {
         more = false;
         std::string name, type;
@@ -67,11 +69,46 @@ bool exrHeadersFit(std::ifstream& f, uint64_t size, std::string* why) {
             const int64_t length = int32_t(uint32_t(n[0]) | (uint32_t(n[1]) << 8) |
                                            (uint32_t(n[2]) << 16) | (uint32_t(n[3]) << 24));
             if (length < 0 || uint64_t(length) > size - std::min(pos, size)) {
-                *why = "EXR attribute '" + name + "' claims " + std::to_string(length) +
-                       " bytes, past the end of the file";
+                *why = "corrupt or truncated (EXR attribute '" + name + "' claims " +
+                       std::to_string(length) + " bytes, past the end of the file)";
                 return false;
             }
+            // OpenEXR allocates its line buffers when the file is opened, before readImage()
+            // can check the size against the memory limit: check the data window here.
+            if (name == "channels" && type == "chlist" && length < (1 << 20)) {
+                std::string list(size_t(length), '\0');
+                if (f.read(list.data(), length)) {
+                    channels = 0;
+                    // Each channel: a name, its terminating 0 and 16 bytes; a 0 ends the list.
+                    for (size_t i = 0; i < list.size() && list[i] != 0; ++channels) {
+                        const size_t end = list.find('\0', i);
+                        if (end == std::string::npos) break;
+                        i = end + 17;
+                    }
+                }
+            } else if (name == "dataWindow" && type == "box2i" && length == 16) {
+                unsigned char b[16];
+                if (f.read(reinterpret_cast<char*>(b), 16)) {
+                    int32_t box[4];
+                    for (int k = 0; k < 4; ++k)
+                        box[k] = int32_t(uint32_t(b[4 * k]) | (uint32_t(b[4 * k + 1]) << 8) |
+                                         (uint32_t(b[4 * k + 2]) << 16) |
+                                         (uint32_t(b[4 * k + 3]) << 24));
+                    const double w = double(box[2]) - box[0] + 1, h = double(box[3]) - box[1] + 1;
+                    const double bytes = 2.0 * w * h * std::max(channels, 1) * sizeof(float);
+                    if (w > 0 && h > 0 && bytes > double(imageMemoryLimit())) {
+                        *why = "EXR data window " + std::to_string(int64_t(w)) + "x" +
+                               std::to_string(int64_t(h)) + " would need " +
+                               std::to_string(int64_t(bytes / (1 << 20))) +
+                               " MB, over the limit of " +
+                               std::to_string(imageMemoryLimit() >> 20) +
+                               " MB (DERMIS_MAX_IMAGE_MB raises it)";
+                        return false;
+                    }
+                }
+            }
             pos += uint64_t(length);
+            f.clear();
             f.seekg(std::streamoff(pos));
             more = multipart; // a multi-part file has another header after this one
         }
@@ -100,7 +137,7 @@ ImageReadResult readImage(const std::string& path, Image& out) {
         return r;
     }
     if (std::string why; !headersFit(path, &why)) {
-        r.error = "image '" + path + "': corrupt or truncated (" + why + ")";
+        r.error = "image '" + path + "': " + why;
         return r;
     }
     auto in = OIIO::ImageInput::open(path);
@@ -126,7 +163,23 @@ ImageReadResult readImage(const std::string& path, Image& out) {
         return r;
     }
     Image img(spec.width, spec.height, spec.nchannels);
-    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.pixels.data())) {
+    // Read in the file's own format (TypeUnknown) into a buffer of the image's size, then
+    // convert: asked for a conversion, OIIO 2.4 allocates a working buffer of about 64 MB
+    // whatever the image's size. Files with a format per channel take OIIO's conversion.
+    bool read = false;
+    if (!spec.channelformats.empty()) {
+        read = in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.pixels.data());
+    } else if (spec.format == OIIO::TypeDesc::FLOAT) {
+        read = in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeUnknown, img.pixels.data());
+    } else {
+        std::vector<unsigned char> native(spec.image_bytes(true));
+        read = in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeUnknown, native.data()) &&
+               OIIO::convert_image(spec.nchannels, spec.width, spec.height, 1, native.data(),
+                                   spec.format, OIIO::AutoStride, OIIO::AutoStride,
+                                   OIIO::AutoStride, img.pixels.data(), OIIO::TypeDesc::FLOAT,
+                                   OIIO::AutoStride, OIIO::AutoStride, OIIO::AutoStride);
+    }
+    if (!read) {
         r.error = "image '" + path + "': corrupt or truncated (" + in->geterror() + ")";
         return r;
     }

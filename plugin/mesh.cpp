@@ -13,6 +13,7 @@
 #include "pxr/imaging/pxOsd/tokens.h"
 
 #include <algorithm>
+#include <atomic>
 #include <set>
 
 PXR_NAMESPACE_OPEN_SCOPE
@@ -27,6 +28,11 @@ std::vector<float> _Floats(const VtFloatArray& a) {
 }
 
 } // namespace
+
+HdDermisMesh::HdDermisMesh(SdfPath const& id) : HdMesh(id) {
+    static std::atomic<uint64_t> next{1};
+    _cacheSlot = next++;
+}
 
 HdDirtyBits HdDermisMesh::GetInitialDirtyBitsMask() const {
     return HdChangeTracker::Clean | HdChangeTracker::InitRepr | HdChangeTracker::DirtyPoints |
@@ -50,17 +56,20 @@ bool HdDermisMesh::_ReadGeometry(HdSceneDelegate* delegate, HdDirtyBits bits) {
     bool changed = false;
     auto setPoints = [&](const VtValue& v) {
         const dermis::hydra::PrimvarInput p = HdDermis::ToPrimvar(v, HdInterpolationVertex);
-        _input.points.clear();
+        std::vector<dermis::Vec3> points;
         if (p.components == 3) {
-            _input.points.resize(p.values.size() / 3);
-            for (size_t i = 0; i < _input.points.size(); ++i)
-                _input.points[i] =
-                    dermis::Vec3(p.values[3 * i], p.values[3 * i + 1], p.values[3 * i + 2]);
+            points.resize(p.values.size() / 3);
+            for (size_t i = 0; i < points.size(); ++i)
+                points[i] = dermis::Vec3(p.values[3 * i], p.values[3 * i + 1], p.values[3 * i + 2]);
         } else if (!v.IsEmpty()) {
             TF_WARN("Dermis: mesh '%s': points are %s, not point3f[]; not rendered", id.GetText(),
                     v.GetTypeName().c_str());
         }
-        changed = true;
+        // Material edits dirty the points too: only new values count as a change.
+        if (points != _input.points || !_mesh) {
+            _input.points = std::move(points);
+            changed = true;
+        }
     };
 
     // Computed primvars (UsdSkel points, ...), then authored ones.
@@ -122,9 +131,14 @@ bool HdDermisMesh::_ReadGeometry(HdSceneDelegate* delegate, HdDirtyBits bits) {
                 if (pv.name == HdTokens->points || computedNames.count(pv.name)) continue;
                 present.insert(pv.name.GetString());
                 if (HdChangeTracker::IsPrimvarDirty(bits, id, pv.name)) {
-                    _input.primvars[pv.name.GetString()] =
+                    // Hydra dirties primvars on material edits too: only a new value counts.
+                    dermis::hydra::PrimvarInput value =
                         HdDermis::ToPrimvar(GetPrimvar(delegate, pv.name), interp);
-                    changed = true;
+                    auto it = _input.primvars.find(pv.name.GetString());
+                    if (it == _input.primvars.end() || it->second != value) {
+                        _input.primvars[pv.name.GetString()] = std::move(value);
+                        changed = true;
+                    }
                 }
             }
         }
@@ -148,6 +162,7 @@ void HdDermisMesh::Sync(HdSceneDelegate* delegate, HdRenderParam* renderParam,
             std::make_shared<dermis::hydra::MeshResult>(dermis::hydra::translateMesh(_input));
         HdDermis::Warn(mesh->warnings);
         _mesh = std::move(mesh);
+        ++_cacheVersion;
     }
     if (HdChangeTracker::IsTransformDirty(bits, id)) _transform = delegate->GetTransform(id);
     if (HdChangeTracker::IsVisibilityDirty(bits, id)) _UpdateVisibility(delegate, dirtyBits);
@@ -170,6 +185,8 @@ void HdDermisMesh::Sync(HdSceneDelegate* delegate, HdRenderParam* renderParam,
     if (bits & HdChangeTracker::AllSceneDirtyBits) {
         HdDermisMeshRecord rec;
         rec.mesh = _mesh;
+        rec.cacheSlot = _cacheSlot;
+        rec.cacheVersion = _cacheVersion;
         rec.primId = uint32_t(std::max(GetPrimId(), 0));
         rec.material = GetMaterialId();
         rec.renderTag = GetRenderTag();

@@ -15,7 +15,7 @@ PXR_NAMESPACE_OPEN_SCOPE
 
 class HdDermisMesh final : public HdMesh {
   public:
-    explicit HdDermisMesh(SdfPath const& id) : HdMesh(id) {}
+    explicit HdDermisMesh(SdfPath const& id);
     ~HdDermisMesh() override = default;
 
     HdDirtyBits GetInitialDirtyBitsMask() const override;
@@ -32,6 +32,8 @@ class HdDermisMesh final : public HdMesh {
 
     dermis::hydra::MeshInput _input;
     std::shared_ptr<const dermis::hydra::MeshResult> _mesh;
+    uint64_t _cacheSlot;        // unique per prim object: names its BVH in the renderer's cache
+    uint64_t _cacheVersion = 0; // counts translations of _mesh
     GfMatrix4d _transform{1.0};
     VtMatrix4dArray _instanceTransforms{1, GfMatrix4d(1.0)};
     bool _doubleSided = false;

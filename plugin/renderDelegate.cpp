@@ -188,6 +188,13 @@ VtDictionary HdDermisRenderDelegate::GetRenderStats() const {
     VtDictionary stats;
     stats[HdPerfTokens->numCompletedSamples.GetString()] = _renderer->GetCompletedSamples();
     stats["dermis:converged"] = _renderer->IsConverged();
+    // How the last scene edit was absorbed: meshes whose BVH was built, refitted or reused.
+    const dermis::WorldStats world = _renderer->GetWorldStats();
+    stats["dermis:meshesBuilt"] = world.geometry.built;
+    stats["dermis:meshesRefit"] = world.geometry.refit;
+    stats["dermis:meshesReused"] = world.geometry.reused;
+    stats["dermis:refineSeconds"] = world.refineSeconds;
+    stats["dermis:bvhSeconds"] = world.bvhSeconds;
     return stats;
 }
 

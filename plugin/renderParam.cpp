@@ -1,6 +1,9 @@
 #include "renderParam.h"
 
+#include "core/rng.h"
+
 #include <algorithm>
+#include <functional>
 #include <tuple>
 
 PXR_NAMESPACE_OPEN_SCOPE
@@ -42,6 +45,9 @@ dermis::SceneDesc HdDermisRenderParam::BuildScene(const TfTokenVector& renderTag
             desc.uvs = uv->uvs;
             desc.uvsFaceVarying = uv->faceVarying;
         }
+        // The uv set is chosen here, by the material: part of the mesh's cached identity.
+        desc.cacheSlot = rec.cacheSlot;
+        desc.cacheVersion = dermis::hashCombine(rec.cacheVersion, std::hash<std::string>{}(uvSet));
         const int meshIndex = int(scene.meshes.size());
         scene.meshes.push_back(std::move(desc));
         for (size_t i = 0; i < rec.transforms.size(); ++i) {

@@ -23,6 +23,8 @@ struct HdDermisMeshRecord {
     std::shared_ptr<const dermis::hydra::MeshResult>
         mesh;                             // shared: transform edits copy no geometry
     std::vector<dermis::Mat4> transforms; // object to world, one per instance
+    uint64_t cacheSlot = 0;               // the prim, for the renderer's GeometryCache
+    uint64_t cacheVersion = 0;            // bumped whenever `mesh` is translated again
     uint32_t primId = 0;
     SdfPath material;
     TfToken renderTag;

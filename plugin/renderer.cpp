@@ -45,12 +45,20 @@ bool HdDermisRenderer::_UpdateWorld() {
         return true;
     dermis::SceneDesc scene = _param->BuildScene(_config.renderTags, _config.domeVisibleToCamera);
     dermis::ensureLight(scene);
-    _world.reset(); // free the old BVH before building the new one
+    // Release the old World first: the cache refits only meshes that no World still reads.
+    _world.reset();
     auto world = std::make_unique<dermis::World>();
     std::string error;
-    if (!world->build(scene, dermis::WorldOptions(), &error)) {
+    dermis::WorldOptions options;
+    options.cache = &_geometry;
+    options.textures = _textures;
+    if (!world->build(scene, options, &error)) {
         TF_RUNTIME_ERROR("Dermis: %s", error.c_str());
         return false;
+    }
+    {
+        std::lock_guard<std::mutex> lock(_statsMutex);
+        _worldStats = world->stats();
     }
     _world = std::move(world);
     _worldVersion = version;

@@ -16,6 +16,7 @@
 
 #include <atomic>
 #include <memory>
+#include <mutex>
 
 PXR_NAMESPACE_OPEN_SCOPE
 
@@ -42,6 +43,11 @@ class HdDermisRenderer {
 
     int GetCompletedSamples() const { return _completedSamples.load(); }
     bool IsConverged() const { return _converged.load(); }
+    // How the last World was built (meshes built, refitted, reused; times). Any thread.
+    dermis::WorldStats GetWorldStats() const {
+        std::lock_guard<std::mutex> lock(_statsMutex);
+        return _worldStats;
+    }
     void MarkUnconverged() {
         _converged = false;
         _completedSamples = 0;
@@ -53,12 +59,17 @@ class HdDermisRenderer {
 
     HdDermisRenderParam* _param;
     HdDermisRenderConfig _config;
+    // Before _world: the World's meshes live on the cache's device.
+    dermis::GeometryCache _geometry;
+    std::shared_ptr<dermis::TextureStore> _textures = std::make_shared<dermis::TextureStore>();
     std::unique_ptr<dermis::World> _world;
     int _worldVersion = -1;
     TfTokenVector _worldTags;
     bool _worldDomeVisible = true;
     std::atomic<int> _completedSamples{0};
     std::atomic<bool> _converged{false};
+    mutable std::mutex _statsMutex;
+    dermis::WorldStats _worldStats;
 };
 
 PXR_NAMESPACE_CLOSE_SCOPE

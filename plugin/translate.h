@@ -104,6 +104,11 @@ struct PrimvarInput {
     int components = 0;
     std::vector<float> values;
     std::string typeName; // for messages
+    bool operator==(const PrimvarInput& o) const {
+        return interpolation == o.interpolation && components == o.components &&
+               values == o.values && typeName == o.typeName;
+    }
+    bool operator!=(const PrimvarInput& o) const { return !(*this == o); }
 };
 
 struct MeshInput {

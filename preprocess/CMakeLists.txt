@@ -9,7 +9,8 @@ add_library(dermis_preprocess STATIC
   manifest.cpp
   normalmap.cpp
   photometric.cpp
-  profile.cpp)
+  profile.cpp
+  simulate.cpp)
 target_include_directories(dermis_preprocess PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(dermis_preprocess PUBLIC dermis_core dermis_shading dermis_render)
 

@@ -1,5 +1,7 @@
 #include "jobs.h"
 
+#include "simulate.h"
+
 #include "bake.h"
 #include "core/log.h"
 #include "fusion.h"
@@ -271,6 +273,84 @@ JobOutcome runPhotometricJob(const PhotometricJob& spec, const ProgressFn& progr
     return outcome;
 }
 
+namespace {
+
+JobOutcome runSimulatedSynthesis(const SynthesizeJob& spec, const ProgressFn& progress) {
+    const Clock::time_point start = Clock::now();
+    JobOutcome outcome;
+    const std::string& dir = spec.outputDir;
+    SimulateParams params;
+    params.texelMm = spec.texelMm;
+    params.samplesPerTexel = spec.samplesPerTexel;
+    params.seed = spec.seed;
+    Job job("synthesize", (fs::path(dir) / "manifest.json").string(), spec.png16, outcome);
+    job.parameter("route", "simulate");
+    job.parameter("texel_mm", canonicalNumber(spec.texelMm));
+    job.parameter("samples_per_texel", std::to_string(spec.samplesPerTexel));
+    job.parameter("seed", std::to_string(spec.seed));
+    job.parameter("albedo", canonicalNumber(params.albedo.x) + "," +
+                                canonicalNumber(params.albedo.y) + "," +
+                                canonicalNumber(params.albedo.z));
+    job.parameter("mean_free_path_mm", canonicalNumber(params.meanFreePathMm.x) + "," +
+                                           canonicalNumber(params.meanFreePathMm.y) + "," +
+                                           canonicalNumber(params.meanFreePathMm.z));
+    job.parameter("png16", boolString(spec.png16));
+    job.input("normal", spec.normalMap);
+    const char* stems[3] = {"normal_r", "normal_g", "normal_b"};
+    for (const char* stem : stems)
+        job.output(stem, imagePath(dir, stem, spec.png16), OutputKind::Normal);
+    if (job.upToDate(spec.force) || job.failed()) return outcome;
+
+    Clock::time_point t0 = Clock::now();
+    Image normals, height;
+    if (const std::string err = loadNormalMap(spec.normalMap, normals); !err.empty()) {
+        job.error(err);
+        return outcome;
+    }
+    std::vector<std::string> errors;
+    SimulateResult sim;
+    if (!heightFromNormals(normals, spec.texelMm, height, errors) ||
+        !simulateCapture(height, params, sim, errors, progress)) {
+        job.errors(errors, "'" + spec.normalMap + "': ");
+        return outcome;
+    }
+    job.timing("simulate", secondsSince(t0));
+
+    // The oracle: the same map convolved with the walk's own measured profile.
+    t0 = Clock::now();
+    const std::vector<GaussianTerm> profile = measureWalkProfile(params, 200000, errors);
+    ChannelNormals oracle;
+    if (profile.empty() ||
+        !convolveWithProfile(normals, nullptr, spec.texelMm, profile, oracle, errors)) {
+        job.errors(errors, "oracle: ");
+        return outcome;
+    }
+    job.timing("oracle", secondsSince(t0));
+
+    t0 = Clock::now();
+    for (int k = 0; k < 3; ++k)
+        job.write(stems[k], sim.photometric.diffuseNormal[k]);
+    job.timing("write", secondsSince(t0));
+    job.statistic("width", normals.width);
+    job.statistic("height", normals.height);
+    job.statistic("medium_rays_per_second", sim.mediumRaysPerSecond);
+    const char* names[3] = {"r", "g", "b"};
+    for (int k = 0; k < 3; ++k) {
+        job.statistic(std::string("mean_change_deg_") + names[k],
+                      meanAngleDeg(sim.photometric.diffuseNormal[k], normals));
+        job.statistic(std::string("oracle_angle_deg_") + names[k],
+                      meanAngleDeg(sim.photometric.diffuseNormal[k], oracle.normal[k]));
+        job.statistic(std::string("oracle_change_deg_") + names[k], oracle.meanChangeDeg[k]);
+    }
+    job.statistic("mean_angle_deg_rg", sim.photometric.angleRG);
+    job.statistic("mean_angle_deg_gb", sim.photometric.angleGB);
+    job.statistic("mean_angle_deg_rb", sim.photometric.angleRB);
+    job.finish(start);
+    return outcome;
+}
+
+} // namespace
+
 JobOutcome runSynthesizeJob(const SynthesizeJob& spec, const ProgressFn& progress) {
     const Clock::time_point start = Clock::now();
     JobOutcome outcome;
@@ -278,7 +358,14 @@ JobOutcome runSynthesizeJob(const SynthesizeJob& spec, const ProgressFn& progres
     if (spec.normalMap.empty()) outcome.errors.push_back("synthesize: no normal map");
     if (!(spec.texelMm > 0.0f) || !std::isfinite(spec.texelMm))
         outcome.errors.push_back("synthesize: texel size must be a positive number of mm");
+    if (spec.route != "convolution" && spec.route != "simulate")
+        outcome.errors.push_back("synthesize: the route is 'convolution' or 'simulate', not '" +
+                                 spec.route + "'");
+    if (spec.route == "simulate" && !spec.chartMap.empty())
+        outcome.errors.push_back("synthesize: the simulate route renders one flat patch and "
+                                 "takes no chart map");
     if (!outcome.errors.empty()) return outcome;
+    if (spec.route == "simulate") return runSimulatedSynthesis(spec, progress);
 
     const std::string& dir = spec.outputDir;
     Job job("synthesize", (fs::path(dir) / "manifest.json").string(), spec.png16, outcome);

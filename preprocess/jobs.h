@@ -40,12 +40,18 @@ struct PhotometricJob {
 };
 JobOutcome runPhotometricJob(const PhotometricJob& job, const ProgressFn& progress = {});
 
-// The convolution route of TECHNIQUE section 3 with skinProfile(). Outputs
-// normal_r, normal_g, normal_b (.exr or .png) and manifest.json.
+// The synthetic routes of TECHNIQUE section 3. "convolution": the detail map blurred with
+// skinProfile(). "simulate": the map's relief as a patch of skin rendered by the random walk
+// under the four gradient patterns, then photometric stereo (simulate.h); its manifest reports
+// the angle per channel to the convolution with the walk's own measured profile (the oracle).
+// Outputs normal_r, normal_g, normal_b (.exr or .png) and manifest.json.
 struct SynthesizeJob {
+    std::string route = "convolution";
     std::string normalMap; // texture-space detail normals
-    std::string chartMap;  // optional
+    std::string chartMap;  // optional (convolution only)
     float texelMm = 0.0f;
+    int samplesPerTexel = 512; // simulate
+    uint64_t seed = 1;         // simulate
     std::string outputDir;
     bool png16 = false;
     bool force = false;

@@ -35,11 +35,16 @@ commands:
       --dark-threshold: fraction of the robust maximum below which a pixel is
       masked (default 0.02). --clip: value at which an input counts as clipped
       (default 0.999 for 8/16-bit inputs, none for float).
-  synthesize --route convolution --normal MAP --texel-mm f [--charts MAP] -o OUTDIR
+  synthesize [--route convolution] --normal MAP --texel-mm f [--charts MAP] -o OUTDIR
              [--png16] [--force]
       Per-channel normal maps from a detail normal map convolved with skin's
       diffusion profile (d'Eon & Luebke 2007); texel size in mm.
-      --route simulate: not built yet.
+  synthesize --route simulate --normal MAP --texel-mm f [--spp N] [--seed S] -o OUTDIR
+      The map's relief as a flat patch of skin, rendered by the random-walk
+      reference under the four gradient patterns (in texture space), then
+      photometric stereo. The manifest gives each channel's angle to the
+      convolution with the walk's own measured profile. For patches (up to
+      1024x1024 texels); --spp samples per texel (default 512).
   fuse --measured MAP --mesh-normals MAP [--charts MAP] --sigma f -o OUT [--force]
       Replaces the measured map's low frequencies by the mesh's (Nehab et al.
       2005); sigma in texels; OUT ends in .exr (float) or .png (16-bit).
@@ -70,11 +75,6 @@ Exit status: 0 done or up to date, 1 failed, 2 bad arguments or not built yet.
 int usageError(const std::string& message) {
     std::fprintf(stderr, "dermis-preprocess: %s\n(run 'dermis-preprocess --help' for usage)\n",
                  message.c_str());
-    return kExitUsage;
-}
-
-int notBuiltYet(const std::string& what) {
-    std::fprintf(stderr, "dermis-preprocess: %s: not built yet\n", what.c_str());
     return kExitUsage;
 }
 
@@ -210,17 +210,26 @@ int runPhotometric(int argc, char** argv) {
     return report(runPhotometricJob(job, terminalProgress()));
 }
 
+bool optionalInt(const Args& args, const std::string& key, int lo, int hi, int& out,
+                 std::string& error);
+
 int runSynthesize(int argc, char** argv) {
     Args args;
     std::string error;
-    if (!parseArgs(argc, argv, {"--route", "--normal", "--texel-mm", "--charts", "--output"},
+    if (!parseArgs(argc, argv,
+                   {"--route", "--normal", "--texel-mm", "--charts", "--output", "--spp", "--seed"},
                    {"--png16", "--force"}, args, error))
         return usageError(error);
     const std::string route = args.has("--route") ? args.get("--route") : "convolution";
-    if (route == "simulate") return notBuiltYet("synthesize --route simulate");
-    if (route != "convolution")
+    if (route != "convolution" && route != "simulate")
         return usageError("--route is 'convolution' or 'simulate', got '" + route + "'");
     SynthesizeJob job;
+    job.route = route;
+    int seed = 1;
+    if (!optionalInt(args, "--spp", 1, 1 << 20, job.samplesPerTexel, error) ||
+        !optionalInt(args, "--seed", 0, 1 << 30, seed, error))
+        return usageError(error);
+    job.seed = uint64_t(seed);
     job.normalMap = args.get("--normal");
     job.chartMap = args.get("--charts");
     job.outputDir = args.get("--output");

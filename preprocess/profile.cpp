@@ -14,6 +14,55 @@ const std::vector<GaussianTerm>& skinProfile() {
     return profile;
 }
 
+std::vector<GaussianTerm> fitGaussianProfile(const std::vector<double>& edgesMm,
+                                             const std::array<std::vector<double>, 3>& energy) {
+    constexpr int kTerms = 14;
+    const size_t n = edgesMm.size() < 2 ? 0 : edgesMm.size() - 1;
+    if (n == 0) return {};
+    for (size_t i = 0; i < n; ++i)
+        if (!(edgesMm[i + 1] > edgesMm[i]) || !(edgesMm[i] >= 0)) return {};
+    std::vector<GaussianTerm> terms(kTerms);
+    for (int j = 0; j < kTerms; ++j)
+        terms[j] = {0.0005f * std::pow(3.0f, float(j)), RGB(0)};
+    // The energy term j puts in annulus i: exp(-a^2 / 2v) - exp(-b^2 / 2v).
+    std::vector<std::array<double, kTerms>> g(n);
+    for (size_t i = 0; i < n; ++i)
+        for (int j = 0; j < kTerms; ++j) {
+            const double v = terms[j].variance, a = edgesMm[i], b = edgesMm[i + 1];
+            g[i][j] = std::exp(-a * a / (2 * v)) - std::exp(-b * b / (2 * v));
+        }
+    for (int k = 0; k < 3; ++k) {
+        if (energy[k].size() != n) return {};
+        double m[kTerms][kTerms] = {}, v[kTerms] = {}, total = 0;
+        for (size_t i = 0; i < n; ++i) {
+            total += energy[k][i];
+            for (int a = 0; a < kTerms; ++a) {
+                v[a] += g[i][a] * energy[k][i];
+                for (int b = 0; b < kTerms; ++b)
+                    m[a][b] += g[i][a] * g[i][b];
+            }
+        }
+        if (!(total > 0) || !std::isfinite(total)) return {};
+        // Non-negative weights by projected coordinate descent (small and convex; the
+        // Gaussians overlap, so plain least squares would go negative).
+        double c[kTerms] = {};
+        for (int it = 0; it < 5000; ++it)
+            for (int a = 0; a < kTerms; ++a) {
+                double rest = v[a];
+                for (int b = 0; b < kTerms; ++b)
+                    if (b != a) rest -= m[a][b] * c[b];
+                c[a] = m[a][a] > 0 ? std::max(0.0, rest / m[a][a]) : 0.0;
+            }
+        double sum = 0;
+        for (double w : c)
+            sum += w;
+        if (!(sum > 0)) return {};
+        for (int a = 0; a < kTerms; ++a)
+            terms[a].weight[k] = float(c[a] / sum);
+    }
+    return terms;
+}
+
 bool convolveWithProfile(const Image& normals, const ChartMap* charts, float texelMm,
                          const std::vector<GaussianTerm>& profile, ChannelNormals& out,
                          std::vector<std::string>& errors, const ProgressFn& progress) {

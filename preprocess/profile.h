@@ -24,6 +24,13 @@ struct GaussianTerm {
 // profile; each channel's weights sum to 1.
 const std::vector<GaussianTerm>& skinProfile();
 
+// Fits a sum of Gaussians (variances 0.0005 * 3^j mm^2, sigma 0.02 to 18 mm; non-negative
+// weights by least squares, each channel's summing to 1) to a radial profile given as the
+// energy that lands in each annulus: `edgesMm` holds n + 1 increasing radii, `energy[k]` the n
+// energies of channel k. Empty when the input is unusable or a channel has no energy.
+std::vector<GaussianTerm> fitGaussianProfile(const std::vector<double>& edgesMm,
+                                             const std::array<std::vector<double>, 3>& energy);
+
 // One normal map per colour channel, R, G, B.
 struct ChannelNormals {
     std::array<Image, 3> normal;

@@ -45,6 +45,11 @@ struct MeshDesc {
 
     int material = -1;       // index into SceneDesc::materials; -1 = fallback
     bool weldUvSeams = true; // weld vertices that share a position before subdividing
+
+    // For a GeometryCache (geometry_cache.h), which keeps built meshes between World builds:
+    // `cacheSlot` names this mesh across builds (0: not cached) and `cacheVersion` changes
+    // whenever any field above except `material` does.
+    uint64_t cacheSlot = 0, cacheVersion = 0;
 };
 
 // One placement of a mesh. A mesh placed more than once becomes an Embree

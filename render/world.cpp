@@ -11,11 +11,6 @@
 namespace dermis {
 
 namespace {
-void embreeError(void*, RTCError code, const char* str) {
-    logOnce(LogLevel::Error, std::string("embree:") + std::to_string(int(code)),
-            std::string("Embree: ") + (str ? str : "unknown error"));
-}
-
 // Embree refuses ray origin and direction components beyond its FLT_LARGE: an assertion in
 // Debian's build, undefined results in others (found by fuzz_scene).
 constexpr float kEmbreeLarge = 1.844e18f;
@@ -23,25 +18,12 @@ constexpr float kEmbreeLarge = 1.844e18f;
 double secondsSince(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
-
-RTCGeometry makeTriangleGeometry(RTCDevice device, const TriMesh& m) {
-    RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    // Embree reads the arrays in place: TriMesh keeps them alive (a 16-byte
-    // tail pad is required for SSE loads of the last vertex).
-    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, m.positions.data(),
-                               0, sizeof(Vec3), m.positions.size());
-    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, m.indices.data(), 0,
-                               3 * sizeof(uint32_t), m.triangleCount());
-    rtcCommitGeometry(g);
-    return g;
-}
 } // namespace
 
-World::World() : textures_(new TextureStore) {}
+World::World() : textures_(std::make_shared<TextureStore>()) {}
 
 World::~World() {
-    for (Mesh& m : meshes_)
-        if (m.scene) rtcReleaseScene(m.scene);
+    meshes_.clear(); // uncached meshes release their scenes before the device
     if (top_) rtcReleaseScene(top_);
     if (device_) rtcReleaseDevice(device_);
 }
@@ -51,14 +33,12 @@ const MaterialDesc& World::material(int index) const {
 }
 
 bool World::build(const SceneDesc& scene, const WorldOptions& options, std::string* error) {
-    device_ = rtcNewDevice("verbose=0");
-    if (!device_) {
-        *error = "Embree device could not be created (error " +
-                 std::to_string(int(rtcGetDeviceError(nullptr))) + ")";
-        return false;
-    }
-    rtcSetDeviceErrorFunction(device_, embreeError, nullptr);
+    GeometryCache* cache = options.cache;
+    device_ = cache ? cache->device(error) : newEmbreeDevice(error);
+    if (!device_) return false;
+    if (cache) rtcRetainDevice(device_);
 
+    if (options.textures) textures_ = options.textures;
     materials_ = scene.materials;
     textureHandles_.clear();
     for (const TextureRef& ref : scene.textures)
@@ -106,19 +86,30 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
 
     const auto tRefine = std::chrono::steady_clock::now();
     meshes_.resize(scene.meshes.size());
+    // Meshes not from the cache: this World's own, still mutable (flattened below).
+    std::vector<std::shared_ptr<BuiltMesh>> own(scene.meshes.size());
+    if (cache) cache->beginBuild();
     for (size_t i = 0; i < scene.meshes.size(); ++i) {
         if (!uses[i]) continue;
         MeshDesc d = scene.meshes[i];
         if (options.refineLevelOverride >= 0 && d.scheme != SubdivScheme::None)
             d.refineLevel = options.refineLevelOverride;
-        meshes_[i].tri = buildTriMesh(d);
+        if (cache && d.cacheSlot != 0) {
+            meshes_[i].built = cache->acquire(d, stats_.geometry);
+        } else {
+            own[i] = std::make_shared<BuiltMesh>();
+            own[i]->tri = buildTriMesh(d);
+            stats_.geometry.built++;
+        }
         meshes_[i].material = d.material;
         meshes_[i].name = d.name;
         for (int c : d.faceVertexCounts)
             stats_.inputTriangles += c > 2 ? size_t(c - 2) : 0;
-        stats_.outputTriangles += meshes_[i].tri.triangleCount() * size_t(uses[i]);
+        const BuiltMesh& b = own[i] ? *own[i] : *meshes_[i].built;
+        stats_.outputTriangles += b.tri.triangleCount() * size_t(uses[i]);
     }
-    stats_.refineSeconds = secondsSince(tRefine);
+    if (cache) cache->endBuild();
+    stats_.refineSeconds = secondsSince(tRefine) - stats_.geometry.bvhSeconds;
 
     const auto tBvh = std::chrono::steady_clock::now();
     top_ = rtcNewScene(device_);
@@ -127,27 +118,27 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
     bmin_ = Vec3(kInfinity);
     bmax_ = Vec3(-kInfinity);
     for (const InstanceDesc& inst : placements) {
-        Mesh& mesh = meshes_[inst.mesh];
+        BuiltMesh* mine = own[inst.mesh].get();
+        const BuiltMesh& mesh = mine ? *mine : *meshes_[inst.mesh].built;
         if (mesh.tri.triangleCount() == 0) continue;
         Instance in;
         in.desc = inst;
         in.mesh = inst.mesh;
-        in.material = inst.material >= 0 ? inst.material : mesh.material;
+        in.material = inst.material >= 0 ? inst.material : meshes_[inst.mesh].material;
         in.xf = inst.transform;
         in.normalXf = glm::inverseTranspose(Mat3(inst.transform));
         unsigned geomId;
-        if (uses[inst.mesh] == 1) {
-            // Used once: bake the transform into the vertices (no instance overhead).
+        if (uses[inst.mesh] == 1 && mine) {
+            // Used once and not cached: bake the transform into the vertices (no instance
+            // overhead; a cached mesh keeps its object-space BVH for the next build).
             in.worldSpace = true;
-            TriMesh& t = mesh.tri;
+            TriMesh& t = mine->tri;
             for (Vec3& p : t.positions)
                 p = Vec3(in.xf * Vec4(p, 1));
             for (Vec3& n : t.normals)
                 n = safeNormalize(in.normalXf * n, Vec3(0, 0, 1));
             for (Vec4& tg : t.tangents)
                 tg = Vec4(safeNormalize(Mat3(in.xf) * Vec3(tg), Vec3(1, 0, 0)), tg.w);
-            // Embree needs a 16-byte readable tail after the last vertex.
-            t.positions.reserve(t.positions.size() + 2);
             RTCGeometry g = makeTriangleGeometry(device_, t);
             geomId = rtcAttachGeometry(top_, g);
             rtcReleaseGeometry(g);
@@ -189,15 +180,7 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
                 continue;
             }
             rayLimit_ = std::min(rayLimit_, float(limit));
-            if (!mesh.scene) {
-                mesh.tri.positions.reserve(mesh.tri.positions.size() + 2);
-                mesh.scene = rtcNewScene(device_);
-                rtcSetSceneFlags(mesh.scene, RTC_SCENE_FLAG_ROBUST);
-                RTCGeometry g = makeTriangleGeometry(device_, mesh.tri);
-                rtcAttachGeometry(mesh.scene, g);
-                rtcReleaseGeometry(g);
-                rtcCommitScene(mesh.scene);
-            }
+            if (mine && !mine->scene) buildMeshBvh(device_, *mine);
             RTCGeometry g = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_INSTANCE);
             rtcSetGeometryInstancedScene(g, mesh.scene);
             rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, &in.xf[0][0]);
@@ -215,8 +198,10 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
         geomToInstance_[geomId] = int(instances_.size());
         instances_.push_back(in);
     }
+    for (size_t i = 0; i < own.size(); ++i)
+        if (own[i]) meshes_[i].built = std::move(own[i]);
     rtcCommitScene(top_);
-    stats_.bvhSeconds = secondsSince(tBvh);
+    stats_.bvhSeconds = secondsSince(tBvh) + stats_.geometry.bvhSeconds;
     if (instances_.empty()) bmin_ = bmax_ = Vec3(0);
     stats_.meshes = int(scene.meshes.size());
     stats_.instances = int(instances_.size());
@@ -232,7 +217,7 @@ std::vector<std::string> World::openSkinMeshes() const {
     for (const Instance& inst : instances_) {
         if (checked[inst.mesh] || material(inst.material).type != MaterialType::Skin) continue;
         checked[inst.mesh] = true;
-        const TriMesh& m = meshes_[inst.mesh].tri;
+        const TriMesh& m = triangles(inst);
         // Weld by exact position: UV seams duplicate vertices without opening the surface.
         std::map<std::tuple<float, float, float>, uint32_t> ids;
         std::vector<uint32_t> weld(m.positions.size());
@@ -306,12 +291,12 @@ bool World::intersect(const Ray& ray, SurfaceHit* hit, uint64_t tag) const {
 }
 
 size_t World::triangleCount(int instance) const {
-    return meshes_[instances_[instance].mesh].tri.triangleCount();
+    return triangles(instances_[instance]).triangleCount();
 }
 
 float World::triangleArea(int instance, uint32_t tri) const {
     const Instance& inst = instances_[instance];
-    const TriMesh& m = meshes_[inst.mesh].tri;
+    const TriMesh& m = triangles(inst);
     const uint32_t* idx = &m.indices[3 * size_t(tri)];
     Vec3 p[3];
     for (int k = 0; k < 3; ++k)
@@ -321,7 +306,7 @@ float World::triangleArea(int instance, uint32_t tri) const {
 
 void World::surfacePoint(int ii, uint32_t tri, float b1, float b2, SurfaceHit* hit) const {
     const Instance& inst = instances_[ii];
-    const TriMesh& m = meshes_[inst.mesh].tri;
+    const TriMesh& m = triangles(inst);
     const float b0 = 1 - b1 - b2;
     const uint32_t* idx = &m.indices[3 * tri];
     const Vec3 &p0 = m.positions[idx[0]], &p1 = m.positions[idx[1]], &p2 = m.positions[idx[2]];

@@ -3,6 +3,7 @@
 // rendering (several threads trace it at once).
 #pragma once
 
+#include "geometry_cache.h"
 #include "lights.h"
 #include "scene.h"
 #include "trimesh.h"
@@ -42,10 +43,17 @@ struct WorldStats {
     size_t inputTriangles = 0, outputTriangles = 0;
     double refineSeconds = 0, bvhSeconds = 0;
     int meshes = 0, instances = 0, embreeInstances = 0, lights = 0;
+    GeometryCounts geometry; // meshes built, refitted and reused (from a GeometryCache)
 };
 
 struct WorldOptions {
     int refineLevelOverride = -1; // >= 0 replaces every mesh's level
+    // Keeps built meshes between builds (see geometry_cache.h); every mesh with a cacheSlot is
+    // then placed as an instance. Must outlive the World.
+    GeometryCache* cache = nullptr;
+    // Textures kept between builds (files read again only when they change); null: this
+    // World's own.
+    std::shared_ptr<TextureStore> textures;
 };
 
 class World {
@@ -105,12 +113,12 @@ class World {
         int material = -1;
     };
     struct Mesh {
-        TriMesh tri;
-        RTCScene scene = nullptr; // own scene when instanced
+        std::shared_ptr<const BuiltMesh> built; // null when not placed
         int material = -1;
         std::string name;
     };
     bool validRay(const Ray& ray, uint64_t tag) const;
+    const TriMesh& triangles(const Instance& inst) const { return meshes_[inst.mesh].built->tri; }
 
     RTCDevice device_ = nullptr;
     RTCScene top_ = nullptr;
@@ -120,7 +128,7 @@ class World {
     std::vector<MaterialDesc> materials_;
     std::vector<MaterialRuntime> runtimes_;
     MaterialDesc fallbackMaterial_ = MaterialDesc::fallback();
-    std::unique_ptr<TextureStore> textures_;
+    std::shared_ptr<TextureStore> textures_;
     std::vector<TextureHandle> textureHandles_;
     LightSet lights_;
     WorldStats stats_;

@@ -18,8 +18,35 @@ namespace dermis {
 namespace OIIO = OIIO_NAMESPACE;
 namespace fs = std::filesystem;
 
+// What a file was when an entry read it: a store kept between World builds must read a file
+// again once it changed on disk (a texture re-exported during a lookdev session).
+struct FileStamp {
+    int64_t mtime = -1;
+    uint64_t size = 0;
+    bool operator==(const FileStamp& o) const { return mtime == o.mtime && size == o.size; }
+};
+
+static FileStamp stampOf(const std::string& path) {
+    std::error_code ec;
+    FileStamp s;
+    const auto t = fs::last_write_time(path, ec);
+    if (ec) return s;
+    s.mtime = int64_t(t.time_since_epoch().count());
+    s.size = uint64_t(fs::file_size(path, ec));
+    return s;
+}
+
+static bool sameRef(const TextureRef& r, const TextureRef& ref) {
+    return r.path == ref.path && r.colorSpace == ref.colorSpace && r.wrapS == ref.wrapS &&
+           r.wrapT == ref.wrapT && r.uvScale == ref.uvScale && r.uvOffset == ref.uvOffset &&
+           r.uvRotation == ref.uvRotation && r.scale == ref.scale && r.bias == ref.bias &&
+           r.fallback == ref.fallback && r.flipV == ref.flipV;
+}
+
 struct TextureEntry {
     TextureRef ref;
+    std::vector<TextureRef> packedRefs;    // the maps of a packed set
+    std::vector<FileStamp> stamps;         // of ref.path, or of each packed map
     std::shared_ptr<PackedTexture> packed; // in-memory set (addPacked), else null
     std::string resolvedPath;              // the file the TextureSystem reads
     OIIO::TextureSystem::TextureHandle* handle = nullptr;
@@ -149,16 +176,15 @@ TextureStore::~TextureStore() = default;
 
 TextureHandle TextureStore::add(const TextureRef& ref) {
     std::lock_guard<std::mutex> lock(impl_->mutex);
+    const std::vector<FileStamp> stamps{stampOf(ref.path)};
     for (size_t i = 0; i < impl_->entries.size(); ++i) {
-        const TextureRef& r = impl_->entries[i].ref;
-        if (r.path == ref.path && r.colorSpace == ref.colorSpace && r.wrapS == ref.wrapS &&
-            r.wrapT == ref.wrapT && r.uvScale == ref.uvScale && r.uvOffset == ref.uvOffset &&
-            r.uvRotation == ref.uvRotation && r.scale == ref.scale && r.bias == ref.bias &&
-            r.fallback == ref.fallback && r.flipV == ref.flipV)
+        const TextureEntry& e = impl_->entries[i];
+        if (e.packedRefs.empty() && sameRef(e.ref, ref) && e.stamps == stamps)
             return TextureHandle(i);
     }
     TextureEntry e;
     e.ref = ref;
+    e.stamps = stamps;
     std::error_code ec;
     if (ref.path.empty()) {
         logOnce(LogLevel::Warning, "tex:" + ref.path, "texture with an empty path: using fallback");
@@ -260,6 +286,18 @@ TextureHandle TextureStore::addPacked(const std::vector<TextureRef>& refs) {
             r.wrapT != refs[0].wrapT || r.flipV != refs[0].flipV ||
             !(r.colorSpace == "raw" || cm.isData(r.colorSpace)))
             return -1; // different look-up coordinates, or colour data: look up one by one
+    std::vector<FileStamp> stamps;
+    for (const TextureRef& r : refs)
+        stamps.push_back(stampOf(r.path));
+    {
+        std::lock_guard<std::mutex> lock(impl_->mutex);
+        for (size_t i = 0; i < impl_->entries.size(); ++i) {
+            const TextureEntry& e = impl_->entries[i];
+            if (e.packedRefs.size() == refs.size() && e.stamps == stamps &&
+                std::equal(refs.begin(), refs.end(), e.packedRefs.begin(), sameRef))
+                return TextureHandle(i);
+        }
+    }
     std::vector<Image> images(refs.size());
     for (size_t i = 0; i < refs.size(); ++i) {
         if (!readImage(refs[i].path, images[i]).ok || images[i].channels < 3) return -1;
@@ -281,6 +319,8 @@ TextureHandle TextureStore::addPacked(const std::vector<TextureRef>& refs) {
     e.ref.bias = Vec4(0);
     e.channels = nc;
     e.valid = true;
+    e.packedRefs = refs;
+    e.stamps = stamps;
     e.packed = std::make_shared<PackedTexture>(std::move(packed), refs[0].wrapS, refs[0].wrapT);
     std::lock_guard<std::mutex> lock(impl_->mutex);
     impl_->entries.push_back(std::move(e));

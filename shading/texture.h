@@ -42,6 +42,8 @@ class TextureStore {
 
     // Registers a texture and opens it. A missing or unreadable file is reported
     // once (naming it) and the handle then returns `ref.fallback`: rendering goes on.
+    // The same reference to an unchanged file (time and size) returns the same handle, so a
+    // store kept between World builds reads each file once.
     TextureHandle add(const TextureRef& ref);
     const TextureRef& ref(TextureHandle h) const;
     bool isValid(TextureHandle h) const; // file opened successfully

@@ -4,7 +4,9 @@
 # (fuzz/corpus/<target>, never written to).
 #   tools/fuzz.sh [SECONDS] [TARGET...]   default: 60 s for each of gltf, imageset, scene, translate
 # Environment: FUZZ_BUILD_DIR (default build-fuzz in the repository), FUZZ_WORK_DIR (corpus copies,
-# logs and any crash-*, timeout-*, oom-* inputs; default FUZZ_BUILD_DIR/fuzz-runs), JOBS.
+# logs and any crash-*, timeout-*, oom-* inputs; default FUZZ_BUILD_DIR/fuzz-runs), JOBS,
+# FUZZ_RUNS (stop each target after that many executions; SECONDS is then the time cap):
+#   FUZZ_RUNS=1000000 tools/fuzz.sh 7200     the campaign of a million executions per target
 # Exits non-zero when a target crashes, hangs (10 s per input), exceeds 2 GB or a sanitizer
 # reports an error. To keep what a run found: tools/fuzz.sh's log names the input; minimise it
 # with `fuzz_<target> -minimize_crash=1 -runs=100000 INPUT` and commit it to
@@ -35,6 +37,7 @@ for t in "${targets[@]}"; do
   # almost every input for it); LeakSanitizer still checks the whole run at exit.
   args=(-max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -detect_leaks=0
     -print_final_stats=1 -artifact_prefix="$dir/")
+  [ -n "${FUZZ_RUNS:-}" ] && args+=(-runs="$FUZZ_RUNS")
   [ "$t" = gltf ] && args+=(-dict="$DERMIS_ROOT/fuzz/gltf.dict")
   rc=0
   (cd "$dir" && "$build/fuzz/fuzz_$t" "${args[@]}" corpus >"$dir/log" 2>&1) || rc=$?
@@ -42,7 +45,8 @@ for t in "${targets[@]}"; do
   rate=$(awk '/stat::average_exec_per_sec/ {print $2}' "$dir/log")
   if [ "$rc" -eq 0 ]; then
     passed=$((passed + 1))
-    echo "fuzz_$t: ${execs:-?} executions in ${seconds} s (${rate:-?}/s), no finding"
+    took=$(awk '/stat::number_of_executed_units/ {n=$2} /stat::average_exec_per_sec/ {r=$2} END {if (r > 0) printf "%d", n / r}' "$dir/log")
+    echo "fuzz_$t: ${execs:-?} executions in ${took:-?} s (${rate:-?}/s), no finding"
   else
     failed=$((failed + 1))
     echo "fuzz_$t: FAILED (exit $rc) after ${execs:-?} executions; log $dir/log"

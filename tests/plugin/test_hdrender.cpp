@@ -200,6 +200,55 @@ TEST(HdRender, MaterialEditRestartsTheRender) {
     EXPECT_GT(after.y - after.x, before.y - before.x + 0.005f) << "the box did not turn green";
 }
 
+// Change tracking: how each kind of edit is absorbed (the delegate's render stats, printed by
+// dermis-hdrender), and that the edited image is the one a fresh render of the edited stage
+// gives: a reused or refitted BVH must trace exactly like a new one.
+struct EditCase {
+    const char* edit;
+    const char* expected; // the edited render's mesh counts
+};
+
+void PrintTo(const EditCase& c, std::ostream* os) {
+    *os << c.edit;
+}
+
+class HdRenderEdit : public ::testing::TestWithParam<EditCase> {};
+
+TEST_P(HdRenderEdit, IsAbsorbedAsExpectedAndMatchesAFreshRender) {
+    const EditCase c = GetParam();
+    const std::string out = outPath("before.exr"), edited = outPath("before.edited.exr");
+    const std::string log =
+        renderOk(scene("light_dome.usda") + " -o " + out + " --edit " + scene(c.edit) + kQuick);
+    EXPECT_NE(log.find("render: meshes 3 built, 0 refitted, 0 reused"), std::string::npos) << log;
+    EXPECT_NE(log.find(std::string("edited: meshes ") + c.expected), std::string::npos)
+        << "expected " << c.expected << ":\n"
+        << log;
+    // The same stage with the edit composed in from the start.
+    const std::string composed = outPath("composed.usda");
+    {
+        std::ofstream f(composed);
+        f << "#usda 1.0\n(\n    subLayers = [@" << scene(c.edit) << "@, @"
+          << scene("light_dome.usda") << "@]\n)\n";
+    }
+    const std::string fresh = outPath("fresh.exr");
+    renderOk(composed + " -o " + fresh + kQuick);
+    const Image a = readExr(edited), b = readExr(fresh);
+    EXPECT_EQ(rmse(a, b), 0.0) << "the edited render differs from a fresh render of the edit";
+    EXPECT_GT(rmse(a, readExr(out)), 1e-3) << "the edit did not change the image";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    ChangeTracking, HdRenderEdit,
+    ::testing::Values(EditCase{"edit_move.usda", "0 built, 0 refitted, 3 reused"},
+                      EditCase{"edit_material.usda", "0 built, 0 refitted, 3 reused"},
+                      EditCase{"edit_points.usda", "0 built, 1 refitted, 2 reused"},
+                      EditCase{"edit_topology.usda", "1 built, 0 refitted, 2 reused"}),
+    [](const ::testing::TestParamInfo<EditCase>& info) {
+        std::string n = info.param.edit;
+        n = n.substr(5, n.size() - 10); // edit_NAME.usda -> NAME
+        return n;
+    });
+
 TEST(HdRender, CompareExitsNonZeroBeyondTolerance) {
     const std::string ref = outPath("ref.exr"), moved = outPath("ref.edited.exr");
     renderOk(scene("light_dome.usda") + " -o " + ref + " --edit " + scene("edit_move.usda") +

@@ -8,6 +8,7 @@ dermis_add_test(dermis_preprocess_tests
     test_fusion.cpp
     test_jobs.cpp
     test_cli.cpp
+    test_simulate.cpp
   LIBS dermis_preprocess
   LABELS preprocess)
 target_include_directories(dermis_preprocess_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)

@@ -1,7 +1,11 @@
-// The dermis-preprocess command line: usage errors, hooks not built yet, a real run.
+// The dermis-preprocess command line: usage errors, real runs, bad input.
 #include "preprocess_test_util.h"
 
+#include "preprocess/normalmap.h"
+
 #include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <sys/wait.h>
 
 using namespace dermis;
@@ -78,10 +82,40 @@ TEST(Cli, BakeUsageErrors) {
     EXPECT_TRUE(mentions(r, "/nonexistent/a.gltf"));
 }
 
-TEST(Cli, StagesNotBuiltYetExitWithTwo) {
-    CliRun r = run("synthesize --route simulate --normal a.exr --texel-mm 0.1 -o out");
+TEST(Cli, SimulatedSynthesisRunThenSkipThenBadInput) {
+    TempDir tmp;
+    Image bumps(16, 16, 3);
+    for (int y = 0; y < 16; ++y)
+        for (int x = 0; x < 16; ++x)
+            bumps.setRgb(x, y, glm::normalize(Vec3(0.3f * std::sin(x * 0.8f), 0, 1)));
+    const std::string map = tmp / "detail.exr";
+    ASSERT_EQ(writeNormalMap(map, bumps, false), "");
+    const std::string args = "synthesize --route simulate --normal '" + map +
+                             "' --texel-mm 0.1 --spp 16 -o '" + (tmp / "out") + "'";
+    CliRun r = run(args);
+    EXPECT_EQ(r.status, 0) << r.output;
+    for (const char* stem : {"normal_r", "normal_g", "normal_b"})
+        EXPECT_TRUE(fs::exists(tmp / ("out/" + std::string(stem) + ".exr"))) << stem;
+    std::ifstream manifest(tmp / "out/manifest.json");
+    ASSERT_TRUE(manifest.good());
+    const std::string text((std::istreambuf_iterator<char>(manifest)),
+                           std::istreambuf_iterator<char>());
+    EXPECT_NE(text.find("\"route\": \"simulate\""), std::string::npos) << text;
+    EXPECT_NE(text.find("oracle_angle_deg_r"), std::string::npos) << text;
+    r = run(args);
+    EXPECT_EQ(r.status, 0);
+    EXPECT_TRUE(mentions(r, "up to date")) << r.output;
+    r = run("synthesize --route simulate --normal '" + map +
+            "' --texel-mm 0.1 --charts c.exr -o '" + (tmp / "out2") + "'");
+    EXPECT_EQ(r.status, 1);
+    EXPECT_TRUE(mentions(r, "takes no chart map")) << r.output;
+    r = run("synthesize --route simulate --normal /nonexistent/n.exr --texel-mm 0.1 -o '" +
+            (tmp / "out3") + "'");
+    EXPECT_EQ(r.status, 1);
+    EXPECT_TRUE(mentions(r, "/nonexistent/n.exr")) << r.output;
+    EXPECT_FALSE(fs::exists(tmp / "out3/normal_r.exr"));
+    r = run("synthesize --route guess --normal a.exr --texel-mm 0.1 -o out");
     EXPECT_EQ(r.status, 2);
-    EXPECT_TRUE(mentions(r, "not built yet"));
 }
 
 TEST(Cli, PhotometricRunThenSkipThenBadInput) {
