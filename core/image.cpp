@@ -8,6 +8,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <unistd.h>
 
 namespace dermis {
@@ -40,31 +41,76 @@ bool pngChunksFit(std::ifstream& f, uint64_t size, std::string* why) {
     return true;
 }
 
+// The attribute types OpenEXR reads as a fixed number of bytes, whatever size the file gives.
+const std::map<std::string, int64_t> kFixedSizeExrTypes = {{"box2i", 16},
+                                                           {"box2f", 16},
+                                                           {"v2i", 8},
+                                                           {"v2f", 8},
+                                                           {"v2d", 16},
+                                                           {"v3i", 12},
+                                                           {"v3f", 12},
+                                                           {"v3d", 24},
+                                                           {"m33f", 36},
+                                                           {"m33d", 72},
+                                                           {"m44f", 64},
+                                                           {"m44d", 128},
+                                                           {"int", 4},
+                                                           {"float", 4},
+                                                           {"double", 8},
+                                                           {"compression", 1},
+                                                           {"envmap", 1},
+                                                           {"lineOrder", 1},
+                                                           {"chromaticities", 32},
+                                                           {"keycode", 28},
+                                                           {"timecode", 8},
+                                                           {"rational", 8},
+                                                           {"tiledesc", 9},
+                                                           {"deepImageState", 1}};
+
+std::string printable(std::string s) {
+    for (char& c : s)
+        if (c < 32 || c > 126) c = '?';
+    return s;
+}
+
 bool exrHeadersFit(std::ifstream& f, uint64_t size, std::string* why) {
     unsigned char version[4];
     f.seekg(4);
     if (!f.read(reinterpret_cast<char*>(version), 4)) return true;
     const bool multipart = version[1] & 0x10;
+    // OpenEXR reads a name up to its length limit and takes what follows for the next field: an
+    // over-long name makes it read text as an attribute's size, and allocate up to 2 GB for it
+    // (found by fuzz_imageset). Such a header is refused here.
+    const size_t nameLimit = (version[1] & 0x04) ? 255 : 31;
     uint64_t pos = 8;
-    const auto readName = [&](std::string* out) { // false: malformed (OpenEXR reports it)
+    enum class Name { Ok, End, TooLong };
+    const auto readName = [&](std::string* out) {
         out->clear();
         for (int c; (c = f.get()) != EOF; ++pos) {
             if (c == 0) {
                 ++pos;
-                return true;
+                return Name::Ok;
             }
-            if (out->size() >= 255) return false;
+            if (out->size() >= nameLimit) return Name::TooLong;
             out->push_back(char(c));
         }
+        return Name::End; // truncated: OpenEXR reports it
+    };
+    const auto tooLong = [&](const std::string& start) {
+        *why = "corrupt (an EXR attribute name or type, starting '" + printable(start) +
+               "', is longer than " + std::to_string(nameLimit) + " characters)";
         return false;
     };
     int channels = 0;
     for (bool more = true; more;) {
         more = false;
         std::string name, type;
-        while (readName(&name) && !name.empty()) {
+        for (Name r; (r = readName(&name)) != Name::End && !name.empty();) {
+            if (r == Name::TooLong) return tooLong(name);
             unsigned char n[4];
-            if (!readName(&type) || !f.read(reinterpret_cast<char*>(n), 4)) return true;
+            const Name t = readName(&type);
+            if (t == Name::TooLong) return tooLong(type);
+            if (t == Name::End || !f.read(reinterpret_cast<char*>(n), 4)) return true;
             pos += 4;
             const int64_t length = int32_t(uint32_t(n[0]) | (uint32_t(n[1]) << 8) |
                                            (uint32_t(n[2]) << 16) | (uint32_t(n[3]) << 24));
@@ -73,20 +119,63 @@ bool exrHeadersFit(std::ifstream& f, uint64_t size, std::string* why) {
                        std::to_string(length) + " bytes, past the end of the file)";
                 return false;
             }
-            // OpenEXR allocates its line buffers when the file is opened, before readImage()
-            // can check the size against the memory limit: check the data window here.
-            if (name == "channels" && type == "chlist" && length < (1 << 20)) {
+            // OpenEXR reads most attributes by their type, not by the size the file gives:
+            // where the two differ it reads on from the wrong place, and takes whatever it
+            // finds for the next attribute's size (found by fuzz_imageset). Such headers are
+            // refused, so that this walk and OpenEXR's stay in step.
+            const auto mismatch = [&](const std::string& expected) {
+                *why = "corrupt (EXR attribute '" + printable(name) + "' of type '" +
+                       printable(type) + "' says " + std::to_string(length) + " bytes, its " +
+                       expected;
+                return false;
+            };
+            if (auto it = kFixedSizeExrTypes.find(type); it != kFixedSizeExrTypes.end()) {
+                if (length != it->second)
+                    return mismatch("type has " + std::to_string(it->second) + ")");
+            } else if (type == "chlist") {
+                if (length > (1 << 20)) return mismatch("channel list is not that long)");
                 std::string list(size_t(length), '\0');
-                if (f.read(list.data(), length)) {
-                    channels = 0;
-                    // Each channel: a name, its terminating 0 and 16 bytes; a 0 ends the list.
-                    for (size_t i = 0; i < list.size() && list[i] != 0; ++channels) {
-                        const size_t end = list.find('\0', i);
-                        if (end == std::string::npos) break;
-                        i = end + 17;
-                    }
+                if (!f.read(list.data(), length)) return true; // truncated: OpenEXR reports it
+                // Each channel: a name, its terminating 0 and 16 bytes; a 0 ends the list.
+                size_t i = 0;
+                int count = 0;
+                for (; i < list.size() && list[i] != 0; ++count) {
+                    const size_t end = list.find('\0', i);
+                    if (end == std::string::npos || end - i > 255)
+                        return mismatch("entries differ)");
+                    i = end + 17;
                 }
-            } else if (name == "dataWindow" && type == "box2i" && length == 16) {
+                if (i + 1 != list.size())
+                    return mismatch("entries take " + std::to_string(i + 1) + ")");
+                if (name == "channels") channels = count;
+            } else if (type == "preview") {
+                unsigned char b[8];
+                if (length < 8 || !f.read(reinterpret_cast<char*>(b), 8))
+                    return mismatch("preview needs 8 bytes of size)");
+                const uint64_t pw =
+                    uint32_t(b[0] | (b[1] << 8) | (b[2] << 16) | (uint32_t(b[3]) << 24));
+                const uint64_t ph =
+                    uint32_t(b[4] | (b[5] << 8) | (b[6] << 16) | (uint32_t(b[7]) << 24));
+                if (pw > (1u << 20) || ph > (1u << 20) || 8 + 4 * pw * ph != uint64_t(length))
+                    return mismatch("preview's pixels differ)");
+            } else if (type == "stringvector") {
+                // Strings of their own int32 length each, which must stay inside the attribute.
+                int64_t used = 0;
+                while (used < length) {
+                    unsigned char b[4];
+                    if (length - used < 4 || !f.read(reinterpret_cast<char*>(b), 4))
+                        return mismatch("strings run past it)");
+                    const int64_t n = int32_t(uint32_t(b[0]) | (uint32_t(b[1]) << 8) |
+                                              (uint32_t(b[2]) << 16) | (uint32_t(b[3]) << 24));
+                    used += 4;
+                    if (n < 0 || n > length - used) return mismatch("strings run past it)");
+                    used += n;
+                    f.seekg(std::streamoff(pos + uint64_t(used)));
+                }
+            }
+            if (name == "dataWindow" && type == "box2i") {
+                // OpenEXR allocates its line buffers when the file is opened, before
+                // readImage() can check the size against the memory limit: check it here.
                 unsigned char b[16];
                 if (f.read(reinterpret_cast<char*>(b), 16)) {
                     int32_t box[4];

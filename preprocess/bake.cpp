@@ -1,8 +1,11 @@
 #include "bake.h"
 
+#include "render/world.h"
+
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -253,6 +256,53 @@ bool bakeMesh(const TriMesh& m, const BakeParams& p, BakeResult& out,
     out.overlapFraction = covered ? double(overlapped) / double(covered) : 0;
     out.chartCount = chartCount;
     reportProgress(progress, "interpolate", 1);
+    return true;
+}
+
+bool projectFromSource(const TriMesh& source, float maxDistance, BakeResult& bake,
+                       std::vector<std::string>& errors, const ProgressFn& progress) {
+    if (source.triangleCount() == 0) errors.push_back("bake source: no triangles to project");
+    if (!(maxDistance > 0) || !std::isfinite(maxDistance))
+        errors.push_back("bake source: the projection distance must be a positive number");
+    if (!errors.empty()) return false;
+    SceneDesc scene;
+    MeshDesc m;
+    m.name = "bake source";
+    m.positions = source.positions;
+    m.faceVertexCounts.assign(source.triangleCount(), 3);
+    m.faceVertexIndices.assign(source.indices.begin(), source.indices.end());
+    m.normals = source.normals;
+    m.normalsFaceVarying = true;
+    m.weldUvSeams = false;
+    scene.meshes.push_back(std::move(m));
+    scene.instances.push_back(InstanceDesc());
+    World world;
+    std::string err;
+    if (!world.build(scene, WorldOptions(), &err)) {
+        errors.push_back("bake source: " + err);
+        return false;
+    }
+    const int w = bake.normal.width, h = bake.normal.height;
+    std::atomic<size_t> hits{0}, texels{0};
+    reportProgress(progress, "project", 0);
+    tbb::parallel_for(0, h, [&](int y) {
+        for (int x = 0; x < w; ++x) {
+            if (bake.charts.ids[size_t(y) * w + x] < 0) continue;
+            texels++;
+            const Vec3 n = bake.normal.rgb(x, y), p = bake.position.rgb(x, y);
+            Ray ray;
+            ray.o = p + maxDistance * n;
+            ray.d = -n;
+            ray.tMax = 2 * maxDistance;
+            SurfaceHit hit;
+            if (!world.intersect(ray, &hit)) continue;
+            bake.normal.setRgb(x, y, hit.ns);
+            bake.position.setRgb(x, y, hit.p);
+            hits++;
+        }
+    });
+    reportProgress(progress, "project", 1);
+    bake.projectedFraction = texels ? double(hits) / double(texels) : 0;
     return true;
 }
 

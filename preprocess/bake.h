@@ -33,11 +33,21 @@ struct BakeResult {
     double overlapFraction = 0; // of chart texels covered by more than one triangle
     double texelWorldSize = 0;  // median world-space size of one texel (scene units)
     int chartCount = 0;
+    double projectedFraction = -1; // of chart texels, after projectFromSource (-1: not run)
 };
 
 // One mesh (already placed in world space) with per-corner uvs. Errors: no
 // uvs, no usable triangle, absurd sizes; one line each in `errors`.
 bool bakeMesh(const TriMesh& mesh, const BakeParams& params, BakeResult& out,
               std::vector<std::string>& errors, const ProgressFn& progress = {});
+
+// Replaces the bake's normals and positions with those of another mesh (a finer scan of the
+// same surface, already placed in the same space), traced with Embree: from each chart texel,
+// a ray from `maxDistance` outside along the baked normal, back through the surface, takes the
+// first point of `source` within `maxDistance` of it (a cage of that depth). Texels whose ray
+// finds nothing keep their own values; projectedFraction is the share that found it. Errors: a
+// source with no triangle, a distance that is not positive.
+bool projectFromSource(const TriMesh& source, float maxDistance, BakeResult& bake,
+                       std::vector<std::string>& errors, const ProgressFn& progress = {});
 
 } // namespace dermis

@@ -1,7 +1,5 @@
 #include "jobs.h"
 
-#include "simulate.h"
-
 #include "bake.h"
 #include "core/log.h"
 #include "fusion.h"
@@ -10,6 +8,7 @@
 #include "normalmap.h"
 #include "profile.h"
 #include "render/gltf_loader.h"
+#include "simulate.h"
 
 #include <cctype>
 #include <chrono>
@@ -169,6 +168,21 @@ std::string boolString(bool b) {
     return b ? "true" : "false";
 }
 
+// The three per-channel maps every route writes.
+const char* const kChannelStems[3] = {"normal_r", "normal_g", "normal_b"};
+
+void declareChannelOutputs(Job& job, const std::string& dir, bool png16) {
+    for (const char* stem : kChannelStems)
+        job.output(stem, imagePath(dir, stem, png16), OutputKind::Normal);
+}
+
+void writeChannelNormals(Job& job, const std::array<Image, 3>& maps) {
+    const Clock::time_point t0 = Clock::now();
+    for (int k = 0; k < 3; ++k)
+        job.write(kChannelStems[k], maps[k]);
+    job.timing("write", secondsSince(t0));
+}
+
 } // namespace
 
 JobOutcome runPhotometricJob(const PhotometricJob& spec, const ProgressFn& progress) {
@@ -275,6 +289,105 @@ JobOutcome runPhotometricJob(const PhotometricJob& spec, const ProgressFn& progr
 
 namespace {
 
+// Every instance of the glTF's meshes with uvs (or only `name`'s; with `anyMesh`, with or
+// without uvs), refined as the asset asks and placed in world space, as one mesh.
+bool loadBakeMesh(const std::string& path, const std::string& name, TriMesh& out,
+                  std::vector<std::string>& errors, bool anyMesh = false) {
+    SceneDesc scene;
+    const std::string err = loadGltf(path, GltfLoadOptions(), &scene);
+    if (!err.empty()) {
+        errors.push_back(err);
+        return false;
+    }
+    bool nameFound = name.empty();
+    for (const InstanceDesc& inst : scene.instances) {
+        if (inst.mesh < 0 || size_t(inst.mesh) >= scene.meshes.size()) continue;
+        const MeshDesc& desc = scene.meshes[inst.mesh];
+        if (!name.empty() && desc.name != name) continue;
+        nameFound = true;
+        const TriMesh tri = buildTriMesh(desc);
+        if (!anyMesh && tri.uvs.size() != 3 * tri.triangleCount()) continue;
+        const uint32_t base = uint32_t(out.positions.size());
+        const Mat3 nxf = glm::inverseTranspose(Mat3(inst.transform));
+        for (const Vec3& p : tri.positions)
+            out.positions.push_back(Vec3(inst.transform * Vec4(p, 1)));
+        for (uint32_t i : tri.indices)
+            out.indices.push_back(base + i);
+        for (const Vec3& n : tri.normals)
+            out.normals.push_back(safeNormalize(nxf * n, Vec3(0, 0, 1)));
+        if (!anyMesh) out.uvs.insert(out.uvs.end(), tri.uvs.begin(), tri.uvs.end());
+        for (const Vec4& t : tri.tangents)
+            out.tangents.push_back(
+                Vec4(safeNormalize(Mat3(inst.transform) * Vec3(t), Vec3(1, 0, 0)), t.w));
+    }
+    if (!nameFound)
+        errors.push_back("'" + path + "' has no mesh named '" + name + "'");
+    else if (out.triangleCount() == 0)
+        errors.push_back("'" + path + "' has no mesh" +
+                         (anyMesh ? std::string() : " with texture coordinates") +
+                         (name.empty() ? std::string() : " named '" + name + "'"));
+    return errors.empty();
+}
+
+JobOutcome runSimulatedMeshSynthesis(const SynthesizeJob& spec, const ProgressFn& progress) {
+    const Clock::time_point start = Clock::now();
+    JobOutcome outcome;
+    const std::string& dir = spec.outputDir;
+    SimulateParams params;
+    params.samplesPerTexel = spec.samplesPerTexel;
+    params.seed = spec.seed;
+    params.unitsPerMm = spec.unitsPerMm;
+    Job job("synthesize", (fs::path(dir) / "manifest.json").string(), spec.png16, outcome);
+    job.parameter("route", "simulate");
+    job.parameter("size", std::to_string(spec.size));
+    job.parameter("units_per_mm", canonicalNumber(spec.unitsPerMm));
+    job.parameter("samples_per_texel", std::to_string(spec.samplesPerTexel));
+    job.parameter("seed", std::to_string(spec.seed));
+    job.parameter("png16", boolString(spec.png16));
+    job.input("mesh", spec.mesh);
+    declareChannelOutputs(job, dir, spec.png16);
+    if (job.upToDate(spec.force) || job.failed()) return outcome;
+
+    Clock::time_point t0 = Clock::now();
+    SceneDesc scene;
+    TriMesh placed;
+    std::vector<std::string> errors;
+    if (const std::string err = loadGltf(spec.mesh, GltfLoadOptions(), &scene); !err.empty())
+        errors.push_back(err);
+    else
+        loadBakeMesh(spec.mesh, "", placed, errors);
+    BakeParams bakeParams;
+    bakeParams.width = bakeParams.height = spec.size;
+    BakeResult bake;
+    if (!errors.empty() || !bakeMesh(placed, bakeParams, bake, errors)) {
+        job.errors(errors, "'" + spec.mesh + "': ");
+        return outcome;
+    }
+    job.timing("bake", secondsSince(t0));
+
+    t0 = Clock::now();
+    MeshSimulation sim;
+    if (!simulateMeshCapture(scene, bake, params, sim, errors, progress)) {
+        job.errors(errors, "'" + spec.mesh + "': ");
+        return outcome;
+    }
+    job.timing("simulate", secondsSince(t0));
+    writeChannelNormals(job, sim.tangentNormal);
+    job.statistic("width", spec.size);
+    job.statistic("height", spec.size);
+    job.statistic("coverage", bake.coverage);
+    job.statistic("occluded_fraction", sim.occludedFraction);
+    job.statistic("masked_fraction_r", sim.photometric.maskedFraction[0]);
+    job.statistic("masked_fraction_g", sim.photometric.maskedFraction[1]);
+    job.statistic("masked_fraction_b", sim.photometric.maskedFraction[2]);
+    job.statistic("medium_rays_per_second", sim.mediumRaysPerSecond);
+    job.statistic("mean_angle_deg_rg", sim.photometric.angleRG);
+    job.statistic("mean_angle_deg_gb", sim.photometric.angleGB);
+    job.statistic("mean_angle_deg_rb", sim.photometric.angleRB);
+    job.finish(start);
+    return outcome;
+}
+
 JobOutcome runSimulatedSynthesis(const SynthesizeJob& spec, const ProgressFn& progress) {
     const Clock::time_point start = Clock::now();
     JobOutcome outcome;
@@ -296,9 +409,7 @@ JobOutcome runSimulatedSynthesis(const SynthesizeJob& spec, const ProgressFn& pr
                                            canonicalNumber(params.meanFreePathMm.z));
     job.parameter("png16", boolString(spec.png16));
     job.input("normal", spec.normalMap);
-    const char* stems[3] = {"normal_r", "normal_g", "normal_b"};
-    for (const char* stem : stems)
-        job.output(stem, imagePath(dir, stem, spec.png16), OutputKind::Normal);
+    declareChannelOutputs(job, dir, spec.png16);
     if (job.upToDate(spec.force) || job.failed()) return outcome;
 
     Clock::time_point t0 = Clock::now();
@@ -327,10 +438,7 @@ JobOutcome runSimulatedSynthesis(const SynthesizeJob& spec, const ProgressFn& pr
     }
     job.timing("oracle", secondsSince(t0));
 
-    t0 = Clock::now();
-    for (int k = 0; k < 3; ++k)
-        job.write(stems[k], sim.photometric.diffuseNormal[k]);
-    job.timing("write", secondsSince(t0));
+    writeChannelNormals(job, sim.photometric.diffuseNormal);
     job.statistic("width", normals.width);
     job.statistic("height", normals.height);
     job.statistic("medium_rays_per_second", sim.mediumRaysPerSecond);
@@ -355,9 +463,14 @@ JobOutcome runSynthesizeJob(const SynthesizeJob& spec, const ProgressFn& progres
     const Clock::time_point start = Clock::now();
     JobOutcome outcome;
     if (spec.outputDir.empty()) outcome.errors.push_back("synthesize: no output directory");
-    if (spec.normalMap.empty()) outcome.errors.push_back("synthesize: no normal map");
-    if (!(spec.texelMm > 0.0f) || !std::isfinite(spec.texelMm))
+    const bool fromMesh = spec.route == "simulate" && !spec.mesh.empty();
+    if (fromMesh && !spec.normalMap.empty())
+        outcome.errors.push_back("synthesize: give a normal map or a mesh, not both");
+    if (spec.normalMap.empty() && !fromMesh) outcome.errors.push_back("synthesize: no normal map");
+    if (!fromMesh && (!(spec.texelMm > 0.0f) || !std::isfinite(spec.texelMm)))
         outcome.errors.push_back("synthesize: texel size must be a positive number of mm");
+    if (fromMesh && (spec.size < 8 || spec.size > 1024))
+        outcome.errors.push_back("synthesize: the simulated maps are 8 to 1024 texels wide");
     if (spec.route != "convolution" && spec.route != "simulate")
         outcome.errors.push_back("synthesize: the route is 'convolution' or 'simulate', not '" +
                                  spec.route + "'");
@@ -365,6 +478,7 @@ JobOutcome runSynthesizeJob(const SynthesizeJob& spec, const ProgressFn& progres
         outcome.errors.push_back("synthesize: the simulate route renders one flat patch and "
                                  "takes no chart map");
     if (!outcome.errors.empty()) return outcome;
+    if (fromMesh) return runSimulatedMeshSynthesis(spec, progress);
     if (spec.route == "simulate") return runSimulatedSynthesis(spec, progress);
 
     const std::string& dir = spec.outputDir;
@@ -375,9 +489,7 @@ JobOutcome runSynthesizeJob(const SynthesizeJob& spec, const ProgressFn& progres
     job.parameter("png16", boolString(spec.png16));
     job.input("normal", spec.normalMap);
     job.input("charts", spec.chartMap);
-    const char* stems[3] = {"normal_r", "normal_g", "normal_b"};
-    for (const char* stem : stems)
-        job.output(stem, imagePath(dir, stem, spec.png16), OutputKind::Normal);
+    declareChannelOutputs(job, dir, spec.png16);
     if (job.upToDate(spec.force) || job.failed()) return outcome;
 
     Clock::time_point t0 = Clock::now();
@@ -400,10 +512,7 @@ JobOutcome runSynthesizeJob(const SynthesizeJob& spec, const ProgressFn& progres
     }
     job.timing("compute", secondsSince(t0));
 
-    t0 = Clock::now();
-    for (int k = 0; k < 3; ++k)
-        job.write(stems[k], res.normal[k]);
-    job.timing("write", secondsSince(t0));
+    writeChannelNormals(job, res.normal);
     job.statistic("width", normals.width);
     job.statistic("height", normals.height);
     job.statistic("hole_fraction", res.holeFraction);
@@ -482,49 +591,6 @@ JobOutcome runFuseJob(const FuseJob& spec, const ProgressFn& progress) {
     return outcome;
 }
 
-namespace {
-
-// Every instance of the glTF's meshes with uvs (or only `name`'s), refined as the asset
-// asks and placed in world space, as one mesh.
-bool loadBakeMesh(const std::string& path, const std::string& name, TriMesh& out,
-                  std::vector<std::string>& errors) {
-    SceneDesc scene;
-    const std::string err = loadGltf(path, GltfLoadOptions(), &scene);
-    if (!err.empty()) {
-        errors.push_back(err);
-        return false;
-    }
-    bool nameFound = name.empty();
-    for (const InstanceDesc& inst : scene.instances) {
-        if (inst.mesh < 0 || size_t(inst.mesh) >= scene.meshes.size()) continue;
-        const MeshDesc& desc = scene.meshes[inst.mesh];
-        if (!name.empty() && desc.name != name) continue;
-        nameFound = true;
-        const TriMesh tri = buildTriMesh(desc);
-        if (tri.uvs.size() != 3 * tri.triangleCount()) continue;
-        const uint32_t base = uint32_t(out.positions.size());
-        const Mat3 nxf = glm::inverseTranspose(Mat3(inst.transform));
-        for (const Vec3& p : tri.positions)
-            out.positions.push_back(Vec3(inst.transform * Vec4(p, 1)));
-        for (uint32_t i : tri.indices)
-            out.indices.push_back(base + i);
-        for (const Vec3& n : tri.normals)
-            out.normals.push_back(safeNormalize(nxf * n, Vec3(0, 0, 1)));
-        out.uvs.insert(out.uvs.end(), tri.uvs.begin(), tri.uvs.end());
-        for (const Vec4& t : tri.tangents)
-            out.tangents.push_back(
-                Vec4(safeNormalize(Mat3(inst.transform) * Vec3(t), Vec3(1, 0, 0)), t.w));
-    }
-    if (!nameFound)
-        errors.push_back("'" + path + "' has no mesh named '" + name + "'");
-    else if (out.triangleCount() == 0)
-        errors.push_back("'" + path + "' has no mesh with texture coordinates" +
-                         (name.empty() ? std::string() : " named '" + name + "'"));
-    return errors.empty();
-}
-
-} // namespace
-
 JobOutcome runBakeJob(const BakeJob& spec, const ProgressFn& progress) {
     const Clock::time_point start = Clock::now();
     JobOutcome outcome;
@@ -539,6 +605,8 @@ JobOutcome runBakeJob(const BakeJob& spec, const ProgressFn& progress) {
     job.parameter("mesh_name", spec.meshName);
     job.parameter("png16", boolString(spec.png16));
     job.input("mesh", spec.mesh);
+    job.input("source", spec.source);
+    job.parameter("max_distance", canonicalNumber(spec.maxDistance));
     job.output("normal_mesh", imagePath(dir, "normal_mesh", spec.png16), OutputKind::Normal);
     for (const char* stem : {"position", "tangent", "curvature", "charts"})
         job.output(stem, imagePath(dir, stem, false), OutputKind::Data);
@@ -563,6 +631,19 @@ JobOutcome runBakeJob(const BakeJob& spec, const ProgressFn& progress) {
         return outcome;
     }
     job.timing("compute", secondsSince(t0));
+    if (!spec.source.empty()) {
+        t0 = Clock::now();
+        TriMesh source;
+        const float distance =
+            spec.maxDistance > 0 ? spec.maxDistance : float(16 * res.texelWorldSize);
+        if (!loadBakeMesh(spec.source, "", source, errors, true) ||
+            !projectFromSource(source, distance, res, errors, progress)) {
+            job.errors(errors, "source '" + spec.source + "': ");
+            return outcome;
+        }
+        job.timing("project", secondsSince(t0));
+        job.statistic("projected_fraction", res.projectedFraction);
+    }
     t0 = Clock::now();
     Image charts(res.charts.width, res.charts.height, 1);
     for (size_t i = 0; i < res.charts.ids.size(); ++i)

@@ -45,6 +45,8 @@ JobOutcome runPhotometricJob(const PhotometricJob& job, const ProgressFn& progre
 // under the four gradient patterns, then photometric stereo (simulate.h); its manifest reports
 // the angle per channel to the convolution with the walk's own measured profile (the oracle).
 // Outputs normal_r, normal_g, normal_b (.exr or .png) and manifest.json.
+// "simulate" with `mesh` instead of a normal map renders the whole (closed) glTF mesh in its
+// UV space (simulateMeshCapture) and writes tangent-space maps.
 struct SynthesizeJob {
     std::string route = "convolution";
     std::string normalMap; // texture-space detail normals
@@ -52,6 +54,9 @@ struct SynthesizeJob {
     float texelMm = 0.0f;
     int samplesPerTexel = 512; // simulate
     uint64_t seed = 1;         // simulate
+    std::string mesh;          // simulate: a glTF mesh instead of a normal map
+    int size = 256;            // simulate with a mesh: the maps' width and height
+    float unitsPerMm = 0.001f; // simulate with a mesh: glTF is in metres
     std::string outputDir;
     bool png16 = false;
     bool force = false;
@@ -75,8 +80,13 @@ std::string fuseManifestPath(const std::string& output);
 // normal_mesh (.exr, or .png with png16), and always float EXR: position,
 // tangent, curvature, charts (-1 = empty); manifest.json. `meshName` picks one
 // mesh; empty: every mesh with uvs, placed in world space, into one atlas.
+// With `source`, the normals and positions come from that mesh instead (a finer scan in the
+// same space), projected with projectFromSource() from `maxDistance` (scene units; 0: 16
+// texels) along the mesh's normals.
 struct BakeJob {
     std::string mesh, meshName, outputDir;
+    std::string source;
+    float maxDistance = 0;
     int width = 1024, height = 1024, padding = 4;
     bool png16 = false;
     bool force = false;

@@ -45,15 +45,22 @@ commands:
       photometric stereo. The manifest gives each channel's angle to the
       convolution with the walk's own measured profile. For patches (up to
       1024x1024 texels); --spp samples per texel (default 512).
+  synthesize --route simulate --mesh FILE.gltf|.glb [--size N] [--units-per-mm f]
+             [--spp N] [--seed S] -o OUTDIR
+      The same for a whole closed mesh, in its UV space (N x N texels, default
+      256; --units-per-mm default 0.001, glTF's metres): tangent-space maps.
   fuse --measured MAP --mesh-normals MAP [--charts MAP] --sigma f -o OUT [--force]
       Replaces the measured map's low frequencies by the mesh's (Nehab et al.
       2005); sigma in texels; OUT ends in .exr (float) or .png (16-bit).
   bake --mesh FILE.gltf|.glb -o OUTDIR [--mesh-name NAME] [--size N | --width W --height H]
-       [--padding N] [--png16] [--force]
+       [--padding N] [--source SCAN.gltf [--max-distance f]] [--png16] [--force]
       The mesh's normals (normal_mesh), positions, tangents, mean curvature and
       chart ids in its UV space (default 1024x1024, 4 texels of padding around
       charts). Every mesh with uvs goes into one atlas unless --mesh-name picks
       one. --png16 applies to normal_mesh; the others are float EXR.
+      --source: normals and positions traced (Embree) from another mesh of the
+      same surface, e.g. a finer scan, within --max-distance (scene units,
+      default 16 texels) along the mesh's normals.
   asset --mesh FILE.gltf|.glb --maps DIR -o OUT.gltf [--usda OUT.usda]
         [--albedo P] [--normal-r P] [--normal-g P] [--normal-b P] [--specular-normal P]
         [--specular-albedo P] [--specular-intensity f] [--roughness f] [--ior f]
@@ -217,7 +224,8 @@ int runSynthesize(int argc, char** argv) {
     Args args;
     std::string error;
     if (!parseArgs(argc, argv,
-                   {"--route", "--normal", "--texel-mm", "--charts", "--output", "--spp", "--seed"},
+                   {"--route", "--normal", "--texel-mm", "--charts", "--output", "--spp", "--seed",
+                    "--mesh", "--size", "--units-per-mm"},
                    {"--png16", "--force"}, args, error))
         return usageError(error);
     const std::string route = args.has("--route") ? args.get("--route") : "convolution";
@@ -231,12 +239,25 @@ int runSynthesize(int argc, char** argv) {
         return usageError(error);
     job.seed = uint64_t(seed);
     job.normalMap = args.get("--normal");
+    job.mesh = args.get("--mesh");
     job.chartMap = args.get("--charts");
     job.outputDir = args.get("--output");
     job.png16 = args.flags.count("--png16") > 0;
     job.force = args.flags.count("--force") > 0;
-    if (job.normalMap.empty()) return usageError("synthesize needs --normal MAP");
+    if (!job.mesh.empty() && route != "simulate")
+        return usageError("--mesh is for --route simulate");
+    if (!job.mesh.empty() && !job.normalMap.empty())
+        return usageError("synthesize takes --normal MAP or --mesh FILE, not both");
     if (job.outputDir.empty()) return usageError("synthesize needs -o OUTDIR");
+    if (!job.mesh.empty()) {
+        if (!optionalInt(args, "--size", 8, 1024, job.size, error)) return usageError(error);
+        // optionalFloat is false when the option is absent (the default stands) or bad.
+        optionalFloat(args, "--units-per-mm", job.unitsPerMm, error);
+        if (!error.empty() || !(job.unitsPerMm > 0.0f))
+            return usageError(error.empty() ? "--units-per-mm needs a number > 0" : error);
+        return report(runSynthesizeJob(job, terminalProgress()));
+    }
+    if (job.normalMap.empty()) return usageError("synthesize needs --normal MAP");
     if (!optionalFloat(args, "--texel-mm", job.texelMm, error) || !(job.texelMm > 0.0f))
         return usageError(error.empty() ? "synthesize needs --texel-mm f (> 0)" : error);
     return report(runSynthesizeJob(job, terminalProgress()));
@@ -261,10 +282,10 @@ bool optionalInt(const Args& args, const std::string& key, int lo, int hi, int& 
 int runBake(int argc, char** argv) {
     Args args;
     std::string error;
-    if (!parseArgs(
-            argc, argv,
-            {"--mesh", "--mesh-name", "--size", "--width", "--height", "--padding", "--output"},
-            {"--png16", "--force"}, args, error))
+    if (!parseArgs(argc, argv,
+                   {"--mesh", "--mesh-name", "--size", "--width", "--height", "--padding",
+                    "--output", "--source", "--max-distance"},
+                   {"--png16", "--force"}, args, error))
         return usageError(error);
     BakeJob job;
     job.mesh = args.get("--mesh");
@@ -281,6 +302,10 @@ int runBake(int argc, char** argv) {
         !optionalInt(args, "--padding", 0, 1024, job.padding, error))
         return usageError(error);
     if (size > 0) job.width = job.height = size;
+    job.source = args.get("--source");
+    optionalFloat(args, "--max-distance", job.maxDistance, error);
+    if (!error.empty() || job.maxDistance < 0 || !std::isfinite(job.maxDistance))
+        return usageError(error.empty() ? "--max-distance needs a number >= 0" : error);
     return report(runBakeJob(job, terminalProgress()));
 }
 

@@ -7,13 +7,13 @@
 #include "render/renderer.h"
 #include "render/subsurface.h"
 
-#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <unistd.h>
 
 namespace dermis {
@@ -246,6 +246,75 @@ SceneDesc slabScene(const Image& heightMm, const SimulateParams& p, float* topZ)
     return scene;
 }
 
+// One ray per sample of texel (x, y), drawn with `rng`; false: the texel is not rendered (it
+// stays black, and photometric stereo masks it as dark).
+using TexelRayFn = std::function<bool(int x, int y, Rng& rng, Ray* ray)>;
+
+// Renders `scene` with the random walk under each gradient pattern (a dome), w x h texels of
+// p.samplesPerTexel samples, into capture.cross.
+bool renderPatterns(const SceneDesc& scene, int w, int h, const TexelRayFn& rayAt,
+                    const SimulateParams& p, ImageSet& capture, double* mediumRaysPerSecond,
+                    std::vector<std::string>& errors, const ProgressFn& progress) {
+    ScratchDir scratch;
+    RenderSettings rs;
+    rs.width = rs.height = 1;
+    rs.seed = p.seed;
+    rs.shading.mode = ShadingMode::SssRandomWalk;
+    const auto t0 = std::chrono::steady_clock::now();
+    uint64_t mediumRays = 0;
+    for (int pattern = 0; pattern < kPatternCount; ++pattern) {
+        const std::string dome = scratch.path + "/pattern_" + kPatternNames[pattern] + ".exr";
+        if (const std::string e = writeImageAtomic(dome, gradientPattern(pattern)); !e.empty()) {
+            errors.push_back("simulate: " + e);
+            return false;
+        }
+        SceneDesc s = scene;
+        LightDesc light;
+        light.type = LightType::Dome;
+        light.texture.path = dome;
+        light.texture.colorSpace = "raw";
+        light.visibleToCamera = false;
+        s.lights.push_back(light);
+        World world;
+        std::string err;
+        if (!world.build(s, WorldOptions(), &err)) {
+            errors.push_back("simulate: " + err);
+            return false;
+        }
+        Renderer renderer(world, Camera(CameraDesc(), 1, 1), rs);
+        Image img(w, h, 3);
+        // Rows in chunks, so that progress is reported between them; each texel's samples
+        // depend only on (seed, texel, sample): the same on any thread count. The same random
+        // numbers under every pattern: the walks under the skin are then the same, and the
+        // ratios of the four images (which photometric stereo reads) lose most of their noise.
+        const int chunk = 8;
+        for (int y0 = 0; y0 < h; y0 += chunk) {
+            tbb::parallel_for(y0, std::min(h, y0 + chunk), [&](int y) {
+                for (int x = 0; x < w; ++x) {
+                    RGB sum(0);
+                    for (int sIdx = 0; sIdx < p.samplesPerTexel; ++sIdx) {
+                        Rng rng = pixelSampleRng(p.seed, uint32_t(x), uint32_t(y), uint32_t(sIdx));
+                        Ray ray;
+                        if (!rayAt(x, y, rng, &ray)) break;
+                        const RGB l = renderer.radiance(ray, rng, nullptr, nullptr);
+                        if (isFinite(l)) sum += l;
+                    }
+                    img.setRgb(x, y, sum / float(p.samplesPerTexel));
+                }
+            });
+            reportProgress(progress, "simulate",
+                           (pattern + double(std::min(h, y0 + chunk)) / h) / kPatternCount);
+        }
+        mediumRays += renderer.counters().mediumRays;
+        capture.cross[pattern] = std::move(img);
+        capture.crossNames[pattern] = std::string("simulated ") + kPatternNames[pattern];
+    }
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    *mediumRaysPerSecond = seconds > 0 ? double(mediumRays) / seconds : 0;
+    return true;
+}
+
 } // namespace
 
 std::vector<GaussianTerm> measureWalkProfile(const SimulateParams& p, int walks,
@@ -340,75 +409,95 @@ bool simulateCapture(const Image& heightMm, const SimulateParams& p, SimulateRes
 
     float topZ = 0;
     const SceneDesc scene = slabScene(heightMm, p, &topZ);
-    ScratchDir scratch;
-    RenderSettings rs;
-    rs.width = rs.height = 1;
-    rs.seed = p.seed;
-    rs.shading.mode = ShadingMode::SssRandomWalk;
-    const int w = heightMm.width, h = heightMm.height;
-    const auto t0 = std::chrono::steady_clock::now();
-    uint64_t mediumRays = 0;
-    for (int pattern = 0; pattern < kPatternCount; ++pattern) {
-        const std::string dome = scratch.path + "/pattern_" + kPatternNames[pattern] + ".exr";
-        if (const std::string e = writeImageAtomic(dome, gradientPattern(pattern)); !e.empty()) {
-            errors.push_back("simulate: " + e);
-            return false;
-        }
-        SceneDesc s = scene;
-        LightDesc light;
-        light.type = LightType::Dome;
-        light.texture.path = dome;
-        light.texture.colorSpace = "raw";
-        light.visibleToCamera = false;
-        s.lights.push_back(light);
+    const auto rayAt = [&](int x, int y, Rng& rng, Ray* ray) {
+        // Straight down through a random point of the texel.
+        ray->o = Vec3((x + rng.next()) * p.texelMm, -(y + rng.next()) * p.texelMm, topZ + 1.0f);
+        ray->d = Vec3(0, 0, -1);
+        return true;
+    };
+    if (!renderPatterns(scene, heightMm.width, heightMm.height, rayAt, p, out.capture,
+                        &out.mediumRaysPerSecond, errors, progress))
+        return false;
+    return computePhotometricNormals(out.capture, PhotometricParams(), out.photometric, errors);
+}
+
+bool simulateMeshCapture(const SceneDesc& mesh, const BakeResult& bake, const SimulateParams& p,
+                         MeshSimulation& out, std::vector<std::string>& errors,
+                         const ProgressFn& progress) {
+    const size_t before = errors.size();
+    checkParams(p, errors);
+    const int w = bake.normal.width, h = bake.normal.height;
+    if (bake.normal.empty() || bake.position.width != w || bake.tangent.width != w ||
+        bake.charts.width != w || bake.position.height != h || bake.charts.height != h)
+        errors.push_back("simulate: the bake is incomplete (normals, positions, tangents, charts "
+                         "of one size)");
+    else if (size_t(w) * h > size_t(kMaxSimulatedTexels))
+        errors.push_back("simulate: " + std::to_string(w) + "x" + std::to_string(h) +
+                         " texels is more than the simulated route renders (1024x1024)");
+    if (!(p.unitsPerMm > 0) || !std::isfinite(p.unitsPerMm))
+        errors.push_back("simulate: scene units per mm must be positive");
+    if (!(bake.texelWorldSize > 0)) errors.push_back("simulate: the bake has no texel size");
+    if (errors.size() != before) return false;
+
+    SceneDesc scene = mesh;
+    scene.lights.clear();
+    MaterialDesc skin = simulatedSkin(p);
+    skin.scattering.unitsPerMm = p.unitsPerMm;
+    scene.materials = {skin};
+    scene.textures.clear();
+    for (MeshDesc& m : scene.meshes)
+        m.material = 0;
+    for (InstanceDesc& inst : scene.instances)
+        inst.material = -1;
+
+    // A texel is rendered from just outside its surface point, looking back along its normal;
+    // where the first hit is not that point (other geometry in the way), it is masked.
+    const float lift = float(4 * bake.texelWorldSize);
+    std::vector<uint8_t> usable(size_t(w) * h, 0);
+    {
         World world;
         std::string err;
-        if (!world.build(s, WorldOptions(), &err)) {
+        if (!world.build(scene, WorldOptions(), &err)) {
             errors.push_back("simulate: " + err);
             return false;
         }
-        Renderer renderer(world, Camera(CameraDesc(), 1, 1), rs);
-        Image img(w, h, 3);
-        // Rows in chunks, so that progress is reported between them; each texel's samples
-        // depend only on (seed, texel, sample): the same on any thread count.
-        const int chunk = 8;
-        for (int y0 = 0; y0 < h; y0 += chunk) {
-            tbb::parallel_for(tbb::blocked_range<int>(y0, std::min(h, y0 + chunk)),
-                              [&](const tbb::blocked_range<int>& rows) {
-                                  for (int y = rows.begin(); y < rows.end(); ++y)
-                                      for (int x = 0; x < w; ++x) {
-                                          RGB sum(0);
-                                          for (int sIdx = 0; sIdx < p.samplesPerTexel; ++sIdx) {
-                                              // The same random numbers under every pattern: the
-                                              // walks under the skin are then the same, and the
-                                              // ratios of the four images (which photometric stereo
-                                              // reads) lose most of their noise.
-                                              Rng rng = pixelSampleRng(p.seed, uint32_t(x),
-                                                                       uint32_t(y), uint32_t(sIdx));
-                                              Ray ray;
-                                              // Straight down through a random point of the texel.
-                                              ray.o =
-                                                  Vec3((x + rng.next()) * p.texelMm,
-                                                       -(y + rng.next()) * p.texelMm, topZ + 1.0f);
-                                              ray.d = Vec3(0, 0, -1);
-                                              const RGB l =
-                                                  renderer.radiance(ray, rng, nullptr, nullptr);
-                                              if (isFinite(l)) sum += l;
-                                          }
-                                          img.setRgb(x, y, sum / float(p.samplesPerTexel));
-                                      }
-                              });
-            reportProgress(progress, "simulate",
-                           (pattern + double(std::min(h, y0 + chunk)) / h) / kPatternCount);
-        }
-        mediumRays += renderer.counters().mediumRays;
-        out.capture.cross[pattern] = std::move(img);
-        out.capture.crossNames[pattern] = std::string("simulated ") + kPatternNames[pattern];
+        tbb::parallel_for(0, h, [&](int y) {
+            for (int x = 0; x < w; ++x) {
+                if (bake.charts.ids[size_t(y) * w + x] < 0) continue;
+                const Vec3 n = bake.normal.rgb(x, y), at = bake.position.rgb(x, y);
+                Ray ray;
+                ray.o = at + lift * n;
+                ray.d = -n;
+                SurfaceHit hit;
+                usable[size_t(y) * w + x] =
+                    world.intersect(ray, &hit) && std::abs(hit.t - lift) < 0.5f * lift;
+            }
+        });
     }
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    out.mediumRaysPerSecond = seconds > 0 ? double(mediumRays) / seconds : 0;
-    return computePhotometricNormals(out.capture, PhotometricParams(), out.photometric, errors);
+    size_t masked = 0, inCharts = 0;
+    for (size_t i = 0; i < usable.size(); ++i) {
+        inCharts += bake.charts.ids[i] >= 0;
+        masked += bake.charts.ids[i] >= 0 && !usable[i];
+    }
+    out.occludedFraction = inCharts ? double(masked) / double(inCharts) : 0;
+    const auto rayAt = [&](int x, int y, Rng&, Ray* ray) {
+        if (!usable[size_t(y) * w + x]) return false;
+        const Vec3 n = bake.normal.rgb(x, y);
+        ray->o = bake.position.rgb(x, y) + lift * n;
+        ray->d = -n;
+        return true;
+    };
+    if (!renderPatterns(scene, w, h, rayAt, p, out.capture, &out.mediumRaysPerSecond, errors,
+                        progress))
+        return false;
+    out.capture.view = bake.normal; // towards the "camera" of each texel
+    out.capture.viewName = "baked normals";
+    if (!computePhotometricNormals(out.capture, PhotometricParams(), out.photometric, errors))
+        return false;
+    for (int k = 0; k < 3; ++k)
+        out.tangentNormal[k] =
+            toTangentSpace(out.photometric.diffuseNormal[k], bake.normal, bake.tangent);
+    return true;
 }
 
 } // namespace dermis

@@ -11,6 +11,7 @@
 // run along x and down y.
 #pragma once
 
+#include "bake.h"
 #include "core/image.h"
 #include "photometric.h"
 #include "profile.h"
@@ -40,6 +41,7 @@ struct SimulateParams {
     float marginMm = 15.0f;
     float depthMm = 15.0f;
     uint64_t seed = 1;
+    float unitsPerMm = 1; // of a mesh's scene (simulateMeshCapture); a patch is built in mm
 };
 
 struct SimulateResult {
@@ -52,6 +54,22 @@ struct SimulateResult {
 // for the memory limit, a non-finite height.
 bool simulateCapture(const Image& heightMm, const SimulateParams& params, SimulateResult& out,
                      std::vector<std::string>& errors, const ProgressFn& progress = {});
+
+// The simulated route on a whole mesh (every mesh of `mesh`, placed as its instances say, all
+// given the simulated skin), in the UV space of `bake` (made from the same geometry): each
+// texel is seen from just outside its surface point along its normal. Texels outside every
+// chart, or whose view is blocked by other geometry, are not rendered (photometric stereo
+// masks them). The mesh must be closed for the walk to stay inside.
+struct MeshSimulation {
+    ImageSet capture;
+    PhotometricResult photometric;      // normals in the scene's frame
+    std::array<Image, 3> tangentNormal; // the same in each texel's tangent frame, for an asset
+    double occludedFraction = 0;        // of the chart texels
+    double mediumRaysPerSecond = 0;
+};
+bool simulateMeshCapture(const SceneDesc& mesh, const BakeResult& bake,
+                         const SimulateParams& params, MeshSimulation& out,
+                         std::vector<std::string>& errors, const ProgressFn& progress = {});
 
 // The radial profile of the engine's own random walk in the simulated medium, measured:
 // `walks` walks enter a flat slab of it at one point (cosine-distributed, as the renderer

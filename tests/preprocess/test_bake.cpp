@@ -47,6 +47,50 @@ TEST(Bake, SphereNormalsPositionsAndCurvature) {
     EXPECT_NEAR(out.texelWorldSize, 2 * kPi * r / p.width, 0.5 * 2 * kPi * r / p.width);
 }
 
+// Projection from a finer mesh: a flat plane takes the normals of a rippled one above and
+// below it (z = a sin(2 pi x / L)), traced with Embree.
+TEST(Bake, ProjectionFromASourceMeshTakesItsNormals) {
+    const float a = 0.05f, wavelength = 0.5f;
+    auto height = [&](float x) { return a * std::sin(2 * kPi * x / wavelength); };
+    auto slope = [&](float x) {
+        return a * 2 * kPi / wavelength * std::cos(2 * kPi * x / wavelength);
+    };
+    MeshDesc rippled = makePlane(2, 200);
+    rippled.normals.clear();
+    for (Vec3& p : rippled.positions) {
+        p.z = height(p.x);
+        rippled.normals.push_back(glm::normalize(Vec3(-slope(p.x), 0, 1)));
+    }
+    BakeParams params;
+    params.width = params.height = 64;
+    BakeResult out;
+    std::vector<std::string> errors;
+    ASSERT_TRUE(bakeMesh(buildTriMesh(makePlane(2, 1)), params, out, errors));
+    ASSERT_TRUE(projectFromSource(buildTriMesh(rippled), 0.2f, out, errors))
+        << (errors.empty() ? "" : errors[0]);
+    EXPECT_GT(out.projectedFraction, 0.99);
+    double sum = 0, worstZ = 0;
+    int n = 0;
+    for (int y = 0; y < params.height; ++y)
+        for (int x = 0; x < params.width; ++x) {
+            if (out.charts.at(x, y) < 0) continue;
+            const Vec3 p = out.position.rgb(x, y);
+            worstZ = std::max(worstZ, double(std::abs(p.z - height(p.x))));
+            sum += angleDeg(out.normal.rgb(x, y), glm::normalize(Vec3(-slope(p.x), 0, 1)));
+            ++n;
+        }
+    std::printf("projected: mean normal error %.3f deg, worst height error %.5f\n", sum / n,
+                worstZ);
+    EXPECT_LT(sum / n, 0.5);
+    EXPECT_LT(worstZ, 0.002);
+    // Beyond the cage's depth nothing is found, and the bake keeps its own normals.
+    BakeResult far;
+    ASSERT_TRUE(bakeMesh(buildTriMesh(makePlane(2, 1)), params, far, errors));
+    ASSERT_TRUE(projectFromSource(buildTriMesh(rippled), 0.01f, far, errors));
+    EXPECT_LT(far.projectedFraction, 0.6);
+    EXPECT_FALSE(projectFromSource(TriMesh(), 0.1f, far, errors));
+}
+
 TEST(Bake, PaddingFillsAroundChartsWithoutClaimingThem) {
     TriMesh m;
     m.positions = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0)};

@@ -116,6 +116,12 @@ TEST(Cli, SimulatedSynthesisRunThenSkipThenBadInput) {
     EXPECT_FALSE(fs::exists(tmp / "out3/normal_r.exr"));
     r = run("synthesize --route guess --normal a.exr --texel-mm 0.1 -o out");
     EXPECT_EQ(r.status, 2);
+    r = run("synthesize --mesh a.gltf -o out"); // the convolution route takes no mesh
+    EXPECT_EQ(r.status, 2);
+    EXPECT_TRUE(mentions(r, "--mesh is for --route simulate")) << r.output;
+    r = run("synthesize --route simulate --mesh /nonexistent/a.gltf -o '" + (tmp / "out4") + "'");
+    EXPECT_EQ(r.status, 1);
+    EXPECT_TRUE(mentions(r, "/nonexistent/a.gltf")) << r.output;
 }
 
 TEST(Cli, PhotometricRunThenSkipThenBadInput) {

@@ -1,13 +1,21 @@
 // The simulated synthetic route: relief from normals, the random-walk capture of a skin patch
 // in texture space, and its agreement with the convolution route.
+#include "preprocess/jobs.h"
+#include "preprocess/normalmap.h"
 #include "preprocess/simulate.h"
+#include "preprocess_test_util.h"
+#include "render/primitives.h"
+
+#include <nlohmann/json.hpp>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 
 using namespace dermis;
+using namespace dermis::test;
 
 namespace {
 
@@ -130,5 +138,90 @@ TEST(Simulate, BumpyPatchRedSmootherThanGreenThanBlueAndAgreesWithConvolution) {
         // it the simulation's noise at 512 samples).
         EXPECT_NEAR(kept[k] / oracle[k], 1.0, 0.35) << "channel " << k;
         EXPECT_LT(agree[k], 6.0) << "channel " << k;
+    }
+}
+
+namespace {
+
+// A glTF (.gltf and .bin) of one triangle mesh with normals and uvs.
+void writeMeshGltf(const std::string& dir, const MeshDesc& m) {
+    std::string bin;
+    auto append = [&](const void* p, size_t n) { bin.append(static_cast<const char*>(p), n); };
+    append(m.positions.data(), m.positions.size() * sizeof(Vec3));
+    append(m.normals.data(), m.normals.size() * sizeof(Vec3));
+    append(m.uvs.data(), m.uvs.size() * sizeof(Vec2));
+    std::vector<uint32_t> idx(m.faceVertexIndices.begin(), m.faceVertexIndices.end());
+    append(idx.data(), idx.size() * 4);
+    const size_t n = m.positions.size(), o1 = n * 12, o2 = 2 * n * 12, o3 = o2 + n * 8;
+    Vec3 lo(1e30f), hi(-1e30f);
+    for (const Vec3& p : m.positions) {
+        lo = glm::min(lo, p);
+        hi = glm::max(hi, p);
+    }
+    using nlohmann::json;
+    json j;
+    j["asset"] = {{"version", "2.0"}};
+    j["buffers"] = {{{"byteLength", bin.size()}, {"uri", "mesh.bin"}}};
+    j["bufferViews"] = {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", o1}},
+                        {{"buffer", 0}, {"byteOffset", o1}, {"byteLength", o1}},
+                        {{"buffer", 0}, {"byteOffset", o2}, {"byteLength", n * 8}},
+                        {{"buffer", 0}, {"byteOffset", o3}, {"byteLength", idx.size() * 4}}};
+    j["accessors"] = {
+        {{"bufferView", 0},
+         {"componentType", 5126},
+         {"count", n},
+         {"type", "VEC3"},
+         {"min", {lo.x, lo.y, lo.z}},
+         {"max", {hi.x, hi.y, hi.z}}},
+        {{"bufferView", 1}, {"componentType", 5126}, {"count", n}, {"type", "VEC3"}},
+        {{"bufferView", 2}, {"componentType", 5126}, {"count", n}, {"type", "VEC2"}},
+        {{"bufferView", 3}, {"componentType", 5125}, {"count", idx.size()}, {"type", "SCALAR"}}};
+    json prim;
+    prim["attributes"] = {{"POSITION", 0}, {"NORMAL", 1}, {"TEXCOORD_0", 2}};
+    prim["indices"] = 3;
+    j["meshes"] = {{{"name", m.name}, {"primitives", {prim}}}};
+    j["nodes"] = {{{"mesh", 0}}};
+    j["scenes"] = {{{"nodes", {0}}}};
+    j["scene"] = 0;
+    std::ofstream(dir + "/mesh.bin", std::ios::binary) << bin;
+    std::ofstream(dir + "/mesh.gltf") << j.dump();
+}
+
+} // namespace
+
+// The mesh route on a closed ball of skin, 10 mm across in a scene of metres: every chart texel
+// is rendered from outside along its normal, and the per-channel normals come out in tangent
+// space close to the ball's own (a smooth ball has no detail for the light to smooth away).
+TEST(Simulate, MeshRouteRendersAClosedMeshInItsUvSpace) {
+    TempDir tmp;
+    MeshDesc ball = makeSphere(0.01f, 48, 24);
+    writeMeshGltf(tmp.path(), ball);
+    SynthesizeJob job;
+    job.route = "simulate";
+    job.mesh = tmp / "mesh.gltf";
+    job.size = 32;
+    job.samplesPerTexel = 256;
+    job.outputDir = tmp / "out";
+    const JobOutcome r = runSynthesizeJob(job);
+    ASSERT_TRUE(r.errors.empty()) << r.errors[0];
+    for (const char* stem : {"normal_r", "normal_g", "normal_b"}) {
+        Image n;
+        ASSERT_EQ(loadNormalMap(tmp / ("out/" + std::string(stem) + ".exr"), n), "") << stem;
+        ASSERT_EQ(n.width, 32);
+        double sum = 0;
+        int count = 0;
+        Vec3 mean(0);
+        for (int y = 4; y < 28; ++y) // away from the poles, where texels pinch
+            for (int x = 0; x < 32; ++x) {
+                const Vec3 v = glm::normalize(n.rgb(x, y));
+                sum += angleDeg(v, Vec3(0, 0, 1));
+                mean += v;
+                ++count;
+            }
+        const double bias = angleDeg(mean, Vec3(0, 0, 1));
+        std::printf("%s: mean angle to the ball's normal %.2f deg, of the mean normal %.2f deg\n",
+                    stem, sum / count, bias);
+        EXPECT_LT(sum / count, 8.0) << stem; // mostly the noise of 256 samples per texel
+        EXPECT_LT(bias, 1.5) << stem;        // the tangent frames are the ball's
     }
 }
