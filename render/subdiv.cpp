@@ -3,6 +3,7 @@
 
 #include "core/log.h"
 
+#include <opensubdiv/far/error.h>
 #include <opensubdiv/far/primvarRefiner.h>
 #include <opensubdiv/far/topologyDescriptor.h>
 #include <opensubdiv/far/topologyRefinerFactory.h>
@@ -288,6 +289,21 @@ bool refine(const MeshDesc& d, const Polygons& p, int level, TriMesh& out) {
         desc.fvarChannels = &channel;
     }
 
+    // OpenSubdiv prints its warnings and errors to stdout, which may be a host's data stream
+    // (usdcat, a farm's log parser): they go through the log instead, once each. Installed on
+    // first use (its setters are not thread-safe; a static's initialisation is).
+    static const bool quiet = [] {
+        Far::SetWarningCallback([](const char* msg) {
+            logOnce(LogLevel::Warning, std::string("osd:") + msg,
+                    std::string("OpenSubdiv: ") + msg);
+        });
+        Far::SetErrorCallback([](Far::ErrorType, const char* msg) {
+            logOnce(LogLevel::Warning, std::string("osd:") + msg,
+                    std::string("OpenSubdiv: ") + msg);
+        });
+        return true;
+    }();
+    (void)quiet;
     using Factory = Far::TopologyRefinerFactory<Far::TopologyDescriptor>;
     std::unique_ptr<Far::TopologyRefiner> refiner(
         Factory::Create(desc, Factory::Options(scheme, opts)));

@@ -1,4 +1,5 @@
 #include "common/render_helpers.h"
+#include "core/log.h"
 #include "render/trimesh.h"
 
 using namespace dermis;
@@ -192,4 +193,26 @@ TEST(Subdiv, NastyTopologiesRefineOrFallBackCleanly) {
             for (uint32_t i : t.indices)
                 EXPECT_LT(i, t.positions.size());
         }
+}
+
+TEST(Subdiv, OpenSubdivWarningsGoToTheLogNotStdout) {
+    // A crease on an edge the mesh does not have (0-7 is a diagonal of the cube).
+    MeshDesc box = makeBox(1);
+    box.scheme = SubdivScheme::CatmullClark;
+    box.refineLevel = 1;
+    box.creaseIndices = {0, 7};
+    box.creaseSharpness = {2};
+    std::vector<std::string> messages;
+    resetLogOnce(); // an earlier test in this process may have reported the same message
+    setLogSink([&](LogLevel, const std::string& m) { messages.push_back(m); });
+    testing::internal::CaptureStdout();
+    const TriMesh m = buildTriMesh(box);
+    const std::string out = testing::internal::GetCapturedStdout();
+    setLogSink(nullptr);
+    EXPECT_GT(m.triangleCount(), 12u); // refined all the same
+    EXPECT_EQ(out, "") << "OpenSubdiv printed to stdout";
+    bool found = false;
+    for (const std::string& msg : messages)
+        found = found || msg.find("OpenSubdiv: ") != std::string::npos;
+    EXPECT_TRUE(found) << "no OpenSubdiv message in the log";
 }
