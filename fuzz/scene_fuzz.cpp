@@ -260,10 +260,26 @@ int dermisFuzzOneScene(const uint8_t* data, size_t size) {
         scene.instances.push_back(bad);
     }
 
-    World world;
     std::string error;
     WorldOptions wo;
-    // Flag bit 32 is left unused (traversal is always robust: see World::build).
+    GeometryCache cache;
+    if (flags & 32) {
+        // The change-tracking path: an earlier version of the scene (the first mesh's points
+        // halved, so the same triangles) built through a cache, whose BVH is then refitted to
+        // this version's points (NaN and huge ones included).
+        for (size_t i = 0; i < scene.meshes.size(); ++i) {
+            scene.meshes[i].cacheSlot = i + 1;
+            scene.meshes[i].cacheVersion = i == 0 ? 2 : 1;
+        }
+        SceneDesc earlier = scene;
+        earlier.meshes[0].cacheVersion = 1;
+        for (Vec3& p : earlier.meshes[0].positions)
+            p *= 0.5f;
+        wo.cache = &cache;
+        World first;
+        if (!first.build(earlier, wo, &error)) fuzz::fail("World::build failed: " + error);
+    }
+    World world;
     if (!world.build(scene, wo, &error)) fuzz::fail("World::build failed: " + error);
 
     CameraDesc cd;
