@@ -41,6 +41,11 @@ bool pngChunksFit(std::ifstream& f, uint64_t size, std::string* why) {
     return true;
 }
 
+// EXR stores its integers little-endian.
+uint32_t littleEndian32(const unsigned char* b) {
+    return uint32_t(b[0]) | (uint32_t(b[1]) << 8) | (uint32_t(b[2]) << 16) | (uint32_t(b[3]) << 24);
+}
+
 // The attribute types OpenEXR reads as a fixed number of bytes, whatever size the file gives.
 const std::map<std::string, int64_t> kFixedSizeExrTypes = {{"box2i", 16},
                                                            {"box2f", 16},
@@ -112,8 +117,7 @@ bool exrHeadersFit(std::ifstream& f, uint64_t size, std::string* why) {
             if (t == Name::TooLong) return tooLong(type);
             if (t == Name::End || !f.read(reinterpret_cast<char*>(n), 4)) return true;
             pos += 4;
-            const int64_t length = int32_t(uint32_t(n[0]) | (uint32_t(n[1]) << 8) |
-                                           (uint32_t(n[2]) << 16) | (uint32_t(n[3]) << 24));
+            const int64_t length = int32_t(littleEndian32(n));
             if (length < 0 || uint64_t(length) > size - std::min(pos, size)) {
                 *why = "corrupt or truncated (EXR attribute '" + name + "' claims " +
                        std::to_string(length) + " bytes, past the end of the file)";
@@ -152,10 +156,8 @@ bool exrHeadersFit(std::ifstream& f, uint64_t size, std::string* why) {
                 unsigned char b[8];
                 if (length < 8 || !f.read(reinterpret_cast<char*>(b), 8))
                     return mismatch("preview needs 8 bytes of size)");
-                const uint64_t pw =
-                    uint32_t(b[0] | (b[1] << 8) | (b[2] << 16) | (uint32_t(b[3]) << 24));
-                const uint64_t ph =
-                    uint32_t(b[4] | (b[5] << 8) | (b[6] << 16) | (uint32_t(b[7]) << 24));
+                const uint64_t pw = littleEndian32(b);
+                const uint64_t ph = littleEndian32(b + 4);
                 if (pw > (1u << 20) || ph > (1u << 20) || 8 + 4 * pw * ph != uint64_t(length))
                     return mismatch("preview's pixels differ)");
             } else if (type == "stringvector") {
@@ -165,8 +167,7 @@ bool exrHeadersFit(std::ifstream& f, uint64_t size, std::string* why) {
                     unsigned char b[4];
                     if (length - used < 4 || !f.read(reinterpret_cast<char*>(b), 4))
                         return mismatch("strings run past it)");
-                    const int64_t n = int32_t(uint32_t(b[0]) | (uint32_t(b[1]) << 8) |
-                                              (uint32_t(b[2]) << 16) | (uint32_t(b[3]) << 24));
+                    const int64_t n = int32_t(littleEndian32(b));
                     used += 4;
                     if (n < 0 || n > length - used) return mismatch("strings run past it)");
                     used += n;
@@ -180,9 +181,7 @@ bool exrHeadersFit(std::ifstream& f, uint64_t size, std::string* why) {
                 if (f.read(reinterpret_cast<char*>(b), 16)) {
                     int32_t box[4];
                     for (int k = 0; k < 4; ++k)
-                        box[k] = int32_t(uint32_t(b[4 * k]) | (uint32_t(b[4 * k + 1]) << 8) |
-                                         (uint32_t(b[4 * k + 2]) << 16) |
-                                         (uint32_t(b[4 * k + 3]) << 24));
+                        box[k] = int32_t(littleEndian32(b + 4 * k));
                     const double w = double(box[2]) - box[0] + 1, h = double(box[3]) - box[1] + 1;
                     const double bytes = 2.0 * w * h * std::max(channels, 1) * sizeof(float);
                     if (w > 0 && h > 0 && bytes > double(imageMemoryLimit())) {
