@@ -49,6 +49,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <random>
@@ -682,6 +683,11 @@ struct Harness {
 } // namespace
 
 int main(int argc, char** argv) {
+    // OpenUSD frees stages and layers on a detached TBB task by default; a task still running
+    // when the process exits meets TBB's torn-down state and aborts ("pure virtual method
+    // called"), so a finished batch render could exit 134. Freeing synchronously costs a
+    // little at teardown and ends that race. A value the user set is kept.
+    setenv("WORK_SYNCHRONIZE_ASYNC_DESTROY_CALLS", "1", 0);
     Harness h;
     const std::string err = parseArgs(argc, argv, &h.opt);
     if (err == "help") {

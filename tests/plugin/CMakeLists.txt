@@ -21,7 +21,9 @@ dermis_add_test(test_plugin SOURCES test_schema.cpp test_hdrender.cpp test_golde
   # Under the sanitizers, full stacks for allocations, so that OpenUSD's never-freed registry
   # entries (allocated inside libstdc++, whose frames have no frame pointers) match the
   # libusd_ suppression in tools/lsan.supp; the other options are tools/test.sh's.
-  ENVIRONMENT "PXR_PLUGINPATH_NAME=${DERMIS_PLUGIN_DIR}"
+  # Stages freed synchronously: OpenUSD's detached destroy tasks otherwise race the process's
+  # exit and abort it now and then after every test has passed (as dermis-hdrender's main says).
+  ENVIRONMENT "PXR_PLUGINPATH_NAME=${DERMIS_PLUGIN_DIR}" "WORK_SYNCHRONIZE_ASYNC_DESTROY_CALLS=1"
     "ASAN_OPTIONS=abort_on_error=1:detect_leaks=1:fast_unwind_on_malloc=0")
 target_compile_definitions(test_plugin PRIVATE
   DERMIS_PLUGIN_DIR="${DERMIS_PLUGIN_DIR}"
