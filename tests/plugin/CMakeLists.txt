@@ -49,7 +49,7 @@ if(EXISTS "${pxr_DIR}/bin/testusdview" AND DERMIS_XVFB_RUN AND NOT DERMIS_SANITI
       ${pxr_DIR}/bin/testusdview --testScript ${CMAKE_CURRENT_SOURCE_DIR}/usdview_screenshot.py
       --renderer Dermis ${CMAKE_CURRENT_SOURCE_DIR}/scenes/light_dome.usda)
   set_tests_properties(usdview_screenshot PROPERTIES LABELS plugin TIMEOUT 300
-    ENVIRONMENT "PXR_PLUGINPATH_NAME=${DERMIS_PLUGIN_DIR};PYTHONPATH=${pxr_DIR}/lib/python;DERMIS_USDVIEW_SHOT=${CMAKE_CURRENT_BINARY_DIR}/out/usdview_screenshot.png;DERMIS_OCIO_CONFIG=${DERMIS_OCIO_CONFIG_DIR}/config.ocio")
+    ENVIRONMENT "PXR_PLUGINPATH_NAME=${DERMIS_PLUGIN_DIR};WORK_SYNCHRONIZE_ASYNC_DESTROY_CALLS=1;PYTHONPATH=${pxr_DIR}/lib/python;DERMIS_USDVIEW_SHOT=${CMAKE_CURRENT_BINARY_DIR}/out/usdview_screenshot.png;DERMIS_OCIO_CONFIG=${DERMIS_OCIO_CONFIG_DIR}/config.ocio")
 else()
   message(STATUS "Dermis: usdview screenshot test skipped (needs testusdview, xvfb-run and a build without sanitizers)")
 endif()
