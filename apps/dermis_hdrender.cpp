@@ -530,12 +530,16 @@ struct Harness {
         };
         const VtValue built = get("dermis:meshesBuilt");
         if (built.IsEmpty()) return;
-        std::printf("%s: meshes %d built, %d refitted, %d reused (refine %.4f s, BVH %.4f s)\n",
-                    label.c_str(), VtValue::Cast<int>(built).GetWithDefault<int>(0),
-                    VtValue::Cast<int>(get("dermis:meshesRefit")).GetWithDefault<int>(0),
-                    VtValue::Cast<int>(get("dermis:meshesReused")).GetWithDefault<int>(0),
-                    VtValue::Cast<double>(get("dermis:refineSeconds")).GetWithDefault<double>(0),
-                    VtValue::Cast<double>(get("dermis:bvhSeconds")).GetWithDefault<double>(0));
+        auto count = [&](const char* key) { return VtValue::Cast<int>(get(key)).GetWithDefault(0); };
+        auto real = [&](const char* key) {
+            return VtValue::Cast<double>(get(key)).GetWithDefault(0.0);
+        };
+        std::printf("%s: meshes %d built, %d refitted, %d reused (refine %.4f s, BVH %.4f s); "
+                    "packed textures %.1f MB, %d released\n",
+                    label.c_str(), count("dermis:meshesBuilt"), count("dermis:meshesRefit"),
+                    count("dermis:meshesReused"), real("dermis:refineSeconds"),
+                    real("dermis:bvhSeconds"), real("dermis:textureMegabytes"),
+                    count("dermis:texturesReleased"));
     }
 
     // Renders and writes every AOV (first to `out`). Returns "" or an error.

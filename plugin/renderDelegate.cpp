@@ -195,6 +195,9 @@ VtDictionary HdDermisRenderDelegate::GetRenderStats() const {
     stats["dermis:meshesReused"] = world.geometry.reused;
     stats["dermis:refineSeconds"] = world.refineSeconds;
     stats["dermis:bvhSeconds"] = world.bvhSeconds;
+    // In-memory packed normal sets, and texture versions the last edit no longer needed.
+    stats["dermis:textureMegabytes"] = double(world.textureBytes) / 1e6;
+    stats["dermis:texturesReleased"] = int(world.texturesReleased);
     return stats;
 }
 

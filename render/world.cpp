@@ -38,7 +38,10 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
     if (!device_) return false;
     if (cache) rtcRetainDevice(device_);
 
-    if (options.textures) textures_ = options.textures;
+    if (options.textures) {
+        textures_ = options.textures;
+        textures_->beginBuild();
+    }
     materials_ = scene.materials;
     textureHandles_.clear();
     for (const TextureRef& ref : scene.textures)
@@ -61,6 +64,9 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
     }
     for (const MaterialDesc& m : materials_)
         runtimes_.push_back(prepareMaterial(m, *textures_, scene.textures, textureHandles_));
+    // A shared store frees the versions of files this scene no longer reads.
+    if (options.textures) stats_.texturesReleased = textures_->endBuild();
+    stats_.textureBytes = textures_->residentBytes();
 
     // Validate placements first: how often each mesh is used decides instancing.
     std::vector<int> uses(scene.meshes.size(), 0);

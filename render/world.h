@@ -44,6 +44,8 @@ struct WorldStats {
     double refineSeconds = 0, bvhSeconds = 0;
     int meshes = 0, instances = 0, embreeInstances = 0, lights = 0;
     GeometryCounts geometry; // meshes built, refitted and reused (from a GeometryCache)
+    size_t texturesReleased = 0; // shared store: entries this build no longer needed
+    size_t textureBytes = 0;     // in-memory packed normal sets of the store
 };
 
 struct WorldOptions {
@@ -52,7 +54,8 @@ struct WorldOptions {
     // then placed as an instance. Must outlive the World.
     GeometryCache* cache = nullptr;
     // Textures kept between builds (files read again only when they change); null: this
-    // World's own.
+    // World's own. No other World may read a shared store while this one builds: what this
+    // scene does not use is released (TextureStore::endBuild).
     std::shared_ptr<TextureStore> textures;
 };
 

@@ -25,6 +25,13 @@ PackedTexture::PackedTexture(Image base, TextureWrap wrapS, TextureWrap wrapT)
     }
 }
 
+size_t PackedTexture::bytes() const {
+    size_t n = 0;
+    for (const Level& l : levels_)
+        n += l.texels.size() * sizeof(float);
+    return n;
+}
+
 namespace {
 // Maps an integer texel coordinate into [0, n) per the wrap mode; -1 = black.
 int wrapIndex(int i, int n, TextureWrap w) {

@@ -19,6 +19,7 @@ class PackedTexture {
     // Builds the pyramid (2x2 box filter) from a base level.
     explicit PackedTexture(Image base, TextureWrap wrapS, TextureWrap wrapT);
     int channels() const { return channels_; }
+    size_t bytes() const;
     // Channels [first, first + count) at st (texture space, t = 0 at the top row),
     // filter width in st units.
     void lookup(Vec2 st, float width, int first, int count, float* out) const;

@@ -52,6 +52,8 @@ struct TextureEntry {
     OIIO::TextureSystem::TextureHandle* handle = nullptr;
     int channels = 0;
     bool valid = false;
+    bool usedThisBuild = true; // added or found since the last beginBuild()
+    bool released = false;     // freed by endBuild(): never found again
 };
 
 struct TextureStore::Impl {
@@ -178,9 +180,11 @@ TextureHandle TextureStore::add(const TextureRef& ref) {
     std::lock_guard<std::mutex> lock(impl_->mutex);
     const std::vector<FileStamp> stamps{stampOf(ref.path)};
     for (size_t i = 0; i < impl_->entries.size(); ++i) {
-        const TextureEntry& e = impl_->entries[i];
-        if (e.packedRefs.empty() && sameRef(e.ref, ref) && e.stamps == stamps)
+        TextureEntry& e = impl_->entries[i];
+        if (!e.released && e.packedRefs.empty() && sameRef(e.ref, ref) && e.stamps == stamps) {
+            e.usedThisBuild = true;
             return TextureHandle(i);
+        }
     }
     TextureEntry e;
     e.ref = ref;
@@ -226,6 +230,38 @@ int TextureStore::channels(TextureHandle h) const {
 }
 size_t TextureStore::size() const {
     return impl_->entries.size();
+}
+
+void TextureStore::beginBuild() {
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    for (TextureEntry& e : impl_->entries)
+        e.usedThisBuild = false;
+}
+
+size_t TextureStore::endBuild() {
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    size_t released = 0;
+    for (TextureEntry& e : impl_->entries) {
+        if (e.usedThisBuild || e.released) continue;
+        // The TextureSystem's handle is only dropped: its tiles live in OpenImageIO's bounded
+        // cache, and another entry may read the same file with other parameters.
+        e.packed.reset();
+        e.packedRefs.clear();
+        e.stamps.clear();
+        e.handle = nullptr;
+        e.valid = false;
+        e.released = true;
+        ++released;
+    }
+    return released;
+}
+
+size_t TextureStore::residentBytes() const {
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    size_t bytes = 0;
+    for (const TextureEntry& e : impl_->entries)
+        if (e.packed) bytes += e.packed->bytes();
+    return bytes;
 }
 
 Vec2 applyUvTransform(const TextureRef& ref, Vec2 uv) {
@@ -292,10 +328,12 @@ TextureHandle TextureStore::addPacked(const std::vector<TextureRef>& refs) {
     {
         std::lock_guard<std::mutex> lock(impl_->mutex);
         for (size_t i = 0; i < impl_->entries.size(); ++i) {
-            const TextureEntry& e = impl_->entries[i];
-            if (e.packedRefs.size() == refs.size() && e.stamps == stamps &&
-                std::equal(refs.begin(), refs.end(), e.packedRefs.begin(), sameRef))
+            TextureEntry& e = impl_->entries[i];
+            if (!e.released && e.packedRefs.size() == refs.size() && e.stamps == stamps &&
+                std::equal(refs.begin(), refs.end(), e.packedRefs.begin(), sameRef)) {
+                e.usedThisBuild = true;
                 return TextureHandle(i);
+            }
         }
     }
     std::vector<Image> images(refs.size());

@@ -65,6 +65,16 @@ class TextureStore {
 
     size_t size() const;
 
+    // A store kept between World builds (a lookdev session re-exporting maps) would keep every
+    // version of a file it ever read; a packed set holds a whole mip pyramid in memory. The
+    // owner brackets each World build with these, at a time no World reads the store: what
+    // the build did not add is released (its handle stays in range and gives the fallback).
+    // Returns the number of entries released.
+    void beginBuild();
+    size_t endBuild();
+    // Bytes of the in-memory packed sets (OpenImageIO's cache is bounded on its own).
+    size_t residentBytes() const;
+
     // Folder for converted textures: $DERMIS_TEXTURE_CACHE, else
     // $XDG_CACHE_HOME/dermis/textures, else ~/.cache/dermis/textures.
     static std::string cacheDirectory();

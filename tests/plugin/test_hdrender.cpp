@@ -249,6 +249,38 @@ INSTANTIATE_TEST_SUITE_P(
         return n;
     });
 
+// A lookdev artist swaps one of the wavelength-dependent normal maps: no mesh is rebuilt, and
+// the texture versions the scene no longer reads are freed rather than kept for the session.
+TEST(ChangeTracking, SwappingANormalMapFreesTheOldTextures) {
+    const std::string demo = DERMIS_EXAMPLES_DIR;
+    const std::string edit = outPath("edit_normal.usda");
+    {
+        std::ofstream f(edit);
+        f << "#usda 1.0\nover \"Asset\"\n{\nover \"Looks\"\n{\nover \"Skin\"\n{\n"
+          << "over \"NormalR\"\n{\nasset inputs:file = @" << demo
+          << "/diffuse_normal_b.png@\n}\n}\n}\n}\n";
+    }
+    const std::string log = renderOk(demo + "/skin_patch.usda -o " + outPath("swap.exr") +
+                                     " --edit " + edit + kQuick);
+    auto line = [&](const std::string& label) {
+        const size_t at = log.find(label + ": meshes");
+        return at == std::string::npos ? std::string() : log.substr(at, log.find('\n', at) - at);
+    };
+    const std::string first = line("render"), edited = line("edited");
+    ASSERT_FALSE(edited.empty()) << log;
+    EXPECT_NE(edited.find("meshes 0 built, 0 refitted, 1 reused"), std::string::npos) << edited;
+    // The old packed set and the old red map's own entry.
+    EXPECT_NE(edited.find(", 2 released"), std::string::npos) << edited;
+    EXPECT_NE(first.find(", 0 released"), std::string::npos) << first;
+    // One set resident before and after: the same size, since the maps are alike.
+    auto megabytes = [](const std::string& l) {
+        const size_t at = l.find("packed textures ");
+        return at == std::string::npos ? -1.0 : std::atof(l.c_str() + at + 16);
+    };
+    EXPECT_GT(megabytes(first), 0.0) << first;
+    EXPECT_DOUBLE_EQ(megabytes(edited), megabytes(first)) << edited;
+}
+
 TEST(HdRender, CompareExitsNonZeroBeyondTolerance) {
     const std::string ref = outPath("ref.exr"), moved = outPath("ref.edited.exr");
     renderOk(scene("light_dome.usda") + " -o " + ref + " --edit " + scene("edit_move.usda") +

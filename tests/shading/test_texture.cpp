@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <unistd.h>
 
@@ -107,4 +108,71 @@ TEST(Texture, FloatExrIsLinearAndMipmapFilteringAverages) {
     EXPECT_NEAR(store.lookup(h, Vec2(0.5f), 0.5f).x, 0.5f, 0.05f);
     const float sharp = store.lookup(h, Vec2(12.0f / 64, 12.0f / 64), 0).x;
     EXPECT_TRUE(sharp < 0.1f || sharp > 0.9f);
+}
+
+namespace {
+// Four flat 3-channel maps of value `v`, as the wavelength-dependent normal set is read.
+std::vector<TextureRef> flatSet(const std::string& stem, float v) {
+    std::vector<TextureRef> refs;
+    for (int i = 0; i < 4; ++i) {
+        TextureRef r;
+        r.path = tmp(stem + std::to_string(i) + ".exr");
+        r.colorSpace = "raw";
+        EXPECT_EQ(writeImageAtomic(r.path, Image(16, 16, 3, v), 32), "");
+        refs.push_back(r);
+    }
+    return refs;
+}
+// A re-export: new texels and a modification time surely unlike the old one.
+void rewrite(const std::string& path, float v) {
+    const auto before = fs::last_write_time(path);
+    ASSERT_EQ(writeImageAtomic(path, Image(16, 16, 3, v), 32), "");
+    fs::last_write_time(path, before + std::chrono::seconds(2));
+}
+} // namespace
+
+TEST(Texture, StoreKeptBetweenBuildsReadsAChangedFileAgain) {
+    TextureStore store;
+    TextureRef ref = flatSet("single", 0.25f)[0];
+    const TextureHandle h = store.add(ref);
+    EXPECT_EQ(store.add(ref), h); // unchanged file: the same entry
+    rewrite(ref.path, 0.75f);
+    const TextureHandle again = store.add(ref);
+    EXPECT_NE(again, h);
+    EXPECT_NEAR(store.lookup(again, Vec2(0.5f), 0).x, 0.75f, 1e-4f);
+}
+
+TEST(Texture, EndBuildReleasesThePackedSetsTheBuildNoLongerUsed) {
+    TextureStore store;
+    const std::vector<TextureRef> refs = flatSet("set", 0.25f);
+    store.beginBuild();
+    const TextureHandle first = store.addPacked(refs);
+    ASSERT_GE(first, 0);
+    EXPECT_EQ(store.endBuild(), 0u);
+    const size_t oneSet = store.residentBytes();
+    // 16x16 to 1x1, 12 floats a texel: 341 texels.
+    EXPECT_EQ(oneSet, size_t(341) * 12 * sizeof(float));
+
+    store.beginBuild(); // an edit that leaves the maps alone keeps the set
+    EXPECT_EQ(store.addPacked(refs), first);
+    EXPECT_EQ(store.endBuild(), 0u);
+
+    rewrite(refs[2].path, 0.75f);
+    store.beginBuild(); // one map re-exported: a new set, and the old one freed
+    const TextureHandle second = store.addPacked(refs);
+    ASSERT_GE(second, 0);
+    EXPECT_NE(second, first);
+    EXPECT_EQ(store.endBuild(), 1u);
+    EXPECT_EQ(store.residentBytes(), oneSet);
+    Vec3 v[4];
+    ASSERT_TRUE(store.lookupPacked(second, Vec2(0.5f), 0, 0, 4, v));
+    EXPECT_NEAR(v[2].x, 0.75f, 1e-4f);
+    EXPECT_NEAR(v[1].x, 0.25f, 1e-4f);
+    // The released handle stays in range and gives the fallback, never freed memory.
+    EXPECT_FALSE(store.isValid(first));
+    EXPECT_FALSE(store.lookupPacked(first, Vec2(0.5f), 0, 0, 4, v));
+
+    store.beginBuild(); // a scene without the material frees the rest
+    EXPECT_EQ(store.endBuild(), 1u);
+    EXPECT_EQ(store.residentBytes(), 0u);
 }
