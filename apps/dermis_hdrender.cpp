@@ -530,7 +530,9 @@ struct Harness {
         };
         const VtValue built = get("dermis:meshesBuilt");
         if (built.IsEmpty()) return;
-        auto count = [&](const char* key) { return VtValue::Cast<int>(get(key)).GetWithDefault(0); };
+        auto count = [&](const char* key) {
+            return VtValue::Cast<int>(get(key)).GetWithDefault(0);
+        };
         auto real = [&](const char* key) {
             return VtValue::Cast<double>(get(key)).GetWithDefault(0.0);
         };

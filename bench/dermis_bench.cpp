@@ -13,6 +13,7 @@
 #include "core/log.h"
 #include "core/metrics.h"
 #include "render/framing.h"
+#include "render/geometry_cache.h"
 #include "render/gltf_loader.h"
 #include "render/output.h"
 #include "render/renderer.h"
@@ -111,28 +112,40 @@ int benchTrace(const Options& o) {
     };
     // Engine: World::intersect (validation, hit point from barycentrics with its error bound,
     // interpolated normal, tangent, uv) and World::occluded from the error-bound offset origin.
-    auto engine = [&](size_t* hits) {
+    auto engine = [&](const World& w, size_t* hits) {
         size_t h = 0;
         for (const Ray& r : rays) {
             SurfaceHit hit;
-            if (!world.intersect(r, &hit)) continue;
+            if (!w.intersect(r, &hit)) continue;
             ++h;
             Ray s;
             s.o = offsetRayOrigin(hit.p, hit.pError, hit.ng, toLight);
             s.d = toLight;
-            world.occluded(s);
+            w.occluded(s);
         }
         *hits = h;
     };
-    double tBare = 1e30, tEngine = 1e30;
-    size_t hb = 0, he = 0;
+    // The Hydra delegate's World: meshes kept in a GeometryCache, each placed as an instance.
+    GeometryCache cache;
+    SceneDesc cachedScene = scene;
+    for (size_t i = 0; i < cachedScene.meshes.size(); ++i)
+        cachedScene.meshes[i].cacheSlot = uint64_t(i) + 1;
+    World cached;
+    WorldOptions cachedOptions;
+    cachedOptions.cache = &cache;
+    cached.build(cachedScene, cachedOptions, &err);
+    double tBare = 1e30, tEngine = 1e30, tCached = 1e30;
+    size_t hb = 0, he = 0, hc = 0;
     for (int rep = 0; rep < 3; ++rep) {
         auto t0 = Clock::now();
         bare(&hb);
         tBare = std::min(tBare, since(t0));
         t0 = Clock::now();
-        engine(&he);
+        engine(world, &he);
         tEngine = std::min(tEngine, since(t0));
+        t0 = Clock::now();
+        engine(cached, &hc);
+        tCached = std::min(tCached, since(t0));
     }
     const double raysTotal = double(rays.size() + hb);
     std::printf("trace: head %zu triangles, %dx%d primary rays (%zu hits) + shadow rays, single "
@@ -141,6 +154,9 @@ int benchTrace(const Options& o) {
     std::printf("  bare Embree loop : %.3f s  %.2f Mrays/s\n", tBare, raysTotal / tBare * 1e-6);
     std::printf("  engine           : %.3f s  %.2f Mrays/s\n", tEngine, raysTotal / tEngine * 1e-6);
     std::printf("  overhead ratio   : %.3fx (target <= 1.3x)\n", tEngine / tBare);
+    std::printf("  engine, cached   : %.3f s  %.2f Mrays/s  (%.3fx the engine: meshes as "
+                "instances, as in Hydra)\n",
+                tCached, raysTotal / tCached * 1e-6, tCached / tEngine);
     if (hb != he) std::printf("  note: hit counts differ (bare %zu, engine %zu)\n", hb, he);
     return 0;
 }

@@ -133,6 +133,7 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
         in.material = inst.material >= 0 ? inst.material : meshes_[inst.mesh].material;
         in.xf = inst.transform;
         in.normalXf = glm::inverseTranspose(Mat3(inst.transform));
+        in.areaScale = std::abs(glm::determinant(Mat3(inst.transform)));
         unsigned geomId;
         if (uses[inst.mesh] == 1 && mine) {
             // Used once and not cached: bake the transform into the vertices (no instance
@@ -154,6 +155,7 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
             }
             in.xf = Mat4(1);
             in.normalXf = Mat3(1);
+            in.areaScale = 1;
         } else {
             // Embree intersects an instance with the ray in its object space, where
             // ||inverse(A)|| * (|o| + |t|) must stay within range: lower the ray limit to
@@ -341,7 +343,7 @@ void World::surfacePoint(int ii, uint32_t tri, float b1, float b2, SurfaceHit* h
         hit->uv = b0 * t0 + b1 * t1 + b2 * t2;
         const float uvArea =
             std::abs((t1.x - t0.x) * (t2.y - t0.y) - (t2.x - t0.x) * (t1.y - t0.y));
-        const float worldArea = glm::length(ng);
+        const float worldArea = glm::length(ng) * inst.areaScale;
         hit->uvPerWorld = worldArea > 0 ? std::sqrt(uvArea / worldArea) : 0;
     }
     hit->hasColor = !m.colors.empty();

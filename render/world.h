@@ -43,7 +43,7 @@ struct WorldStats {
     size_t inputTriangles = 0, outputTriangles = 0;
     double refineSeconds = 0, bvhSeconds = 0;
     int meshes = 0, instances = 0, embreeInstances = 0, lights = 0;
-    GeometryCounts geometry; // meshes built, refitted and reused (from a GeometryCache)
+    GeometryCounts geometry;     // meshes built, refitted and reused (from a GeometryCache)
     size_t texturesReleased = 0; // shared store: entries this build no longer needed
     size_t textureBytes = 0;     // in-memory packed normal sets of the store
 };
@@ -113,6 +113,9 @@ class World {
         bool worldSpace = false; // mesh transformed into world space in the top scene
         Mat4 xf{1};
         Mat3 normalXf{1};
+        // |det| of xf: an object-space cross product taken through normalXf has the world
+        // direction but its area divided by this.
+        float areaScale = 1;
         int material = -1;
     };
     struct Mesh {

@@ -260,8 +260,8 @@ TEST(ChangeTracking, SwappingANormalMapFreesTheOldTextures) {
           << "over \"NormalR\"\n{\nasset inputs:file = @" << demo
           << "/diffuse_normal_b.png@\n}\n}\n}\n}\n";
     }
-    const std::string log = renderOk(demo + "/skin_patch.usda -o " + outPath("swap.exr") +
-                                     " --edit " + edit + kQuick);
+    const std::string log =
+        renderOk(demo + "/skin_patch.usda -o " + outPath("swap.exr") + " --edit " + edit + kQuick);
     auto line = [&](const std::string& label) {
         const size_t at = log.find(label + ": meshes");
         return at == std::string::npos ? std::string() : log.substr(at, log.find('\n', at) - at);

@@ -122,3 +122,35 @@ TEST(GeometryCache, DoesNotRefitAMeshThatAWorldStillReads) {
     EXPECT_NEAR(depthAt(first, -1.5f, 1.5f), 10.0f, 1e-4f);
     EXPECT_NEAR(depthAt(second, -1.5f, 1.5f), 10.25f, 1e-4f);
 }
+
+// A cached mesh is an instance (object-space triangles), an uncached one used once is baked into
+// world space: the texture footprint must come out the same, also under a non-rigid transform.
+TEST(GeometryCache, InstancedAndFlattenedMeshesGiveTheSameHitDifferentials) {
+    SceneDesc s;
+    MeshDesc plane = makePlane(1, 1);
+    plane.cacheSlot = 1;
+    plane.cacheVersion = 1;
+    s.meshes = {plane};
+    InstanceDesc in;
+    in.mesh = 0;
+    in.transform = glm::scale(Mat4(1), Vec3(2.0f, 3.0f, 1.0f));
+    s.instances = {in};
+    GeometryCache cache;
+    World instanced, flattened;
+    build(instanced, s, &cache);
+    build(flattened, s, nullptr);
+    ASSERT_EQ(instanced.stats().embreeInstances, 1);
+    ASSERT_EQ(flattened.stats().embreeInstances, 0);
+    Ray r;
+    r.o = Vec3(0.3f, -0.4f, 5);
+    r.d = Vec3(0, 0, -1);
+    SurfaceHit a, b;
+    ASSERT_TRUE(instanced.intersect(r, &a));
+    ASSERT_TRUE(flattened.intersect(r, &b));
+    ASSERT_TRUE(a.hasUv && b.hasUv);
+    EXPECT_GT(b.uvPerWorld, 0.0f);
+    EXPECT_NEAR(a.uvPerWorld, b.uvPerWorld, 1e-5f * b.uvPerWorld);
+    EXPECT_NEAR(a.uv.x, b.uv.x, 1e-6f);
+    EXPECT_NEAR(a.uv.y, b.uv.y, 1e-6f);
+    EXPECT_NEAR(glm::dot(a.ns, b.ns), 1.0f, 1e-6f);
+}
