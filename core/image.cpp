@@ -217,39 +217,40 @@ bool headersFit(const std::string& path, std::string* why) {
 
 } // namespace
 
+std::string checkImageFile(const std::string& path) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) return "image '" + path + "': file not found";
+    if (std::string why; !headersFit(path, &why)) return "image '" + path + "': " + why;
+    return "";
+}
+
+std::string checkImageSize(const std::string& path, int64_t width, int64_t height, int64_t channels,
+                           double floatCopies) {
+    const std::string dims =
+        std::to_string(width) + "x" + std::to_string(height) + "x" + std::to_string(channels);
+    if (width <= 0 || height <= 0 || channels <= 0 || width * height > (int64_t(1) << 30))
+        return "image '" + path + "': unusable size " + dims;
+    const double bytes = floatCopies * double(width) * height * channels * sizeof(float);
+    if (bytes > double(imageMemoryLimit()))
+        return "image '" + path + "': " + dims + " would need " +
+               std::to_string(int64_t(bytes / (1 << 20))) + " MB, over the limit of " +
+               std::to_string(imageMemoryLimit() >> 20) + " MB (DERMIS_MAX_IMAGE_MB raises it)";
+    return "";
+}
+
 ImageReadResult readImage(const std::string& path, Image& out) {
     ImageReadResult r;
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) {
-        r.error = "image '" + path + "': file not found";
-        return r;
-    }
-    if (std::string why; !headersFit(path, &why)) {
-        r.error = "image '" + path + "': " + why;
-        return r;
-    }
+    if (r.error = checkImageFile(path); !r.error.empty()) return r;
     auto in = OIIO::ImageInput::open(path);
     if (!in) {
         r.error = "image '" + path + "': cannot read (" + OIIO::geterror() + ")";
         return r;
     }
     const OIIO::ImageSpec& spec = in->spec();
-    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 ||
-        int64_t(spec.width) * spec.height > (int64_t(1) << 30)) {
-        r.error = "image '" + path + "': unusable size " + std::to_string(spec.width) + "x" +
-                  std::to_string(spec.height) + "x" + std::to_string(spec.nchannels);
-        return r;
-    }
     // Twice: our float copy and the reader's own buffer in the file's format.
-    const double bytes = 2.0 * double(spec.width) * spec.height * spec.nchannels * sizeof(float);
-    if (bytes > double(imageMemoryLimit())) {
-        r.error = "image '" + path + "': " + std::to_string(spec.width) + "x" +
-                  std::to_string(spec.height) + "x" + std::to_string(spec.nchannels) +
-                  " would need " + std::to_string(int64_t(bytes / (1 << 20))) +
-                  " MB, over the limit of " + std::to_string(imageMemoryLimit() >> 20) +
-                  " MB (DERMIS_MAX_IMAGE_MB raises it)";
+    if (r.error = checkImageSize(path, spec.width, spec.height, spec.nchannels, 2.0);
+        !r.error.empty())
         return r;
-    }
     Image img(spec.width, spec.height, spec.nchannels);
     // Read in the file's own format (TypeUnknown) into a buffer of the image's size, then
     // convert: asked for a conversion, OIIO 2.4 allocates a working buffer of about 64 MB

@@ -47,6 +47,17 @@ struct ImageReadResult {
 // Reads any format OIIO knows into float pixels, as stored (no colour conversion).
 ImageReadResult readImage(const std::string& path, Image& out);
 
+// What readImage checks before a library decodes anything, for the readers of image files that
+// are not readImage (the texture system): the file exists, and its headers walked as their
+// readers would walk them (PNG chunks; EXR attributes, channel lists, data windows), so that a
+// hostile header is refused before a library misreads it. Returns "" or a one-line error
+// naming the file.
+std::string checkImageFile(const std::string& path);
+// The sizes readImage accepts: positive, at most 2^30 pixels, and `floatCopies` float copies of
+// the pixels within imageMemoryLimit(). Returns "" or a one-line error naming the file.
+std::string checkImageSize(const std::string& path, int64_t width, int64_t height, int64_t channels,
+                           double floatCopies);
+
 // The most memory one decoded image may take (as float pixels): larger ones are
 // refused with a message before anything is allocated. Default 4 GiB
 // (16384 x 16384 RGBA), or DERMIS_MAX_IMAGE_MB from the environment.

@@ -1,6 +1,7 @@
 #include "texture.h"
 
 #include "color.h"
+#include "core/image.h"
 #include "core/log.h"
 #include "packed_texture.h"
 
@@ -91,18 +92,30 @@ OIIO::TextureOpt::Wrap toOiio(TextureWrap w) {
 // Decides the file's colour space, and converts it to a linear mipmapped
 // cache file when it is neither linear nor data. Returns the path to read.
 std::string prepareFile(const TextureRef& ref, std::string* error) {
+    // The same header walk as readImage: a texture named by a stage or a glTF file is input
+    // like any other, and OpenImageIO's readers trust the headers they are given.
+    if (*error = checkImageFile(ref.path); !error->empty()) return {};
     auto in = OIIO::ImageInput::open(ref.path);
     if (!in) {
         *error = "texture '" + ref.path + "': cannot read (" + OIIO::geterror() + ")";
         return {};
     }
     const OIIO::ImageSpec spec = in->spec();
+    const bool tiledMips = spec.tile_width > 0 && in->seek_subimage(0, 1);
     in->close();
     std::string cs = ref.colorSpace;
     if (cs.empty() || cs == "auto")
         cs = spec.format.is_floating_point() ? "lin_rec709" : "srgb_texture";
     ColorManager& cm = ColorManager::instance();
-    if (cm.isData(cs) || cm.isSceneLinear(cs)) return ref.path;
+    const bool asIs = cm.isData(cs) || cm.isSceneLinear(cs);
+    // Memory before anything is decoded: a tiled, mipmapped file is read a tile at a time; an
+    // untiled one whole (the TextureSystem builds its pyramid in memory); a converted one is
+    // read as floats, converted and written again.
+    const double copies = asIs ? (tiledMips ? 0.0 : 2.0) : 3.0;
+    if (*error = checkImageSize(ref.path, spec.width, spec.height, spec.nchannels, copies);
+        !error->empty())
+        return {};
+    if (asIs) return ref.path;
 
     std::error_code ec;
     const auto mtime = fs::last_write_time(ref.path, ec).time_since_epoch().count();

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <unistd.h>
 
 using namespace dermis;
@@ -175,4 +176,45 @@ TEST(Texture, EndBuildReleasesThePackedSetsTheBuildNoLongerUsed) {
     store.beginBuild(); // a scene without the material frees the rest
     EXPECT_EQ(store.endBuild(), 1u);
     EXPECT_EQ(store.residentBytes(), 0u);
+}
+
+TEST(Texture, UntiledFileOverTheMemoryLimitIsRefusedBeforeItIsRead) {
+    // The TextureSystem reads an untiled file whole (and builds its pyramid in memory): the
+    // same limit as for any image read applies before it is opened.
+    const std::string path = tmp("big-untiled.exr");
+    ASSERT_EQ(writeImageAtomic(path, Image(64, 64, 3, 0.5f), 32), "");
+    TextureRef ref;
+    ref.path = path;
+    ref.fallback = Vec4(0.1f, 0.2f, 0.3f, 1);
+    const size_t before = imageMemoryLimit();
+    setImageMemoryLimit(1024);
+    TextureStore store;
+    const TextureHandle refused = store.add(ref);
+    setImageMemoryLimit(before);
+    EXPECT_FALSE(store.isValid(refused));
+    EXPECT_EQ(store.lookup(refused, Vec2(0.5f), 0), ref.fallback);
+    TextureStore fresh;
+    const TextureHandle read = fresh.add(ref);
+    EXPECT_TRUE(fresh.isValid(read));
+    EXPECT_NEAR(fresh.lookup(read, Vec2(0.5f), 0).x, 0.5f, 1e-4f);
+}
+
+TEST(Texture, HostileExrHeaderIsRefusedBeforeOpenExrReadsIt) {
+    // An attribute name over OpenEXR's 31 characters: OpenEXR would read the rest of it as a
+    // type and a size. The header walk refuses the file; the texture gives its fallback.
+    const std::string path = tmp("long-name.exr");
+    {
+        std::ofstream f(path, std::ios::binary);
+        f.write("\x76\x2f\x31\x01\x02\x00\x00\x00", 8);
+        f << std::string(40, 'a') << '\0' << "string" << '\0';
+        f.write("\x04\x00\x00\x00", 4);
+        f << "abcd" << '\0';
+    }
+    TextureRef ref;
+    ref.path = path;
+    ref.fallback = Vec4(0, 0, 1, 1);
+    TextureStore store;
+    const TextureHandle h = store.add(ref);
+    EXPECT_FALSE(store.isValid(h));
+    EXPECT_EQ(store.lookup(h, Vec2(0.25f), 0.1f), ref.fallback);
 }
