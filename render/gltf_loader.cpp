@@ -1,5 +1,6 @@
 #include "gltf_loader.h"
 
+#include "core/image.h"
 #include "core/log.h"
 #include "shading/texture.h"
 
@@ -54,6 +55,42 @@ bool keepImageBytes(tg::Image* image, const int index, std::string* err, std::st
     }
     if (data && size > 0) store->bytes[index].assign(data, data + size);
     return true;
+}
+
+// tinygltf's own reader sizes a file by tellg, which for a folder on ext4 is 2^63 - 1, and
+// allocates that: a URI naming a folder ("", a bad %-escape, "textures/") threw from inside the
+// parser (found by fuzz_gltf). Regular files only, within the image memory limit.
+bool readWholeFile(std::vector<unsigned char>* out, std::string* err, const std::string& path,
+                   void*) {
+    auto refuse = [&](const std::string& why) {
+        if (err) *err += "'" + path + "': " + why + "\n";
+        return false;
+    };
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) return refuse("not a file");
+    const uintmax_t size = fs::file_size(path, ec);
+    if (ec || size == 0) return refuse("empty or unreadable");
+    if (size > imageMemoryLimit())
+        return refuse(std::to_string(size >> 20) + " MB, over the limit of " +
+                      std::to_string(imageMemoryLimit() >> 20) +
+                      " MB (DERMIS_MAX_IMAGE_MB raises it)");
+    std::ifstream f(path, std::ios::binary);
+    out->resize(size_t(size));
+    if (!f.read(reinterpret_cast<char*>(out->data()), std::streamsize(size))) {
+        out->clear();
+        return refuse("read failed");
+    }
+    return true;
+}
+
+// The loader's file access: tinygltf's, but for the reader above.
+void useSafeFileAccess(tg::TinyGLTF& gltf) {
+    tg::FsCallbacks fsAccess{};
+    fsAccess.FileExists = &tg::FileExists;
+    fsAccess.ExpandFilePath = &tg::ExpandFilePath;
+    fsAccess.ReadWholeFile = &readWholeFile;
+    fsAccess.WriteWholeFile = &tg::WriteWholeFile;
+    gltf.SetFsCallbacks(fsAccess);
 }
 
 std::string uriDecode(const std::string& s) {
@@ -666,6 +703,7 @@ std::string loadGltf(const std::string& path, const GltfLoadOptions& options, Sc
     std::error_code ec;
     if (!fs::exists(path, ec)) return "glTF '" + path + "': file not found";
     tg::TinyGLTF gltf;
+    useSafeFileAccess(gltf);
     ImageBytes images;
     gltf.SetImageLoader(keepImageBytes, &images);
     tg::Model model;
@@ -682,6 +720,7 @@ std::string loadGltf(const std::string& path, const GltfLoadOptions& options, Sc
 std::string loadGltfFromMemory(const unsigned char* data, size_t size, const std::string& baseDir,
                                const GltfLoadOptions& options, SceneDesc* scene) {
     tg::TinyGLTF gltf;
+    useSafeFileAccess(gltf);
     ImageBytes images;
     gltf.SetImageLoader(keepImageBytes, &images);
     tg::Model model;

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 
 using namespace dermis;
@@ -159,6 +160,27 @@ TEST(Gltf, InvalidInputGivesAMessageNotACrash) {
     EXPECT_EQ(msg, "");
     const std::string glb = write("trunc.glb", "glTF\x02\x00\x00\x00garbage");
     EXPECT_NE(loadGltf(glb, GltfLoadOptions(), &s), "");
+}
+
+TEST(Gltf, UriNamingAFolderIsRefusedWithAMessage) {
+    // A folder's size read as a file's is 2^63 - 1 on ext4: the loader must not try to read it.
+    SceneDesc s;
+    const std::string dir = test::tempDir("gltf");
+    std::filesystem::create_directories(dir + "/textures");
+    json j = triangleGltf();
+    j["images"] = {{{"uri", "textures"}}};
+    j["textures"] = {{{"source", 0}}};
+    j["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", 0}};
+    std::string msg;
+    // An image: a warning, and the scene loads with the material's fallback colour.
+    EXPECT_NO_THROW(msg = loadGltf(write("folder-image.gltf", j.dump()), GltfLoadOptions(), &s));
+    EXPECT_EQ(msg, "");
+    EXPECT_EQ(s.meshes.size(), 1u);
+    // A buffer: the geometry is gone, so the load fails, saying why.
+    json k = triangleGltf();
+    k["buffers"][0]["uri"] = "textures";
+    EXPECT_NO_THROW(msg = loadGltf(write("folder-buffer.gltf", k.dump()), GltfLoadOptions(), &s));
+    EXPECT_NE(msg.find("not a file"), std::string::npos) << msg;
 }
 
 TEST(Gltf, SharedHeadLoadsWhenPresent) {
