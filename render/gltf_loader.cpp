@@ -10,6 +10,8 @@
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
+#include <climits>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -91,6 +93,15 @@ void useSafeFileAccess(tg::TinyGLTF& gltf) {
     fsAccess.ReadWholeFile = &readWholeFile;
     fsAccess.WriteWholeFile = &tg::WriteWholeFile;
     gltf.SetFsCallbacks(fsAccess);
+}
+
+// A JSON number as an int. tinygltf's GetNumberAsInt casts a real outside int's range, which is
+// undefined (found by fuzz_gltf); such a value, or a non-number, gives `fallback`.
+int intOf(const tg::Value& v, int fallback) {
+    if (v.IsInt()) return v.Get<int>();
+    if (!v.IsNumber()) return fallback;
+    const double d = v.GetNumberAsDouble();
+    return std::isfinite(d) && d >= double(INT_MIN) && d <= double(INT_MAX) ? int(d) : fallback;
 }
 
 std::string uriDecode(const std::string& s) {
@@ -216,7 +227,7 @@ struct Loader {
         if (v.Has("extensions") && v.Get("extensions").IsObject())
             for (const auto& key : v.Get("extensions").Keys())
                 ext[key] = v.Get("extensions").Get(key);
-        n.texture = addTexture(v.Get("index").GetNumberAsInt(), ext, "raw", Vec4(2, 2, 2, 1),
+        n.texture = addTexture(intOf(v.Get("index"), -1), ext, "raw", Vec4(2, 2, 2, 1),
                                Vec4(-1, -1, -1, 0), Vec4(0, 0, 1, 1), what);
         n.space = space;
         if (v.Has("scale") && v.Get("scale").IsNumber())
@@ -318,8 +329,8 @@ struct Loader {
             if (s.Has("specularIntensityTexture") &&
                 s.Get("specularIntensityTexture").Has("index")) {
                 m.specularIntensity.texture =
-                    addTexture(s.Get("specularIntensityTexture").Get("index").GetNumberAsInt(), {},
-                               "raw", Vec4(m.specularIntensity.value), Vec4(0),
+                    addTexture(intOf(s.Get("specularIntensityTexture").Get("index"), -1), {}, "raw",
+                               Vec4(m.specularIntensity.value), Vec4(0),
                                Vec4(m.specularIntensity.value), what + " specular intensity");
             }
             m.roughness.value = std::clamp(number(s, "roughness", def.roughness.value), 0.0f, 1.0f);
@@ -540,7 +551,8 @@ struct Loader {
         if (gmesh.extras.IsObject() && gmesh.extras.Has("dermis")) {
             const tg::Value& d = gmesh.extras.Get("dermis");
             if (d.Has("refineLevel") && d.Get("refineLevel").IsNumber()) {
-                m.refineLevel = std::clamp(d.Get("refineLevel").GetNumberAsInt(), 0, 8);
+                const double level = d.Get("refineLevel").GetNumberAsDouble();
+                m.refineLevel = std::isfinite(level) ? int(std::clamp(level, 0.0, 8.0)) : 0;
                 if (m.scheme == SubdivScheme::None) m.scheme = SubdivScheme::Loop;
             }
             if (d.Has("scheme") && d.Get("scheme").IsString()) {
@@ -621,7 +633,7 @@ struct Loader {
         }
         auto le = n.extensions.find("KHR_lights_punctual");
         if (le != n.extensions.end() && le->second.Has("light")) {
-            const int li = le->second.Get("light").GetNumberAsInt();
+            const int li = intOf(le->second.Get("light"), -1);
             if (li >= 0 && size_t(li) < model.lights.size()) {
                 const tg::Light& gl = model.lights[li];
                 LightDesc l;

@@ -183,6 +183,21 @@ TEST(Gltf, UriNamingAFolderIsRefusedWithAMessage) {
     EXPECT_NE(msg.find("not a file"), std::string::npos) << msg;
 }
 
+TEST(Gltf, NumbersBeyondIntAreClampedOrIgnored) {
+    // Casting such a real to int is undefined: a refine level clamps, an index is ignored.
+    SceneDesc s;
+    json j = triangleGltf();
+    j["meshes"][0]["extras"] = {{"dermis", {{"refineLevel", 8.9e44}}}};
+    j["materials"][0]["extensions"]["DERMIS_materials_skin"] = {
+        {"diffuseNormalTextures", {{{"index", -7.5e30}}, {{"index", 9e99}}, {{"index", 1e20}}}}};
+    ASSERT_EQ(loadGltf(write("huge-numbers.gltf", j.dump()), GltfLoadOptions(), &s), "");
+    ASSERT_FALSE(s.meshes.empty());
+    EXPECT_EQ(s.meshes[0].refineLevel, 8);
+    ASSERT_FALSE(s.materials.empty());
+    for (int k = 0; k < 3; ++k)
+        EXPECT_EQ(s.materials[0].diffuseNormal[k].texture, -1) << k;
+}
+
 TEST(Gltf, SharedHeadLoadsWhenPresent) {
     const std::string head = test::sharedDir() + "/data/lee-perry-smith/LeePerrySmith.glb";
     if (!std::filesystem::exists(head))
