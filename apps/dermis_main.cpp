@@ -104,6 +104,14 @@ void addRenderCommand(CLI::App& app, Args& a) {
         ->check(CLI::Range(1e-6f, 4 * kPi));
     r->add_flag("--dipole-direct-only{false}", d.indirect,
                 "sss-dipole: irradiance from direct light only (default: interreflection too)");
+    HybridSettings& h = a.settings.hybrid;
+    r->add_option("--hybrid-radius", h.nearRadiusMm,
+                  "hybrid: light leaving within this distance of its entry is the wavelength "
+                  "shading's (mm)")
+        ->check(CLI::Range(0.0f, 100.0f));
+    r->add_option("--hybrid-spacing", h.cache.sampleSpacingMm,
+                  "hybrid: distance between irradiance samples (mm)")
+        ->check(CLI::Range(0.01f, 100.0f));
     r->add_option("--max-depth", a.settings.maxDepth, "maximum path depth")
         ->check(CLI::Range(0, 1024));
     r->add_option("--refine", a.refine, "subdivide every mesh N levels (Loop for triangles)")

@@ -507,6 +507,13 @@ int main(int argc, char** argv) {
     study->add_option("--views", so.views, "views to run (default: all)")
         ->delimiter(',')
         ->check(CLI::IsMember({"closeup", "face", "backlit"}));
+    study->add_option("--methods", so.methods, "contestants to run (default: all)")
+        ->delimiter(',')
+        ->check(CLI::IsMember({"wavelength", "wavelength-sim", "normal-map", "geometry", "hybrid",
+                               "sss-dipole", "sss-randomwalk"}));
+    study->add_flag("--reuse-reference", so.reuseReference,
+                    "reuse each view's reference from an earlier run into OUTPUT when its truth, "
+                    "view and budget are unchanged");
     if (const int status = cli::parse(app, argc, argv); status >= 0) return status;
     auto defaults = [&o](int size, int spp) {
         if (o.size == 0) o.size = size;

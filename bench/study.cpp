@@ -191,6 +191,17 @@ double timeToReach(const Curve& c, double target) {
     return -1;
 }
 
+// On the front of error against time: no other method has a step with both a lower error
+// than this method's floor (its last step) and a lower time than that step's.
+bool onParetoFront(const Curve& c, const std::vector<Curve>& all) {
+    const Step& last = c.steps.back();
+    for (const Curve& o : all)
+        if (&o != &c)
+            for (const Step& s : o.steps)
+                if (s.relMse < last.relMse && s.seconds < last.seconds) return false;
+    return true;
+}
+
 // The time an unbiased method's curve reaches `target`, extrapolated past its last step with
 // error proportional to 1 / time (its variance falls as 1 / samples).
 double timeToReachUnbiased(const Curve& c, double target) {
@@ -332,6 +343,8 @@ Curve runMethod(const Method& m, const World& world, const View& v, int threads,
     return c;
 }
 
+void finishReference(Reference* ref);
+
 // Renders (more of) the reference: two independent halves of `sppPerHalf` samples each.
 void renderReference(const World& truth, const View& v, int sppPerHalf, int threads,
                      Reference* ref) {
@@ -366,6 +379,82 @@ void renderReference(const World& truth, const View& v, int sppPerHalf, int thre
         ref->b = halves[1];
     }
     ref->sppPerHalf += sppPerHalf;
+    finishReference(ref);
+}
+
+// The reference's cache in a view's folder: its halves, mask and figures, with the key of what
+// they depend on.
+json referenceKey(const View& v, const std::string& truthDir, int spp, double cap, bool quick) {
+    json k;
+    k["view"] = v.name;
+    k["size"] = {v.width, v.height};
+    std::vector<float> camera;
+    for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r)
+            camera.push_back(v.camera.cameraToWorld[c][r]);
+    camera.push_back(v.camera.verticalFovDegrees);
+    k["camera"] = camera;
+    for (const LightDesc& l : v.lights) {
+        std::vector<float> t;
+        for (int c = 0; c < 4; ++c)
+            for (int r = 0; r < 4; ++r)
+                t.push_back(l.transform[c][r]);
+        k["lights"].push_back(
+            {int(l.type), l.intensity, l.angleDegrees, {l.color.x, l.color.y, l.color.z}, t});
+    }
+    std::error_code ec;
+    const fs::path truth = fs::path(truthDir) / "truth.gltf";
+    k["truth"] = {uintmax_t(fs::file_size(truth, ec)),
+                  int64_t(fs::last_write_time(truth, ec).time_since_epoch().count())};
+    k["budget"] = {spp, cap, quick};
+    return k;
+}
+
+void saveReference(const std::string& vdir, const json& key, const Reference& ref) {
+    fs::create_directories(vdir);
+    Image mask(ref.a.width, ref.a.height, 1);
+    for (size_t i = 0; i < ref.mask.size(); ++i)
+        mask.pixels[i] = ref.mask[i];
+    for (const auto& [name, img] :
+         {std::pair<const char*, const Image*>{"a", &ref.a}, {"b", &ref.b}, {"mask", &mask}})
+        if (std::string e = writeImageAtomic(vdir + "/reference-" + name + ".exr", *img);
+            !e.empty())
+            std::fprintf(stderr, "study: %s\n", e.c_str());
+    std::ofstream(vdir + "/reference.json") << json{{"key", key},
+                                                    {"spp_per_half", ref.sppPerHalf},
+                                                    {"rounds", ref.rounds},
+                                                    {"seconds", ref.seconds}}
+                                                   .dump(1)
+                                            << "\n";
+}
+
+// True when the cache holds the reference of `key`; a cache of another key, or a broken one,
+// is ignored (and overwritten by this run).
+bool loadReference(const std::string& vdir, const json& key, Reference* ref) {
+    std::ifstream f(vdir + "/reference.json");
+    if (!f) return false;
+    const json j = json::parse(f, nullptr, false);
+    if (j.is_discarded() || !j.contains("key") || j["key"] != key) return false;
+    Reference r;
+    Image mask;
+    if (!readImage(vdir + "/reference-a.exr", r.a).ok ||
+        !readImage(vdir + "/reference-b.exr", r.b).ok ||
+        !readImage(vdir + "/reference-mask.exr", mask).ok ||
+        r.a.pixels.size() != r.b.pixels.size() || mask.width != r.a.width ||
+        mask.height != r.a.height || mask.channels != 1)
+        return false;
+    for (float m : mask.pixels)
+        r.mask.push_back(m > 0.5f);
+    r.sppPerHalf = j.value("spp_per_half", 0);
+    r.rounds = j.value("rounds", 0);
+    r.seconds = j.value("seconds", 0.0);
+    finishReference(&r);
+    *ref = std::move(r);
+    return true;
+}
+
+// The mean, noise and band of the reference's halves.
+void finishReference(Reference* ref) {
     ref->mean = ref->a;
     for (size_t i = 0; i < ref->mean.pixels.size(); ++i)
         ref->mean.pixels[i] = 0.5f * (ref->a.pixels[i] + ref->b.pixels[i]);
@@ -471,6 +560,8 @@ int runStudy(const StudyOptions& o) {
          RGB(0.2f, 0.45f, 0.9f)},
         {"geometry", "geometry (no maps)", SceneKind::Maps, ShadingMode::Geometry, fast,
          RGB(0.45f, 0.45f, 0.45f)},
+        {"hybrid", "hybrid (wavelength + far dipole)", SceneKind::Maps, ShadingMode::Hybrid, fast,
+         RGB(0.9f, 0.2f, 0.6f)},
         {"sss-dipole", "sss-dipole", SceneKind::Maps, ShadingMode::SssDipole, o.quick ? 4 : 64,
          RGB(0.55f, 0.2f, 0.75f)},
         {"sss-randomwalk", "sss-randomwalk (truth geometry)", SceneKind::Truth,
@@ -508,6 +599,9 @@ int runStudy(const StudyOptions& o) {
 
         // 2. The contestants.
         for (const Method& m : methods) {
+            if (!o.methods.empty() &&
+                std::find(o.methods.begin(), o.methods.end(), m.id) == o.methods.end())
+                continue;
             const World* w = m.scene == SceneKind::Truth  ? truthWorld.get()
                              : m.scene == SceneKind::Maps ? mapsWorld.get()
                                                           : simWorld.get();
@@ -521,8 +615,15 @@ int runStudy(const StudyOptions& o) {
         // 3. The reference, grown until its noise is a tenth of the best contestant's error.
         int spp = o.referenceSpp > 0 ? o.referenceSpp : (o.quick ? 64 : 256);
         const double cap = o.referenceCap > 0 ? o.referenceCap : (o.quick ? 60.0 : 420.0);
+        const std::string vdir = dir + "/" + view.name;
+        const json key = referenceKey(view, truthDir, spp, cap, o.quick);
+        bool cached = o.reuseReference && loadReference(vdir, key, &vr.ref);
+        if (cached)
+            std::printf("  reference: reused from %s (%d spp per half, %.1f s when made)\n",
+                        vdir.c_str(), vr.ref.sppPerHalf, vr.ref.seconds);
         for (;;) {
-            renderReference(*truthWorld, view, spp, o.threads, &vr.ref);
+            if (!cached) renderReference(*truthWorld, view, spp, o.threads, &vr.ref);
+            cached = false;
             const Image refDisplay = toDisplayImage(vr.ref.mean);
             double best = INFINITY;
             for (Curve& c : vr.curves) {
@@ -539,6 +640,7 @@ int runStudy(const StudyOptions& o) {
             if (vr.referenceGood || o.referenceSpp > 0 || vr.ref.seconds * 2 > cap) break;
             spp = vr.ref.sppPerHalf; // doubles the total
         }
+        saveReference(vdir, key, vr.ref);
         if (!vr.referenceGood) {
             vr.note = "the reference's own noise is more than a tenth of the best contestant's "
                       "error: its figures cannot judge the methods (raise the reference's "
@@ -684,10 +786,12 @@ int runStudy(const StudyOptions& o) {
            << vr.truthTriangles << " triangles.\n\n";
         if (!vr.note.empty()) md << "**" << vr.note << "**\n\n";
         md << "| method | spp | s | relMSE floor | debiased | display | band R | band G | band B "
-              "| to walk-256 error | at equal time | speed-up over walk (at 1.25 x floor) |\n"
-           << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+              "| to walk-256 error | at equal time | speed-up over walk (at 1.25 x floor) | "
+              "Pareto |\n"
+           << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
         for (const Curve& c : vr.curves) {
             const Step& last = c.steps.back();
+            const bool pareto = onParetoFront(c, vr.curves);
             const Step& eq = stepAtTime(c, budget);
             const double tWalkErr = walk256 > 0 ? timeToReach(c, walk256) : -1;
             // Speed-up to equal error: at 1.25 times this method's floor (where its curve
@@ -704,7 +808,8 @@ int runStudy(const StudyOptions& o) {
                << " | " << fmt("%.3e", last.displayRelMse) << " | " << fmt("%.3f", last.band.x)
                << " | " << fmt("%.3f", last.band.y) << " | " << fmt("%.3f", last.band.z) << " | "
                << timeCell(tWalkErr) << " | " << fmt("%.3e", eq.relMse) << " | "
-               << (speedup > 0 ? fmt("%.0fx", speedup) : std::string("-")) << " |\n";
+               << (speedup > 0 ? fmt("%.0fx", speedup) : std::string("-")) << " | "
+               << (pareto ? "yes" : "no") << " |\n";
             json jm;
             jm["label"] = c.method->label;
             jm["time_to_walk_256spp_error_s"] = tWalkErr;
@@ -712,6 +817,7 @@ int runStudy(const StudyOptions& o) {
             jm["walk_256spp_seconds"] = walk256Time;
             jm["error_at_equal_time"] = eq.relMse;
             jm["speedup_over_walk_to_equal_error"] = speedup;
+            jm["pareto"] = pareto;
             jm["setup_seconds"] = c.setupSeconds;
             jm["nonfinite_samples"] = c.counters.nonFiniteSamples;
             jm["negative_samples"] = c.counters.negativeSamples;

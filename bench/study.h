@@ -20,6 +20,11 @@ struct StudyOptions {
     int referenceSpp = 0;           // per half; 0: the study's own (grown until its noise is small)
     double referenceCap = 0;        // seconds per view the reference may take; 0: the default
     std::vector<std::string> views; // closeup, face, backlit; empty: all
+    std::vector<std::string> methods; // contestant ids; empty: all
+    // Reuse each view's reference from an earlier run into the same folder when what it
+    // depends on (the truth asset, the view, the reference budget) is unchanged: its time is
+    // then the earlier run's.
+    bool reuseReference = false;
 };
 
 // Returns the exit status: 0 done (quick: every assertion held), 1 a failure (the reference

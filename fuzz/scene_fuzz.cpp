@@ -3,8 +3,8 @@
 // subdivision), placed by arbitrary transforms, then 16 camera paths and a few rays from a light.
 //
 // Input layout (every field reads as zero past the end of the input):
-//   header   flags, subdivision scheme / level / boundary / fvar, weld, material choice,
-//            instance count and their transforms, lights, camera
+//   header   flags, subdivision scheme / level / boundary / fvar, weld, materials (and their
+//            shading modes), instance count and their transforms, lights, camera
 //   mesh     vertex count, positions, face count, face sizes, indices, optional normals, uvs,
 //            tangents, colours (per vertex, per corner, constant or a mismatched size), hole
 //            faces, crease pairs with sharpness, corners with sharpness
@@ -180,6 +180,9 @@ MaterialDesc readMaterial(ByteReader& in) {
         m.lobe2Weight = in.unit();
         m.roughness2 = in.unit();
     }
+    // Any mode: the random walk, and the dipole's and hybrid's irradiance caches, on this
+    // geometry.
+    if (kind & 128) m.shadingMode = ShadingMode(in.u8() % kShadingModeCount);
     return m;
 }
 
@@ -329,6 +332,9 @@ int dermisFuzzOneScene(const uint8_t* data, size_t size) {
     rs.maxDepth = 4;
     rs.threads = 1;
     rs.seed = flags;
+    // Irradiance caches of a few thousand samples at most (their spacing widens): an input
+    // is a scene, not a benchmark.
+    rs.dipole.maxSamples = rs.hybrid.cache.maxSamples = 2000;
     const Camera camera(cd, kSide, kSide);
     const Renderer renderer(world, camera, rs);
     for (int y = 0; y < kSide; ++y)

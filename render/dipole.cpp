@@ -52,6 +52,22 @@ RGB DipoleProfile::totalReflectance() const {
     return out;
 }
 
+RGB DipoleProfile::reflectanceWithin(float radius) const {
+    // 2 pi int_0^R z (1 + s d) e^(-s d) / d^3 r dr = 2 pi z [e^(-s z) / z - e^(-s D) / D],
+    // D = sqrt(R^2 + z^2), for each pole.
+    const float r2 = std::max(radius, 0.0f) * std::max(radius, 0.0f);
+    RGB out;
+    for (int c = 0; c < 3; ++c) {
+        const float s = sigmaTr_[c];
+        auto pole = [&](float z) {
+            const float d = std::sqrt(r2 + z * z);
+            return std::exp(-s * z) - z * std::exp(-s * d) / d;
+        };
+        out[c] = 0.5f * alphaPrime_[c] * (pole(zr_[c]) + pole(zv_[c]));
+    }
+    return out;
+}
+
 RGB dipoleAlbedoForReflectance(const RGB& reflectance, float eta) {
     const float A = boundaryTerm(eta);
     RGB out;
@@ -136,10 +152,8 @@ RGB IrradianceTree::bruteForce(const Vec3& x, const DipoleProfile& profile) cons
     return sum;
 }
 
-RGB IrradianceTree::radiantExitance(const Vec3& x, const DipoleProfile& profile,
-                                    float maxSolidAngle, int* visited) const {
-    RGB sum(0);
-    if (nodes_.empty()) return sum;
+template <class F> int IrradianceTree::visit(const Vec3& x, float maxSolidAngle, F&& f) const {
+    if (nodes_.empty()) return 0;
     int stack[512];
     int top = 0, count = 0;
     stack[top++] = 0;
@@ -150,21 +164,52 @@ RGB IrradianceTree::radiantExitance(const Vec3& x, const DipoleProfile& profile,
             glm::all(glm::greaterThanEqual(x, n.bmin)) && glm::all(glm::lessThanEqual(x, n.bmax));
         const float d2 = glm::dot(x - n.centroid, x - n.centroid);
         if (!inside && d2 > 0 && n.area / d2 < maxSolidAngle) {
-            sum += profile.rd(std::sqrt(d2)) * n.power; // the cluster as one sample
+            f(n.centroid, n.area, n.power); // the cluster as one sample
             continue;
         }
         if (n.leaf) {
             for (int i = n.first; i < n.first + n.count; ++i) {
                 const IrradianceSample& s = samples_[i];
-                sum += profile.rd(glm::length(x - s.p)) * s.irradiance * s.area;
+                f(s.p, s.area, s.irradiance * s.area);
             }
             continue;
         }
         for (int c : n.child)
             if (c >= 0 && top < 512) stack[top++] = c;
     }
+    return count;
+}
+
+RGB IrradianceTree::radiantExitance(const Vec3& x, const DipoleProfile& profile,
+                                    float maxSolidAngle, int* visited) const {
+    RGB sum(0);
+    const int count = visit(x, maxSolidAngle, [&](const Vec3& p, float, const RGB& power) {
+        sum += profile.rd(glm::length(x - p)) * power;
+    });
     if (visited) *visited = count;
     return sum;
+}
+
+RGB IrradianceTree::farIrradiance(const Vec3& x, const Vec3& n, const DipoleProfile& profile,
+                                  float nearRadius, float maxSolidAngle) const {
+    RGB farPower(0), farWeight(0), allPower(0), allWeight(0);
+    const float near2 = nearRadius * nearRadius, nearNormal = 0.25f * nearRadius;
+    visit(x, maxSolidAngle, [&](const Vec3& p, float area, const RGB& power) {
+        const Vec3 d = p - x;
+        const RGB k = profile.rd(glm::length(d));
+        allPower += k * power;
+        allWeight += k * area;
+        if (glm::dot(d, d) > near2 || std::abs(glm::dot(d, n)) > nearNormal) {
+            farPower += k * power;
+            farWeight += k * area;
+        }
+    });
+    RGB out(0);
+    for (int c = 0; c < 3; ++c)
+        out[c] = farWeight[c] > 0   ? farPower[c] / farWeight[c]
+                 : allWeight[c] > 0 ? allPower[c] / allWeight[c]
+                                    : 0.0f;
+    return out;
 }
 
 } // namespace dermis

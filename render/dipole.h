@@ -23,6 +23,9 @@ class DipoleProfile {
     RGB rd(float r) const;
     // Total diffuse reflectance: the integral of R_d over the plane, in closed form.
     RGB totalReflectance() const;
+    // The part of it that leaves within `radius` of the point of entry (closed form too:
+    // r dr = d dd turns each pole's term into a derivative of e^(-s_tr d) / d).
+    RGB reflectanceWithin(float radius) const;
     RGB reducedAlbedo() const { return alphaPrime_; }
 
   private:
@@ -53,6 +56,13 @@ class IrradianceTree {
     IrradianceTree(std::vector<IrradianceSample> samples, int leafSize = 8);
     RGB radiantExitance(const Vec3& x, const DipoleProfile& profile, float maxSolidAngle,
                         int* nodesVisited = nullptr) const;
+    // The irradiance that reaches x from afar: the mean of E_i weighted by R_d(|x - p_i|) A_i
+    // over the samples outside the near region (within `nearRadius` of x and within a
+    // quarter of it of x's tangent plane, normal n: the far side of a thin part is far). A
+    // weighted mean, so uniform irradiance gives itself back. Per channel, where nothing is
+    // far, the mean over every sample; zero without samples.
+    RGB farIrradiance(const Vec3& x, const Vec3& n, const DipoleProfile& profile, float nearRadius,
+                      float maxSolidAngle) const;
     // The exact sum over every sample (for tests and for small clouds).
     RGB bruteForce(const Vec3& x, const DipoleProfile& profile) const;
     size_t size() const { return samples_.size(); }
@@ -67,6 +77,9 @@ class IrradianceTree {
         bool leaf = true;
     };
     int build(int first, int count, int depth);
+    // Calls f(position, area, irradiance x area) for each sample or cluster that the
+    // solid-angle criterion lets stand for its samples, seen from x; returns the nodes seen.
+    template <class F> int visit(const Vec3& x, float maxSolidAngle, F&& f) const;
     std::vector<IrradianceSample> samples_;
     std::vector<Node> nodes_;
     int leafSize_;

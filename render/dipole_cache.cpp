@@ -154,9 +154,15 @@ DipoleCache::~DipoleCache() = default;
 
 RGB DipoleCache::radiantExitance(int instance, const Vec3& p, const MaterialDesc& mat,
                                  const RGB& albedo) const {
-    if (instance < 0 || size_t(instance) >= trees_.size() || !trees_[instance]) return RGB(0);
+    if (!covers(instance)) return RGB(0);
     const DipoleProfile profile(dipoleMediumFromMaterial(mat, albedo));
     return trees_[instance]->radiantExitance(p, profile, maxSolidAngle_);
+}
+
+RGB DipoleCache::farIrradiance(int instance, const Vec3& p, const Vec3& n,
+                               const DipoleProfile& profile, float nearRadius) const {
+    if (!covers(instance)) return RGB(0);
+    return trees_[instance]->farIrradiance(p, n, profile, nearRadius, maxSolidAngle_);
 }
 
 } // namespace dermis

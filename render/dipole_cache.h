@@ -70,6 +70,14 @@ class DipoleCache {
     // there. Zero for an instance without samples.
     RGB radiantExitance(int instance, const Vec3& p, const MaterialDesc& mat,
                         const RGB& albedo) const;
+    // The irradiance reaching p on `instance` from beyond `nearRadius` (scene units) through
+    // `profile`: IrradianceTree::farIrradiance, with n the surface normal at p.
+    RGB farIrradiance(int instance, const Vec3& p, const Vec3& n, const DipoleProfile& profile,
+                      float nearRadius) const;
+    // Whether `instance` has samples.
+    bool covers(int instance) const {
+        return instance >= 0 && size_t(instance) < trees_.size() && trees_[instance];
+    }
     const DipoleCacheStats& stats() const { return stats_; }
 
   private:

@@ -112,10 +112,12 @@ RGB PathTracer::trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& c
         const MaterialDesc& mat = world_.material(hit.material);
         const InstanceDesc& inst = world_.instance(hit.instance);
         st.sourceTag = inst.primId;
-        // Single-sided surfaces (glTF's and UsdGeom's doubleSided false) are not seen from
-        // behind by the camera: it looks through them.
-        if (st.fromCamera && !(mat.doubleSided && inst.doubleSided) &&
-            glm::dot(hit.ng, ray.d) > 0 && st.culledSteps < kMaxTransparentSteps) {
+        // The camera looks through instances it may not see, and through single-sided
+        // surfaces (glTF's and UsdGeom's doubleSided false) seen from behind; other rays see
+        // both (shadows, reflections).
+        const bool unseen = !inst.visibleToCamera ||
+                            (!(mat.doubleSided && inst.doubleSided) && glm::dot(hit.ng, ray.d) > 0);
+        if (st.fromCamera && unseen && st.culledSteps < kMaxTransparentSteps) {
             ++st.culledSteps;
             ray.o = offsetRayOrigin(hit.p, hit.pError, hit.ng, ray.d);
             ray.tMin = 0;
@@ -152,11 +154,14 @@ RGB PathTracer::trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& c
         L += beta * surf.emission;
         if (st.depth >= settings_.maxDepth) break;
 
+        // The albedo AOV above is the whole surface's; the method may keep part of it.
+        const SubsurfaceMethod* method = modes_.method[int(mode)];
+        if (method) method->adjustSurface(hit, ctx, surf);
         const Bsdf* bsdf = &surf.bsdf;
         L += beta * nextEvent(*bsdf, hit, st.sourceTag, rng, counters);
 
         SubsurfaceEvent sub;
-        if (const SubsurfaceMethod* method = modes_.method[int(mode)]) {
+        if (method) {
             sub = method->scatter({hit, ctx, surf, st.coneWidth}, rng, counters);
             L += beta * sub.emitted;
             beta *= sub.weight;

@@ -1,6 +1,7 @@
 #include "renderer.h"
 
 #include "dipole_method.h"
+#include "hybrid_method.h"
 #include "random_walk.h"
 
 #include "core/log.h"
@@ -58,44 +59,23 @@ Renderer::Renderer(const World& world, const Camera& camera, const RenderSetting
         modes.method[int(ShadingMode::SssRandomWalk)] = methods_.back().get();
     }
     if (used[int(ShadingMode::SssDipole)]) {
-        // The irradiance pass traces with the other methods; skin in the dipole mode that its
-        // paths meet is a diffuse surface of its albedo (the cache does not exist yet).
-        ModeTable passModes = modes;
-        passModes.shadeAs[int(ShadingMode::SssDipole)] = ShadingMode::Geometry;
-        const PathTracer pass(world_, settings_, passModes, 0, camera_.forward());
-        const int lightRays = std::clamp(settings_.dipole.irradianceRays, 0, 4096);
-        const int bounceRays = std::clamp(settings_.dipole.bounceRays, 0, 4096);
-        const bool indirect = settings_.dipole.indirect;
-        // What the camera sees of that skin (a coarse grid of camera rays): the samples are
-        // dense within the focus radius of it.
-        std::vector<Vec3> focus;
-        constexpr int kFocusGrid = 48;
-        for (int j = 0; j < kFocusGrid; ++j)
-            for (int i = 0; i < kFocusGrid; ++i) {
-                const Ray r =
-                    camera_.generateRay((i + 0.5f) * settings_.width / kFocusGrid,
-                                        (j + 0.5f) * settings_.height / kFocusGrid, Vec2(0.5f));
-                SurfaceHit hit;
-                if (world_.intersect(r, &hit) && settings_.shading.modeFor(world_.material(
-                                                     hit.material)) == ShadingMode::SssDipole)
-                    focus.push_back(hit.p);
-            }
-        auto cache = std::make_unique<DipoleCache>(
-            world_, settings_.dipole,
-            [&pass, lightRays, bounceRays, indirect](const SurfaceHit& at, Rng& rng,
-                                                     PathCounters& c) {
-                return pass.layerIrradiance(at, rng, lightRays, bounceRays, indirect, c);
-            },
-            settings_.seed,
-            [this](int instance) {
-                return settings_.shading.modeFor(world_.material(
-                           world_.instanceMaterial(instance))) == ShadingMode::SssDipole;
-            },
-            focus);
-        counters_ += cache->stats().counters;
-        methods_.push_back(std::make_unique<DipoleMethod>(world_, std::move(cache)));
+        // Skin in the dipole mode that the irradiance pass meets is a diffuse surface of its
+        // albedo.
+        methods_.push_back(std::make_unique<DipoleMethod>(
+            world_, buildIrradianceCache(ShadingMode::SssDipole, ShadingMode::Geometry,
+                                         settings_.dipole, modes)));
         dipole_ = static_cast<const DipoleMethod*>(methods_.back().get());
         modes.method[int(ShadingMode::SssDipole)] = dipole_;
+    }
+    if (used[int(ShadingMode::Hybrid)]) {
+        // Hybrid skin that its pass meets is wavelength skin (all of its light local).
+        methods_.push_back(std::make_unique<HybridMethod>(
+            world_,
+            buildIrradianceCache(ShadingMode::Hybrid, ShadingMode::Wavelength,
+                                 settings_.hybrid.cache, modes),
+            settings_.hybrid.nearRadiusMm));
+        hybrid_ = static_cast<const HybridMethod*>(methods_.back().get());
+        modes.method[int(ShadingMode::Hybrid)] = hybrid_;
     }
     tracer_ = std::make_unique<PathTracer>(world_, settings_, modes, camera_.pixelSpreadAngle(),
                                            camera_.forward());
@@ -103,8 +83,53 @@ Renderer::Renderer(const World& world, const Camera& camera, const RenderSetting
 
 Renderer::~Renderer() = default;
 
+std::unique_ptr<DipoleCache> Renderer::buildIrradianceCache(ShadingMode mode,
+                                                            ShadingMode passShadeAs,
+                                                            const DipoleSettings& settings,
+                                                            const ModeTable& modes) {
+    // The pass traces with the methods built so far; the materials in `mode` are shaded as
+    // `passShadeAs` (their cache does not exist yet).
+    ModeTable passModes = modes;
+    passModes.shadeAs[int(mode)] = passShadeAs;
+    const PathTracer pass(world_, settings_, passModes, 0, camera_.forward());
+    const int lightRays = std::clamp(settings.irradianceRays, 0, 4096);
+    const int bounceRays = std::clamp(settings.bounceRays, 0, 4096);
+    const bool indirect = settings.indirect;
+    // What the camera sees of that skin (a coarse grid of camera rays): the samples are dense
+    // within the focus radius of it.
+    std::vector<Vec3> focus;
+    constexpr int kFocusGrid = 48;
+    for (int j = 0; j < kFocusGrid; ++j)
+        for (int i = 0; i < kFocusGrid; ++i) {
+            const Ray r =
+                camera_.generateRay((i + 0.5f) * settings_.width / kFocusGrid,
+                                    (j + 0.5f) * settings_.height / kFocusGrid, Vec2(0.5f));
+            SurfaceHit hit;
+            if (world_.intersect(r, &hit) &&
+                settings_.shading.modeFor(world_.material(hit.material)) == mode)
+                focus.push_back(hit.p);
+        }
+    auto cache = std::make_unique<DipoleCache>(
+        world_, settings,
+        [&pass, lightRays, bounceRays, indirect](const SurfaceHit& at, Rng& rng, PathCounters& c) {
+            return pass.layerIrradiance(at, rng, lightRays, bounceRays, indirect, c);
+        },
+        settings_.seed,
+        [this, mode](int instance) {
+            return settings_.shading.modeFor(world_.material(world_.instanceMaterial(instance))) ==
+                   mode;
+        },
+        focus);
+    counters_ += cache->stats().counters;
+    return cache;
+}
+
 const DipoleCache* Renderer::dipoleCache() const {
     return dipole_ ? &dipole_->cache() : nullptr;
+}
+
+const DipoleCache* Renderer::hybridCache() const {
+    return hybrid_ ? &hybrid_->cache() : nullptr;
 }
 
 int Renderer::passSize() const {

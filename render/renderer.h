@@ -8,6 +8,7 @@
 #include "camera.h"
 #include "dipole_cache.h"
 #include "film.h"
+#include "hybrid_method.h"
 #include "integrator.h"
 #include "world.h"
 
@@ -26,6 +27,7 @@ struct RenderSettings {
     int threads = 0; // 0 = all cores
     ShadingOptions shading;
     DipoleSettings dipole; // the sss-dipole mode's irradiance pass
+    HybridSettings hybrid;
 };
 
 // Checks settings, fixing absurd ones; returns "" or a message for each fix
@@ -34,7 +36,8 @@ std::string validateSettings(RenderSettings& s);
 
 class Renderer {
   public:
-    // Runs the irradiance pass of the sss-dipole method first when a material renders in it.
+    // Runs the irradiance passes of the sss-dipole and hybrid methods first when a material
+    // renders in them.
     Renderer(const World& world, const Camera& camera, const RenderSettings& settings);
     ~Renderer();
     Renderer(const Renderer&) = delete; // the tracer and methods refer to its members
@@ -64,10 +67,16 @@ class Renderer {
     // path event in `log`; returns its radiance.
     RGB debugSample(int x, int y, int sample, std::string* log) const;
     const PathTracer& tracer() const { return *tracer_; }
-    // The sss-dipole irradiance pass, or null when no material renders in that mode.
+    // The sss-dipole and hybrid irradiance passes, or null when no material renders in the
+    // mode.
     const DipoleCache* dipoleCache() const;
+    const DipoleCache* hybridCache() const;
 
   private:
+    // An irradiance cache over the instances whose material renders in `mode`.
+    std::unique_ptr<DipoleCache> buildIrradianceCache(ShadingMode mode, ShadingMode passShadeAs,
+                                                      const DipoleSettings& settings,
+                                                      const ModeTable& modes);
     int passSize() const;
     void renderTile(int x0, int y0, int x1, int y1, int sampleBegin, int sampleEnd,
                     std::vector<RGB>& color, std::vector<RGB>& albedo, PixelFirstHit* firstHits,
@@ -81,6 +90,7 @@ class Renderer {
     Film film_;
     std::vector<std::unique_ptr<SubsurfaceMethod>> methods_;
     const class DipoleMethod* dipole_ = nullptr;
+    const HybridMethod* hybrid_ = nullptr;
     std::unique_ptr<PathTracer> tracer_;
     PathCounters counters_;
 };

@@ -3,6 +3,7 @@
 // material's mode is a subsurface mode. One class per method, each in its own file:
 //   random_walk.h    sss-randomwalk   volumetric random walk (the reference)
 //   dipole_method.h  sss-dipole       Jensen-Buhler hierarchical dipole
+//   hybrid_method.h  hybrid           wavelength normals near, a coarse dipole cache far
 //
 // Boundary conventions, the same for every method and for the diffuse layer of the surface
 // modes (shading/bsdf.h): light leaving the medium towards wo passes the layers with
@@ -43,6 +44,10 @@ struct SubsurfaceEvent {
 class SubsurfaceMethod {
   public:
     virtual ~SubsurfaceMethod() = default;
+    // Called once the vertex is shaded, before the path tracer uses its Bsdf (light sample,
+    // continuation): a method that keeps part of the surface's own diffuse layer scales it
+    // here. The modes that replace the diffuse layer have none to change.
+    virtual void adjustSurface(const SurfaceHit&, const ShadingContext&, ShadedSurface&) const {}
     virtual SubsurfaceEvent scatter(const SubsurfaceVertex& v, Rng& rng,
                                     PathCounters& counters) const = 0;
 };

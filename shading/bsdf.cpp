@@ -233,6 +233,13 @@ void Bsdf::setDiffuse(const RGB& albedo, const Vec3 normals[3], bool perChannel)
     if (perChannel_ && dn_[0] == dn_[1] && dn_[1] == dn_[2]) perChannel_ = false;
 }
 
+void Bsdf::reshapeDiffuse(const RGB& scale, const Vec3 normals[3]) {
+    DERMIS_DCHECK(isFinite(scale));
+    setDiffuse(albedo_ * (isFinite(scale) ? glm::clamp(scale, RGB(0), RGB(1)) : RGB(1)), normals,
+               true);
+    finalize();
+}
+
 void Bsdf::setSpecular(const SpecularLobe& lobe) {
     spec_ = lobe;
     spec_.n = bendShadingNormal(lobe.n, ng_, wo_);

@@ -49,6 +49,10 @@ class Bsdf {
     void setClearcoat(float weight, float alpha, const Vec3& n);
     // Call once after the set* calls: computes the layer albedos and lobe weights.
     void finalize();
+    // After finalize(): multiplies the diffuse albedo by `scale` (each channel clamped to
+    // [0, 1]), gives each channel the normal `normals[k]` and finalizes again (a mode that
+    // keeps only part of the diffuse layer, shaded otherwise).
+    void reshapeDiffuse(const RGB& scale, const Vec3 normals[3]);
 
     RGB eval(const Vec3& wi, float* pdf) const;
     float pdf(const Vec3& wi) const;

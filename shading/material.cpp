@@ -23,7 +23,7 @@ namespace {
 const EnumName<ShadingMode> kShadingModeNames[] = {
     {ShadingMode::Wavelength, "wavelength"}, {ShadingMode::NormalMap, "normal-map"},
     {ShadingMode::Geometry, "geometry"},     {ShadingMode::SssRandomWalk, "sss-randomwalk"},
-    {ShadingMode::SssDipole, "sss-dipole"},
+    {ShadingMode::SssDipole, "sss-dipole"},  {ShadingMode::Hybrid, "hybrid"},
 };
 const EnumName<NormalMapChoice> kNormalMapChoiceNames[] = {
     {NormalMapChoice::Specular, "specular"}, {NormalMapChoice::Red, "red"},
@@ -53,6 +53,10 @@ std::string normalMapChoiceNameList() {
 
 bool isSubsurfaceMode(ShadingMode m) {
     return m == ShadingMode::SssRandomWalk || m == ShadingMode::SssDipole;
+}
+
+bool modelsMedium(ShadingMode m) {
+    return isSubsurfaceMode(m) || m == ShadingMode::Hybrid;
 }
 
 MaterialDesc MaterialDesc::defaultSkin() {

@@ -24,17 +24,20 @@ enum class ShadingMode {
     Geometry,      // mesh normals only
     SssRandomWalk, // volumetric random walk (reference)
     SssDipole,     // Jensen-Buhler hierarchical dipole
+    Hybrid,        // wavelength for light leaving near its entry, a coarse dipole cache further
 };
-constexpr int kShadingModeCount = 5;
+constexpr int kShadingModeCount = 6;
 // The subsurface modes replace the diffuse layer by light transport in a medium below the
 // specular layer (render/subsurface.h).
 bool isSubsurfaceMode(ShadingMode m);
+// The subsurface modes and the hybrid mode: a medium below the surface that light crosses.
+bool modelsMedium(ShadingMode m);
 // Which map the NormalMap mode uses for every channel.
 enum class NormalMapChoice { Specular, Red, Green, Blue, Base };
 
 bool parseShadingMode(const std::string& s, ShadingMode* out);
 const char* shadingModeName(ShadingMode m);
-std::string shadingModeNameList(); // "wavelength, normal-map, ... or sss-dipole"
+std::string shadingModeNameList(); // "wavelength, normal-map, ... or hybrid"
 bool parseNormalMapChoice(const std::string& s, NormalMapChoice* out);
 const char* normalMapChoiceName(NormalMapChoice c);
 std::string normalMapChoiceNameList();
@@ -167,7 +170,13 @@ struct ShadingOptions {
     // --mode`, the study and Hydra's dermis:shadingMode); unset: each material's own mode.
     std::optional<ShadingMode> mode;
     NormalMapChoice normalMapChoice = NormalMapChoice::Specular;
-    ShadingMode modeFor(const MaterialDesc& m) const { return mode.value_or(m.shadingMode); }
+    // Only skin has a medium below its surface: a mode that models one (modelsMedium) leaves
+    // every other material to its surface shading.
+    ShadingMode modeFor(const MaterialDesc& m) const {
+        const ShadingMode asked = mode.value_or(m.shadingMode);
+        return m.type == MaterialType::Skin || !modelsMedium(asked) ? asked
+                                                                    : ShadingMode::Wavelength;
+    }
 };
 
 struct ShadedSurface {

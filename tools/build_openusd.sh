@@ -5,7 +5,9 @@
 #
 #   tools/build_openusd.sh SOURCE_TREE [PREFIX]      (PREFIX defaults to /opt/openusd)
 #
-# Environment: OPENUSD_BUILD_DIR (default SOURCE_TREE/../openusd-build), OPENEXR_SOURCE (a
+# Environment: OPENUSD_LEAN=1 builds only what the plugin, dermis-hdrender and the C++ USD tests
+# need (no Python, no GL: so no usdview, usdrecord, Storm or hdEmbree), in about half the time.
+# OPENUSD_BUILD_DIR (default SOURCE_TREE/../openusd-build), OPENEXR_SOURCE (a
 # Debian openexr source tree that supplies dwaLookups.h when the snapshot lacks it; without
 # one, the script fetches the source package with `apt-get source`, adding a deb-src entry).
 # Over two hours on two cores (4,170 steps; the imaging libraries are the slower half).
@@ -62,12 +64,16 @@ exec /usr/lib/qt5/bin/uic -g python "$@"
 EOF
 chmod +x "$build/bin/pyside2-uic"
 
+lean=(-DPXR_ENABLE_PYTHON_SUPPORT=ON -DPXR_BUILD_USDVIEW=ON -DPXR_ENABLE_GL_SUPPORT=ON)
+[ "${OPENUSD_LEAN:-0}" = 1 ] &&
+  lean=(-DPXR_ENABLE_PYTHON_SUPPORT=OFF -DPXR_BUILD_USDVIEW=OFF -DPXR_ENABLE_GL_SUPPORT=OFF)
+
 cmake -S "$src" -B "$build" -G Ninja \
   -DCMAKE_BUILD_TYPE=Release \
+  "${lean[@]}" \
   -DCMAKE_INSTALL_PREFIX="$prefix" \
   -DPython3_EXECUTABLE=/usr/bin/python3 \
-  -DPXR_ENABLE_PYTHON_SUPPORT=ON \
-  -DPXR_BUILD_IMAGING=ON -DPXR_BUILD_USD_IMAGING=ON -DPXR_BUILD_USDVIEW=ON \
+  -DPXR_BUILD_IMAGING=ON -DPXR_BUILD_USD_IMAGING=ON \
   -DPXR_BUILD_EMBREE_PLUGIN=ON -DEMBREE_LOCATION=/usr \
   -DPXR_BUILD_TESTS=OFF -DPXR_BUILD_EXAMPLES=OFF -DPXR_BUILD_TUTORIALS=OFF \
   -DPXR_ENABLE_MATERIALX_SUPPORT=OFF -DPXR_ENABLE_PTEX_SUPPORT=OFF \

@@ -37,6 +37,27 @@ inline Rendered render(const SceneDesc& scene, const CameraDesc& cam, RenderSett
     return r;
 }
 
+// A small render of a medium in one mode: size x size pixels, deep paths (light in a medium
+// bounces often).
+inline RenderSettings mediumSettings(ShadingMode mode, int spp, uint64_t seed = 0, int size = 4) {
+    RenderSettings rs;
+    rs.width = rs.height = size;
+    rs.samplesPerPixel = spp;
+    rs.maxDepth = 16;
+    rs.seed = seed;
+    rs.shading.mode = mode;
+    return rs;
+}
+
+// The mean of an image's pixels.
+inline RGB meanPixel(const Image& img) {
+    RGB mean(0);
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x)
+            mean += img.rgb(x, y) / float(img.width * img.height);
+    return mean;
+}
+
 inline CameraDesc lookAtCamera(const Vec3& eye, const Vec3& target, float fov = 30) {
     CameraDesc c;
     c.cameraToWorld =

@@ -332,7 +332,7 @@ TEST(HdRender, SkinNormalMapsChangeTheImageByShadingMode) {
     writeBumpMaps(dir);
     std::map<std::string, Image> images;
     for (const char* mode :
-         {"wavelength", "normal-map", "geometry", "sss-randomwalk", "sss-dipole"}) {
+         {"wavelength", "normal-map", "geometry", "sss-randomwalk", "sss-dipole", "hybrid"}) {
         const std::string out = outPath(std::string(mode) + ".exr");
         const std::string log = renderOk(dir + "/skin.usda -o " + out +
                                          " --setting dermis:shadingMode=" + mode + kQuick);
@@ -345,6 +345,7 @@ TEST(HdRender, SkinNormalMapsChangeTheImageByShadingMode) {
     // The subsurface references are reached from Hydra too (a render setting).
     EXPECT_GT(rmse(images["wavelength"], images["sss-dipole"]), 1e-3);
     EXPECT_GT(rmse(images["wavelength"], images["sss-randomwalk"]), 1e-3);
+    EXPECT_GT(rmse(images["wavelength"], images["hybrid"]), 1e-4);
 }
 
 TEST(HdRender, InstancingGivesInstanceIds) {

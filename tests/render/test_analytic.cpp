@@ -85,6 +85,32 @@ TEST(Analytic, PlaneUnderADistantLightMatchesTheClosedForm) {
     }
 }
 
+// An instance the camera may not see still casts its shadow: a white sheet over half of a
+// lit plane, unseen, leaves that half dark (seen, it would be brighter than the plane).
+TEST(Analytic, CameraInvisibleInstancesCastShadowsUnseen) {
+    const float a = 0.5f;
+    SceneDesc s;
+    addMesh(s, makePlane(4), Mat4(1), addMaterial(s, lambert(RGB(a))), 1);
+    addMesh(s, makePlane(4), glm::translate(Mat4(1), Vec3(-2, 0, 0.5f)),
+            addMaterial(s, lambert(RGB(0.8f))), 2);
+    s.instances.back().visibleToCamera = false;
+    s.lights.push_back(distantLight(Vec3(0, 0, 1), 1));
+    RenderSettings rs;
+    rs.width = rs.height = 8;
+    rs.samplesPerPixel = 4;
+    rs.maxDepth = 1; // direct light only: the sheet's underside lights the plane otherwise
+    const Image img = render(s, lookAtCamera(Vec3(0, 0, 3), Vec3(0), 20), rs).color();
+    int dark = 0, lit = 0;
+    for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < 8; ++x) {
+            const float v = img.rgb(x, y).y;
+            dark += v < 0.01f;
+            lit += std::abs(v - a / kPi) < 0.05f * a / kPi;
+        }
+    EXPECT_EQ(dark, 32);
+    EXPECT_EQ(lit, 32);
+}
+
 TEST(Analytic, DiskAndSphereLightsMatchTheirIrradiance) {
     // Lambertian plane; a point straight below a disk of radius R at height h receives
     // E = pi Le R^2 / (h^2 + R^2); below a sphere of radius R at distance d, E = pi Le (R/d)^2.

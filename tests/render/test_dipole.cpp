@@ -40,6 +40,103 @@ TEST(Dipole, ProfileIntegratesToTheClosedFormTotal) {
     EXPECT_GT(p.rd(2.0f).x / p.rd(0.1f).x, p.rd(2.0f).z / p.rd(0.1f).z);
 }
 
+// The closed form of the part of R_d within a radius against the same numeric integral.
+TEST(Dipole, ReflectanceWithinARadiusIntegratesTheProfile) {
+    const DipoleProfile p(skin1());
+    for (float radius : {0.3f, 2.0f, 10.0f}) {
+        RGB sum(0);
+        double r0 = 0;
+        for (int i = 1; i <= 200000; ++i) {
+            const double r1 = std::min(1e-6 * std::pow(1.0001, i), double(radius));
+            const double rm = 0.5 * (r0 + r1);
+            sum += p.rd(float(rm)) * float(2 * kPi * rm * (r1 - r0));
+            r0 = r1;
+            if (r1 >= radius) break;
+        }
+        const RGB closed = p.reflectanceWithin(radius);
+        for (int c = 0; c < 3; ++c)
+            EXPECT_NEAR(closed[c], sum[c], 0.01f * sum[c]) << "radius " << radius << " " << c;
+    }
+    const RGB all = p.reflectanceWithin(1e6f), total = p.totalReflectance();
+    for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(all[c], total[c], 1e-4f * total[c]) << c;
+    // Red leaves further from where it entered: less of it within 2 mm.
+    const RGB near = p.reflectanceWithin(2.0f);
+    EXPECT_LT(near.x / total.x, near.z / total.z);
+}
+
+namespace {
+// Samples at 0.5 mm spacing on a 40 mm square at height z (normal +z), irradiance e(p).
+template <class E> void addSheet(std::vector<IrradianceSample>& out, float z, E&& e) {
+    for (int y = 0; y < 80; ++y)
+        for (int x = 0; x < 80; ++x) {
+            const Vec3 p(0.5f * x - 20 + 0.25f, 0.5f * y - 20 + 0.25f, z);
+            out.push_back({p, 0.25f, e(p)});
+        }
+}
+// The far irradiance's definition, summed over every sample.
+RGB farMeanBruteForce(const std::vector<IrradianceSample>& samples, const Vec3& x, const Vec3& n,
+                      const DipoleProfile& prof, float radius) {
+    RGB power(0), weight(0);
+    for (const IrradianceSample& s : samples) {
+        const Vec3 d = s.p - x;
+        if (glm::length(d) <= radius && std::abs(glm::dot(d, n)) <= 0.25f * radius) continue;
+        power += prof.rd(glm::length(d)) * s.irradiance * s.area;
+        weight += prof.rd(glm::length(d)) * s.area;
+    }
+    return power / weight;
+}
+} // namespace
+
+// The hybrid mode's far term: a mean of the irradiance beyond the near region, weighted by the
+// profile. Uniform irradiance gives itself back; across a shadow edge the dark side receives
+// some of the lit side's light, red the most; the far side of a thin sheet is far even within
+// the radius.
+TEST(Dipole, FarIrradianceIsTheProfileWeightedMeanBeyondTheNearRegion) {
+    const DipoleProfile prof(skin1());
+    const Vec3 up(0, 0, 1);
+    std::vector<IrradianceSample> uniform;
+    addSheet(uniform, 0, [](const Vec3&) { return RGB(2.5f); });
+    const IrradianceTree u(uniform);
+    const RGB same = u.farIrradiance(Vec3(3, 1, 0), up, prof, 2.0f, 0.05f);
+    for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(same[c], 2.5f, 1e-4f) << c;
+
+    std::vector<IrradianceSample> edge; // lit for x > 0
+    addSheet(edge, 0, [](const Vec3& p) { return RGB(p.x > 0 ? 1.0f : 0.0f); });
+    const IrradianceTree e(edge);
+    const Vec3 dark(-2.5f, 0.1f, 0);
+    const RGB far = e.farIrradiance(dark, up, prof, 2.0f, 0.05f);
+    const RGB brute = farMeanBruteForce(edge, dark, up, prof, 2.0f);
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(far[c], brute[c], 0.03f * brute[c]) << c;
+        EXPECT_GT(far[c], 0.0f) << c;
+        EXPECT_LT(far[c], 0.5f) << c;
+    }
+    EXPECT_GT(far.x, far.z); // red's profile reaches further into the lit side
+
+    // A sheet lit from behind, 1 mm below a dark one: within the radius, yet far.
+    std::vector<IrradianceSample> thin;
+    addSheet(thin, 0, [](const Vec3&) { return RGB(0); });
+    addSheet(thin, -1, [](const Vec3&) { return RGB(1); });
+    const IrradianceTree t(thin);
+    const Vec3 front(0.1f, 0.1f, 0);
+    const RGB through = t.farIrradiance(front, up, prof, 2.0f, 0.05f);
+    const RGB throughBrute = farMeanBruteForce(thin, front, up, prof, 2.0f);
+    for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(through[c], throughBrute[c], 0.03f * throughBrute[c]) << c;
+    // More than the back sheet beyond 2 mm alone gives (a near region by distance only).
+    std::vector<IrradianceSample> backFar;
+    for (const IrradianceSample& s : thin)
+        if (s.p.z == 0 || glm::length(s.p - front) > 2.0f) backFar.push_back(s);
+    const RGB withoutNearBack = IrradianceTree(backFar).farIrradiance(front, up, prof, 2.0f, 0.05f);
+    for (int c = 0; c < 3; ++c) {
+        std::printf("channel %d: through the sheet %.4f, by distance only %.4f\n", c, through[c],
+                    withoutNearBack[c]);
+        EXPECT_GT(through[c], 1.1f * withoutNearBack[c]) << c;
+    }
+}
+
 TEST(Dipole, HierarchicalSumMatchesTheBruteForceSum) {
     // A lit disk of samples (1 mm spacing on a 60 mm square), exitance at a few points.
     std::vector<IrradianceSample> samples;

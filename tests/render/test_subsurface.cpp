@@ -142,19 +142,10 @@ RGB slabMean(const MaterialDesc& m, ShadingMode mode, const LightDesc& light, in
              float fovDegrees = 4, uint64_t seed = 0) {
     SceneDesc s = slabScene(m, 50, 25);
     s.lights.push_back(light);
-    RenderSettings rs;
-    rs.width = rs.height = 4;
-    rs.samplesPerPixel = spp;
-    rs.maxDepth = 16;
-    rs.seed = seed;
-    rs.shading.mode = mode;
+    RenderSettings rs = mediumSettings(mode, spp, seed);
     rs.dipole.sampleSpacingMm = 0.5f;
-    const Image img =
-        render(s, lookAtCamera(Vec3(0, 0.01f, 60), Vec3(0, 0, 25), fovDegrees), rs).color();
-    RGB mean(0);
-    for (int i = 0; i < 16; ++i)
-        mean += img.rgb(i % 4, i / 4) / 16.0f;
-    return mean;
+    return meanPixel(
+        render(s, lookAtCamera(Vec3(0, 0.01f, 60), Vec3(0, 0, 25), fovDegrees), rs).color());
 }
 
 } // namespace
