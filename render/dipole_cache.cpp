@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <unordered_set>
 
 namespace dermis {
@@ -38,9 +39,15 @@ struct FocusGrid {
         return (uint64_t(uint32_t(x) & 0x1fffff) << 42) | (uint64_t(uint32_t(y) & 0x1fffff) << 21) |
                uint64_t(uint32_t(z) & 0x1fffff);
     }
+    // Clamped to the key's 21 bits: huge (and non-finite) positions share the outermost cells
+    // rather than overflow an int.
+    glm::ivec3 cellOf(const Vec3& p) const {
+        const Vec3 c = glm::clamp(glm::floor(p / cellSize), Vec3(-1048576.0f), Vec3(1048575.0f));
+        return glm::ivec3(isFinite(c) ? c : Vec3(0));
+    }
     FocusGrid(const std::vector<Vec3>& points, float radius) : cellSize(radius) {
         for (const Vec3& p : points) {
-            const glm::ivec3 c(glm::floor(p / cellSize));
+            const glm::ivec3 c = cellOf(p);
             for (int z = -1; z <= 1; ++z)
                 for (int y = -1; y <= 1; ++y)
                     for (int x = -1; x <= 1; ++x)
@@ -49,7 +56,7 @@ struct FocusGrid {
     }
     bool near(const Vec3& p) const {
         if (cells.empty()) return true;
-        const glm::ivec3 c(glm::floor(p / cellSize));
+        const glm::ivec3 c = cellOf(p);
         return cells.count(key(c.x, c.y, c.z)) > 0;
     }
 };
@@ -120,7 +127,9 @@ DipoleCache::DipoleCache(const World& world, const DipoleSettings& s,
         for (size_t t = 0; t < world.triangleCount(i); ++t) {
             SurfaceHit centre;
             world.surfacePoint(i, uint32_t(t), 1.0f / 3, 1.0f / 3, &centre);
-            (grid.near(centre.p) ? nearArea : farArea) += world.triangleArea(i, uint32_t(t));
+            const float area = world.triangleArea(i, uint32_t(t));
+            if (!std::isfinite(area)) continue; // sampleInstance skips it too
+            (grid.near(centre.p) ? nearArea : farArea) += area;
         }
         expected += (nearArea + farArea / (far * far)) / (double(spacing[i]) * spacing[i]);
     }
@@ -128,8 +137,10 @@ DipoleCache::DipoleCache(const World& world, const DipoleSettings& s,
     float widen = 1;
     if (expected > limit) {
         widen = float(std::sqrt(expected / limit));
+        char count[32]; // a double: the count may exceed any integer type
+        std::snprintf(count, sizeof count, "%.3g", expected);
         logMessage(LogLevel::Warning,
-                   "sss-dipole: " + std::to_string(size_t(expected)) +
+                   "irradiance cache: " + std::string(count) +
                        " irradiance samples at the asked spacing exceed the limit of " +
                        std::to_string(s.maxSamples) + "; spacing widened " + std::to_string(widen) +
                        "x");
