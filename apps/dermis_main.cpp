@@ -224,16 +224,18 @@ int renderScene(SceneDesc& scene, const Args& a, const std::string& label) {
         if (!a.quiet) std::printf("wrote %s (%s)\n", path.c_str(), aovName(a.aovs[i]));
     }
     if (!a.quiet) {
+        std::fputs(renderer.setupReport().c_str(), stdout);
         const PathCounters& c = renderer.counters();
         const double samples = double(settings.width) * settings.height * settings.samplesPerPixel;
-        std::printf("%s: %dx%d, %d spp, mode %s: build %.2fs (%zu triangles), render %.2fs, "
+        std::printf("%s: %dx%d, %d spp, mode %s: build %.2fs (%zu triangles), set-up %.2fs, "
+                    "render %.2fs, "
                     "%.2f Msamples/s, %.2f Mrays/s, %llu NaN/Inf samples dropped, %llu "
                     "negative clamped\n",
                     label.c_str(), settings.width, settings.height, settings.samplesPerPixel,
                     settings.shading.mode ? shadingModeName(*settings.shading.mode) : "material",
-                    buildSeconds, world.stats().outputTriangles, seconds, samples / seconds * 1e-6,
-                    double(c.rays()) / seconds * 1e-6, (unsigned long long)c.nonFiniteSamples,
-                    (unsigned long long)c.negativeSamples);
+                    buildSeconds, world.stats().outputTriangles, renderer.setupSeconds(), seconds,
+                    samples / seconds * 1e-6, double(c.rays()) / seconds * 1e-6,
+                    (unsigned long long)c.nonFiniteSamples, (unsigned long long)c.negativeSamples);
     }
     return 0;
 }

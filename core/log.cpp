@@ -1,6 +1,8 @@
 #include "log.h"
 
+#include <algorithm>
 #include <atomic>
+#include <cstdarg>
 #include <cstdio>
 #include <mutex>
 #include <unordered_set>
@@ -50,6 +52,18 @@ int warningCount() {
 void resetLogOnce() {
     std::lock_guard<std::mutex> lock(gMutex);
     gSeen.clear();
+}
+
+std::string fmt(const char* format, ...) {
+    va_list ap, again;
+    va_start(ap, format);
+    va_copy(again, ap);
+    const int n = std::vsnprintf(nullptr, 0, format, ap);
+    va_end(ap);
+    std::string out(size_t(std::max(n, 0)), '\0');
+    if (n > 0) std::vsnprintf(out.data(), out.size() + 1, format, again);
+    va_end(again);
+    return out;
 }
 
 } // namespace dermis

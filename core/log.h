@@ -20,6 +20,9 @@ void logOnce(LogLevel level, const std::string& key, const std::string& message)
 int warningCount();
 void resetLogOnce();
 
+// printf into a string, of any length (messages, reports, debug logs).
+std::string fmt(const char* format, ...) __attribute__((format(printf, 1, 2)));
+
 inline void logInfo(const std::string& m) {
     logMessage(LogLevel::Info, m);
 }

@@ -1,6 +1,7 @@
 #include "dipole.h"
 
 #include <algorithm>
+#include <limits>
 
 namespace dermis {
 
@@ -36,11 +37,15 @@ RGB DipoleProfile::rd(float r) const {
     RGB out;
     const float r2 = r * r;
     for (int c = 0; c < 3; ++c) {
-        const float dr = std::sqrt(r2 + zr_[c] * zr_[c]), dv = std::sqrt(r2 + zv_[c] * zv_[c]);
         const float s = sigmaTr_[c];
+        // z (1 + s d) e^(-s d) / d^3, which is 0 (not inf x 0) where d^3 overflows.
+        auto pole = [s](float z, float d) {
+            const float d3 = d * d * d;
+            return d3 < kInfinity ? z * (1 + s * d) * std::exp(-s * d) / d3 : 0.0f;
+        };
         out[c] = alphaPrime_[c] / (4 * kPi) *
-                 (zr_[c] * (1 + s * dr) * std::exp(-s * dr) / (dr * dr * dr) +
-                  zv_[c] * (1 + s * dv) * std::exp(-s * dv) / (dv * dv * dv));
+                 (pole(zr_[c], std::sqrt(r2 + zr_[c] * zr_[c])) +
+                  pole(zv_[c], std::sqrt(r2 + zv_[c] * zv_[c])));
     }
     return out;
 }
@@ -101,19 +106,21 @@ int IrradianceTree::build(int first, int count, int depth) {
     Node n;
     n.bmin = Vec3(kInfinity);
     n.bmax = Vec3(-kInfinity);
-    Vec3 weighted(0);
-    float weight = 0;
+    glm::dvec3 weighted(0);
+    double weight = 0;
     for (int i = first; i < first + count; ++i) {
         const IrradianceSample& s = samples_[i];
         n.bmin = glm::min(n.bmin, s.p);
         n.bmax = glm::max(n.bmax, s.p);
         n.area += s.area;
-        n.power += s.irradiance * s.area;
-        const float w = s.area * (luminance(s.irradiance) + 1e-12f);
-        weighted += s.p * w;
+        n.power += glm::dvec3(s.irradiance) * double(s.area);
+        const double w = double(s.area) * (double(luminance(s.irradiance)) + 1e-12);
+        weighted += glm::dvec3(s.p) * w;
         weight += w;
     }
-    n.centroid = weight > 0 ? weighted / weight : 0.5f * (n.bmin + n.bmax);
+    const Vec3 mean = Vec3(weighted / weight);
+    n.centroid =
+        weight > 0 && isFinite(mean) ? glm::clamp(mean, n.bmin, n.bmax) : 0.5f * (n.bmin + n.bmax);
     n.first = first;
     n.count = count;
     for (int& c : n.child)
@@ -145,11 +152,19 @@ int IrradianceTree::build(int first, int count, int depth) {
     return index;
 }
 
+namespace {
+// A sum of finite non-negative terms may still exceed float: it is kept at float's largest.
+RGB toFiniteRGB(const glm::dvec3& v) {
+    return RGB(glm::clamp(v, glm::dvec3(0), glm::dvec3(std::numeric_limits<float>::max())));
+}
+} // namespace
+
 RGB IrradianceTree::bruteForce(const Vec3& x, const DipoleProfile& profile) const {
-    RGB sum(0);
+    glm::dvec3 sum(0);
     for (const IrradianceSample& s : samples_)
-        sum += profile.rd(glm::length(x - s.p)) * s.irradiance * s.area;
-    return sum;
+        sum += glm::dvec3(profile.rd(glm::length(x - s.p))) * glm::dvec3(s.irradiance) *
+               double(s.area);
+    return toFiniteRGB(sum);
 }
 
 template <class F> int IrradianceTree::visit(const Vec3& x, float maxSolidAngle, F&& f) const {
@@ -162,15 +177,15 @@ template <class F> int IrradianceTree::visit(const Vec3& x, float maxSolidAngle,
         ++count;
         const bool inside =
             glm::all(glm::greaterThanEqual(x, n.bmin)) && glm::all(glm::lessThanEqual(x, n.bmax));
-        const float d2 = glm::dot(x - n.centroid, x - n.centroid);
+        const double d2 = glm::dot(glm::dvec3(x - n.centroid), glm::dvec3(x - n.centroid));
         if (!inside && d2 > 0 && n.area / d2 < maxSolidAngle) {
-            f(n.centroid, n.area, n.power); // the cluster as one sample
+            f(n.centroid, Vec3(0), n.area, n.power); // the cluster as one sample, no normal
             continue;
         }
         if (n.leaf) {
             for (int i = n.first; i < n.first + n.count; ++i) {
                 const IrradianceSample& s = samples_[i];
-                f(s.p, s.area, s.irradiance * s.area);
+                f(s.p, s.n, double(s.area), glm::dvec3(s.irradiance) * double(s.area));
             }
             continue;
         }
@@ -182,34 +197,43 @@ template <class F> int IrradianceTree::visit(const Vec3& x, float maxSolidAngle,
 
 RGB IrradianceTree::radiantExitance(const Vec3& x, const DipoleProfile& profile,
                                     float maxSolidAngle, int* visited) const {
-    RGB sum(0);
-    const int count = visit(x, maxSolidAngle, [&](const Vec3& p, float, const RGB& power) {
-        sum += profile.rd(glm::length(x - p)) * power;
-    });
+    glm::dvec3 sum(0);
+    const int count =
+        visit(x, maxSolidAngle, [&](const Vec3& p, const Vec3&, double, const glm::dvec3& power) {
+            sum += glm::dvec3(profile.rd(glm::length(x - p))) * power;
+        });
     if (visited) *visited = count;
-    return sum;
+    return toFiniteRGB(sum);
 }
 
 RGB IrradianceTree::farIrradiance(const Vec3& x, const Vec3& n, const DipoleProfile& profile,
                                   float nearRadius, float maxSolidAngle) const {
-    RGB farPower(0), farWeight(0), allPower(0), allWeight(0);
+    glm::dvec3 farPower(0), farWeight(0), allPower(0), allWeight(0);
     const float near2 = nearRadius * nearRadius, nearNormal = 0.25f * nearRadius;
-    visit(x, maxSolidAngle, [&](const Vec3& p, float area, const RGB& power) {
-        const Vec3 d = p - x;
-        const RGB k = profile.rd(glm::length(d));
-        allPower += k * power;
-        allWeight += k * area;
-        if (glm::dot(d, d) > near2 || std::abs(glm::dot(d, n)) > nearNormal) {
-            farPower += k * power;
-            farWeight += k * area;
-        }
-    });
-    RGB out(0);
+    visit(x, maxSolidAngle,
+          [&](const Vec3& p, const Vec3& pn, double area, const glm::dvec3& power) {
+              const Vec3 d = p - x;
+              const glm::dvec3 k(profile.rd(glm::length(d)));
+              allPower += k * power;
+              allWeight += k * area;
+              // Within the radius, a sample is far when it lies behind x's tangent plane, facing
+              // the other way: the far side of a thin part. Across a groove (in front, facing x) or
+              // on the walls of a crease it is near. A cluster, which has no normal, is far when it
+              // lies a quarter radius behind the tangent plane.
+              const float behind = -glm::dot(d, n);
+              const bool otherSide =
+                  pn == Vec3(0) ? behind > nearNormal : behind > 0 && glm::dot(pn, n) <= 0;
+              if (glm::dot(d, d) > near2 || otherSide) {
+                  farPower += k * power;
+                  farWeight += k * area;
+              }
+          });
+    glm::dvec3 out(0);
     for (int c = 0; c < 3; ++c)
         out[c] = farWeight[c] > 0   ? farPower[c] / farWeight[c]
                  : allWeight[c] > 0 ? allPower[c] / allWeight[c]
-                                    : 0.0f;
-    return out;
+                                    : 0.0;
+    return toFiniteRGB(out);
 }
 
 } // namespace dermis

@@ -46,6 +46,8 @@ struct IrradianceSample {
     Vec3 p;
     float area;
     RGB irradiance;
+    Vec3 n{0};     // outward shading normal there (0: not known)
+    RGB albedo{0}; // the surface's diffuse albedo there
 };
 
 // An octree of irradiance samples. Evaluates M_o(x) = sum R_d(|x - p_i|) E_i A_i,
@@ -57,28 +59,35 @@ class IrradianceTree {
     RGB radiantExitance(const Vec3& x, const DipoleProfile& profile, float maxSolidAngle,
                         int* nodesVisited = nullptr) const;
     // The irradiance that reaches x from afar: the mean of E_i weighted by R_d(|x - p_i|) A_i
-    // over the samples outside the near region (within `nearRadius` of x and within a
-    // quarter of it of x's tangent plane, normal n: the far side of a thin part is far). A
-    // weighted mean, so uniform irradiance gives itself back. Per channel, where nothing is
-    // far, the mean over every sample; zero without samples.
+    // over the samples outside the near region: those within `nearRadius` of x that face the
+    // side of x's normal n (the walls of a crease are near, the far side of a thin part is
+    // far; a sample without a normal, or a cluster, is near within a quarter radius of x's
+    // tangent plane). A weighted mean, so uniform irradiance gives itself back. Per channel,
+    // where nothing is far, the mean over every sample; zero without samples.
     RGB farIrradiance(const Vec3& x, const Vec3& n, const DipoleProfile& profile, float nearRadius,
                       float maxSolidAngle) const;
     // The exact sum over every sample (for tests and for small clouds).
     RGB bruteForce(const Vec3& x, const DipoleProfile& profile) const;
     size_t size() const { return samples_.size(); }
+    // The samples, in the tree's order (the non-finite ones removed).
+    const std::vector<IrradianceSample>& samples() const { return samples_; }
 
   private:
+    // Sums in double: a cloud sampled sparsely over huge triangles has areas and powers
+    // beyond float's range (a sum of them must not become infinite, nor 0 x inf a NaN).
     struct Node {
         Vec3 bmin, bmax, centroid; // centroid weighted by area x luminance of irradiance
-        float area = 0;
-        RGB power{0}; // sum of E_i A_i
+        double area = 0;
+        glm::dvec3 power{0}; // sum of E_i A_i
         int child[8];
         int first = 0, count = 0; // leaf range into samples_
         bool leaf = true;
     };
     int build(int first, int count, int depth);
-    // Calls f(position, area, irradiance x area) for each sample or cluster that the
-    // solid-angle criterion lets stand for its samples, seen from x; returns the nodes seen.
+    // Calls f(position, normal, area, irradiance x area (double)) for each sample or cluster
+    // (normal 0)
+    // that the solid-angle criterion lets stand for its samples, seen from x; returns the
+    // nodes seen.
     template <class F> int visit(const Vec3& x, float maxSolidAngle, F&& f) const;
     std::vector<IrradianceSample> samples_;
     std::vector<Node> nodes_;

@@ -2,6 +2,7 @@
 
 #include "core/log.h"
 #include "core/rng.h"
+#include "grid_cells.h"
 #include "medium.h"
 
 #include <tbb/parallel_for.h>
@@ -33,31 +34,19 @@ constexpr uint32_t kTrianglesPerTask = 512;
 // Cells of a grid (of the focus radius) within one cell of a focus point: a point in one of
 // them is within about two radii of what the camera sees.
 struct FocusGrid {
-    float cellSize = 0;
+    GridCells grid;
     std::unordered_set<uint64_t> cells;
-    static uint64_t key(int x, int y, int z) {
-        return (uint64_t(uint32_t(x) & 0x1fffff) << 42) | (uint64_t(uint32_t(y) & 0x1fffff) << 21) |
-               uint64_t(uint32_t(z) & 0x1fffff);
-    }
-    // Clamped to the key's 21 bits: huge (and non-finite) positions share the outermost cells
-    // rather than overflow an int.
-    glm::ivec3 cellOf(const Vec3& p) const {
-        const Vec3 c = glm::clamp(glm::floor(p / cellSize), Vec3(-1048576.0f), Vec3(1048575.0f));
-        return glm::ivec3(isFinite(c) ? c : Vec3(0));
-    }
-    FocusGrid(const std::vector<Vec3>& points, float radius) : cellSize(radius) {
+    FocusGrid(const std::vector<Vec3>& points, float radius) : grid{radius} {
         for (const Vec3& p : points) {
-            const glm::ivec3 c = cellOf(p);
+            const glm::ivec3 c = grid.cellOf(p);
             for (int z = -1; z <= 1; ++z)
                 for (int y = -1; y <= 1; ++y)
                     for (int x = -1; x <= 1; ++x)
-                        cells.insert(key(c.x + x, c.y + y, c.z + z));
+                        cells.insert(GridCells::key(c + glm::ivec3(x, y, z)));
         }
     }
     bool near(const Vec3& p) const {
-        if (cells.empty()) return true;
-        const glm::ivec3 c = cellOf(p);
-        return cells.count(key(c.x, c.y, c.z)) > 0;
+        return cells.empty() || cells.count(GridCells::key(grid.cellOf(p))) > 0;
     }
 };
 
@@ -86,9 +75,11 @@ std::vector<IrradianceSample> sampleInstance(const World& world, int instance, f
                 const float su = std::sqrt(rng.next()), v = rng.next();
                 SurfaceHit at;
                 world.surfacePoint(instance, tri, su * (1 - v), su * v, &at);
-                const RGB e = irradiance(at, rng, taskCounters[task]);
-                DERMIS_DCHECK(isFinite(e));
-                if (isFinite(e)) parts[task].push_back({at.p, cell, glm::max(e, RGB(0))});
+                const LayerIrradiance e = irradiance(at, rng, taskCounters[task]);
+                DERMIS_DCHECK(isFinite(e.irradiance));
+                if (isFinite(e.irradiance))
+                    parts[task].push_back({at.p, cell, glm::max(e.irradiance, RGB(0)), at.ns,
+                                           isFinite(e.albedo) ? e.albedo : RGB(0)});
                 taskFocus[task] += dense;
             }
         }

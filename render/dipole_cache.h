@@ -44,10 +44,14 @@ struct DipoleSettings {
     bool indirect = true;
 };
 
-// Irradiance that enters the medium at a surface point, from the caller (the path tracer's
-// PathTracer::layerIrradiance). `rng` is private to the sample, so the pass is deterministic;
-// `counters` are the pass's own.
-using IrradianceFn = std::function<RGB(const SurfaceHit& at, Rng& rng, PathCounters& counters)>;
+// Irradiance that enters the medium at a surface point, and the diffuse albedo there, from
+// the caller (the path tracer's PathTracer::layerIrradiance). `rng` is private to the sample,
+// so the pass is deterministic; `counters` are the pass's own.
+struct LayerIrradiance {
+    RGB irradiance{0}, albedo{0};
+};
+using IrradianceFn =
+    std::function<LayerIrradiance(const SurfaceHit& at, Rng& rng, PathCounters& counters)>;
 
 struct DipoleCacheStats {
     size_t samples = 0, focusSamples = 0; // all, and those at the fine spacing
@@ -79,6 +83,11 @@ class DipoleCache {
         return instance >= 0 && size_t(instance) < trees_.size() && trees_[instance];
     }
     const DipoleCacheStats& stats() const { return stats_; }
+    // The samples of `instance` (null without samples) and the octree's error criterion.
+    const IrradianceTree* tree(int instance) const {
+        return covers(instance) ? trees_[instance].get() : nullptr;
+    }
+    float maxSolidAngle() const { return maxSolidAngle_; }
 
   private:
     std::vector<std::unique_ptr<IrradianceTree>> trees_; // per instance, null when not skin

@@ -3,26 +3,15 @@
 #include "renderer.h"
 #include "surface_shading.h"
 
+#include "core/log.h"
 #include "core/rng.h"
 #include "core/sampling.h"
-
-#include <cstdarg>
-#include <cstdio>
 
 namespace dermis {
 
 namespace {
 constexpr int kMaxTransparentSteps = 64;
 
-std::string fmt(const char* f, ...) __attribute__((format(printf, 1, 2)));
-std::string fmt(const char* f, ...) {
-    char buf[512];
-    va_list ap;
-    va_start(ap, f);
-    std::vsnprintf(buf, sizeof buf, f, ap);
-    va_end(ap);
-    return buf;
-}
 std::string str(const Vec3& v) {
     return fmt("(%.6g, %.6g, %.6g)", v.x, v.y, v.z);
 }
@@ -100,6 +89,7 @@ RGB PathTracer::trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& c
         const bool found = world_.intersect(ray, &hit, st.sourceTag);
         const RGB le =
             emitted(ray, found, found ? hit.t : kInfinity, st.fromCamera, st.prevBsdfPdf);
+        DERMIS_DCHECK(isFinite(le));
         L += beta * le;
         if (log && maxComponent(le) > 0)
             *log += fmt("  emitted %s, throughput %s\n", str(le).c_str(), str(beta).c_str());
@@ -151,6 +141,7 @@ RGB PathTracer::trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& c
             continue;
         }
         if (albedo && st.depth == 0) *albedo = surf.bsdf.albedoEstimate();
+        DERMIS_DCHECK(isFinite(surf.emission));
         L += beta * surf.emission;
         if (st.depth >= settings_.maxDepth) break;
 
@@ -158,7 +149,9 @@ RGB PathTracer::trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& c
         const SubsurfaceMethod* method = modes_.method[int(mode)];
         if (method) method->adjustSurface(hit, ctx, surf);
         const Bsdf* bsdf = &surf.bsdf;
-        L += beta * nextEvent(*bsdf, hit, st.sourceTag, rng, counters);
+        const RGB direct = nextEvent(*bsdf, hit, st.sourceTag, rng, counters);
+        DERMIS_DCHECK(isFinite(direct));
+        L += beta * direct;
 
         SubsurfaceEvent sub;
         if (method) {
@@ -206,7 +199,7 @@ RGB PathTracer::trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& c
 }
 
 RGB PathTracer::layerIrradiance(const SurfaceHit& at, Rng& rng, int lightRays, int cosineRays,
-                                bool indirect, PathCounters& counters) const {
+                                bool indirect, PathCounters& counters, RGB* albedo) const {
     const LightSet& lights = world_.lights();
     lightRays = lights.empty() ? 0 : std::max(lightRays, 0);
     cosineRays = std::max(cosineRays, 0);
@@ -219,6 +212,7 @@ RGB PathTracer::layerIrradiance(const SurfaceHit& at, Rng& rng, int lightRays, i
     ShadedSurface surf;
     shadeHit(world_, at, ctx, settings_.shading.modeFor(world_.material(at.material)),
              settings_.shading.normalMapChoice, &surf);
+    if (albedo) *albedo = surf.baseColor;
     const Bsdf& layer = surf.bsdf;
     const uint64_t tag = world_.instance(at.instance).primId;
     const float nl = float(lightRays), nc = float(cosineRays);

@@ -47,9 +47,10 @@ class PathTracer {
     // n (the authored normals' side), T_in = Bsdf::layerTransmittanceIn. `lightRays` light
     // samples and `cosineRays` cosine samples, combined with MIS (the power heuristic with
     // sample counts); with `indirect`, each cosine sample carries a whole path
-    // (interreflection), else only what it sees emitted.
+    // (interreflection), else only what it sees emitted. `albedo`, when given, receives the
+    // surface's diffuse albedo there.
     RGB layerIrradiance(const SurfaceHit& at, Rng& rng, int lightRays, int cosineRays,
-                        bool indirect, PathCounters& counters) const;
+                        bool indirect, PathCounters& counters, RGB* albedo = nullptr) const;
 
     // The mode a material renders in with this tracer.
     ShadingMode modeFor(const MaterialDesc& m) const;

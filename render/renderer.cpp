@@ -12,6 +12,8 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <chrono>
+
 namespace dermis {
 
 std::string validateSettings(RenderSettings& s) {
@@ -42,6 +44,7 @@ std::string validateSettings(RenderSettings& s) {
 
 Renderer::Renderer(const World& world, const Camera& camera, const RenderSettings& settings)
     : world_(world), camera_(camera), settings_(settings) {
+    const auto t0 = std::chrono::steady_clock::now();
     film_.resize(settings_.width, settings_.height);
     // The modes the scene's materials render in: only those get a method (and its set-up).
     bool used[kShadingModeCount] = {};
@@ -79,6 +82,22 @@ Renderer::Renderer(const World& world, const Camera& camera, const RenderSetting
     }
     tracer_ = std::make_unique<PathTracer>(world_, settings_, modes, camera_.pixelSpreadAngle(),
                                            camera_.forward());
+    setupSeconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string Renderer::setupReport() const {
+    std::string out;
+    auto cacheLine = [&](const char* mode, const DipoleCache& c) {
+        out += fmt("%s: irradiance cache of %zu samples (%zu at the fine spacing) in %.2f s\n",
+                   mode, c.stats().samples, c.stats().focusSamples, c.stats().seconds);
+    };
+    if (dipole_) cacheLine("sss-dipole", dipole_->cache());
+    if (hybrid_) {
+        cacheLine("hybrid", hybrid_->cache());
+        out += fmt("hybrid: far irradiance at the samples in %.2f s, %.1f MB\n",
+                   hybrid_->precomputeSeconds(), double(hybrid_->fieldBytes()) / (1 << 20));
+    }
+    return out;
 }
 
 Renderer::~Renderer() = default;
@@ -112,7 +131,10 @@ std::unique_ptr<DipoleCache> Renderer::buildIrradianceCache(ShadingMode mode,
     auto cache = std::make_unique<DipoleCache>(
         world_, settings,
         [&pass, lightRays, bounceRays, indirect](const SurfaceHit& at, Rng& rng, PathCounters& c) {
-            return pass.layerIrradiance(at, rng, lightRays, bounceRays, indirect, c);
+            LayerIrradiance e;
+            e.irradiance =
+                pass.layerIrradiance(at, rng, lightRays, bounceRays, indirect, c, &e.albedo);
+            return e;
         },
         settings_.seed,
         [this, mode](int instance) {

@@ -71,6 +71,11 @@ class Renderer {
     // mode.
     const DipoleCache* dipoleCache() const;
     const DipoleCache* hybridCache() const;
+    const HybridMethod* hybrid() const { return hybrid_; }
+    // Seconds the constructor took (the irradiance passes and what the methods precompute),
+    // and a line per method that did such work, saying what it built: "" when none did.
+    double setupSeconds() const { return setupSeconds_; }
+    std::string setupReport() const;
 
   private:
     // An irradiance cache over the instances whose material renders in `mode`.
@@ -93,6 +98,7 @@ class Renderer {
     const HybridMethod* hybrid_ = nullptr;
     std::unique_ptr<PathTracer> tracer_;
     PathCounters counters_;
+    double setupSeconds_ = 0;
 };
 
 } // namespace dermis

@@ -18,6 +18,17 @@ DipoleMedium skin1() {
 }
 } // namespace
 
+// Far away the profile is 0, never inf x 0 (r^2 and d^3 overflow float before the exponential
+// is 0; the scene fuzzer found the NaN).
+TEST(Dipole, ProfileVanishesFarAwayWithoutOverflow) {
+    for (const DipoleMedium& m : {skin1(), DipoleMedium{RGB(1), RGB(0), 1.0f}})
+        for (float r : {1e13f, 1e20f, 3e38f, kInfinity}) {
+            const RGB v = DipoleProfile(m).rd(r);
+            for (int c = 0; c < 3; ++c)
+                EXPECT_EQ(v[c], 0.0f) << "r " << r << " channel " << c;
+        }
+}
+
 TEST(Dipole, ProfileIntegratesToTheClosedFormTotal) {
     const DipoleProfile p(skin1());
     // int_0^inf R_d(r) 2 pi r dr, on a log-spaced grid (the profile is sharply peaked at 0).
@@ -66,21 +77,23 @@ TEST(Dipole, ReflectanceWithinARadiusIntegratesTheProfile) {
 }
 
 namespace {
-// Samples at 0.5 mm spacing on a 40 mm square at height z (normal +z), irradiance e(p).
-template <class E> void addSheet(std::vector<IrradianceSample>& out, float z, E&& e) {
+// Samples at 0.5 mm spacing on a 40 mm square at height z (outward normal n), irradiance e(p).
+template <class E>
+void addSheet(std::vector<IrradianceSample>& out, float z, E&& e, const Vec3& n = Vec3(0, 0, 1)) {
     for (int y = 0; y < 80; ++y)
         for (int x = 0; x < 80; ++x) {
             const Vec3 p(0.5f * x - 20 + 0.25f, 0.5f * y - 20 + 0.25f, z);
-            out.push_back({p, 0.25f, e(p)});
+            out.push_back({p, 0.25f, e(p), n});
         }
 }
-// The far irradiance's definition, summed over every sample.
+// The far irradiance's definition, summed over every sample: within the radius, only what
+// faces away from n is far.
 RGB farMeanBruteForce(const std::vector<IrradianceSample>& samples, const Vec3& x, const Vec3& n,
                       const DipoleProfile& prof, float radius) {
     RGB power(0), weight(0);
     for (const IrradianceSample& s : samples) {
         const Vec3 d = s.p - x;
-        if (glm::length(d) <= radius && std::abs(glm::dot(d, n)) <= 0.25f * radius) continue;
+        if (glm::length(d) <= radius && glm::dot(s.n, n) > 0) continue;
         power += prof.rd(glm::length(d)) * s.irradiance * s.area;
         weight += prof.rd(glm::length(d)) * s.area;
     }
@@ -118,7 +131,8 @@ TEST(Dipole, FarIrradianceIsTheProfileWeightedMeanBeyondTheNearRegion) {
     // A sheet lit from behind, 1 mm below a dark one: within the radius, yet far.
     std::vector<IrradianceSample> thin;
     addSheet(thin, 0, [](const Vec3&) { return RGB(0); });
-    addSheet(thin, -1, [](const Vec3&) { return RGB(1); });
+    addSheet(
+        thin, -1, [](const Vec3&) { return RGB(1); }, Vec3(0, 0, -1));
     const IrradianceTree t(thin);
     const Vec3 front(0.1f, 0.1f, 0);
     const RGB through = t.farIrradiance(front, up, prof, 2.0f, 0.05f);
@@ -135,6 +149,21 @@ TEST(Dipole, FarIrradianceIsTheProfileWeightedMeanBeyondTheNearRegion) {
                     withoutNearBack[c]);
         EXPECT_GT(through[c], 1.1f * withoutNearBack[c]) << c;
     }
+
+    // The lit walls of a crease within the radius, facing the same side (45 degrees off n),
+    // are near however far off the tangent plane: they change nothing.
+    std::vector<IrradianceSample> crease;
+    addSheet(crease, 0, [](const Vec3&) { return RGB(0.2f); });
+    const IrradianceTree flat(crease);
+    const Vec3 bottom(0.1f, 0, 0);
+    for (float y = -1.5f; y <= 1.5f; y += 0.5f)
+        for (float z = 0.25f; z <= 1.25f; z += 0.5f)
+            if (glm::length(Vec3(z, y, z) - bottom) < 1.9f)
+                crease.push_back({Vec3(z, y, z), 0.25f, RGB(1), glm::normalize(Vec3(-1, 0, 1))});
+    const RGB withWalls = IrradianceTree(crease).farIrradiance(bottom, up, prof, 2.0f, 0.05f);
+    const RGB withoutWalls = flat.farIrradiance(bottom, up, prof, 2.0f, 0.05f);
+    for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(withWalls[c], withoutWalls[c], 1e-3f * withoutWalls[c]) << c;
 }
 
 TEST(Dipole, HierarchicalSumMatchesTheBruteForceSum) {
@@ -248,33 +277,59 @@ TEST(Dipole, AlbedoInversionReproducesTheReflectance) {
     EXPECT_NEAR(dipoleAlbedoForReflectance(RGB(2), 1.4f).x, 1.0f, 1e-5f);
 }
 
-// The dipole's irradiance samples: under a uniform dome of radiance 1, an open plane receives
-// pi, whatever the split between light and cosine samples (MIS with sample counts), with and
-// without interreflection (nothing to interreflect here).
-TEST(DipoleMode, LayerIrradianceUnderAUniformDomeIsPi) {
+namespace {
+// The mean red layer irradiance at a point of an open skin plane (no specular layer) lit by
+// `light` alone, over 20000 estimates of `lightRays` light and `cosineRays` cosine samples.
+double meanLayerIrradiance(const LightDesc& light, int lightRays, int cosineRays, bool indirect) {
     SceneDesc s;
     MaterialDesc m = MaterialDesc::defaultSkin();
     m.specularIntensity.value = 0;
     addMesh(s, makePlane(10), Mat4(1), addMaterial(s, m), 1);
-    s.lights.push_back(uniformDome());
+    s.lights.push_back(light);
     World w;
     std::string err;
-    ASSERT_TRUE(w.build(s, WorldOptions(), &err));
+    EXPECT_TRUE(w.build(s, WorldOptions(), &err)) << err;
     RenderSettings rs;
     const PathTracer tracer(w, rs, ModeTable(), 0, Vec3(0, 0, -1));
     SurfaceHit at;
     w.surfacePoint(0, 0, 0.3f, 0.3f, &at);
+    EXPECT_GT(at.ns.z, 0.99f);
+    Rng rng(3, 9);
+    PathCounters c;
+    double sum = 0;
+    const int n = 20000;
+    for (int i = 0; i < n; ++i)
+        sum += tracer.layerIrradiance(at, rng, lightRays, cosineRays, indirect, c).x;
+    return sum / n;
+}
+} // namespace
+
+// The dipole's irradiance samples: under a uniform dome of radiance 1, an open plane receives
+// pi, whatever the split between light and cosine samples (MIS with sample counts), with and
+// without interreflection (nothing to interreflect here).
+TEST(DipoleMode, LayerIrradianceUnderAUniformDomeIsPi) {
     for (const auto& [lightRays, cosineRays] :
-         std::vector<std::pair<int, int>>{{16, 4}, {16, 0}, {0, 4}, {4, 16}}) {
-        for (bool indirect : {false, true}) {
-            Rng rng(3, 9);
-            PathCounters c;
-            double sum = 0;
-            const int n = 20000;
-            for (int i = 0; i < n; ++i)
-                sum += tracer.layerIrradiance(at, rng, lightRays, cosineRays, indirect, c).x;
-            EXPECT_NEAR(sum / n, kPi, 0.01 * kPi)
+         std::vector<std::pair<int, int>>{{16, 4}, {16, 0}, {0, 4}, {4, 16}})
+        for (bool indirect : {false, true})
+            EXPECT_NEAR(meanLayerIrradiance(uniformDome(), lightRays, cosineRays, indirect), kPi,
+                        0.01 * kPi)
                 << lightRays << " light, " << cosineRays << " cosine, indirect " << indirect;
-        }
-    }
+}
+
+// The same for a soft distant light overhead (a 30 degree disc of directions of total
+// radiance times solid angle 2), for every split between light and cosine samples: the MIS of
+// the two sample kinds counts its light once.
+TEST(DipoleMode, LayerIrradianceOfASoftDistantLightIsItsIrradiance) {
+    LightDesc sun;
+    sun.type = LightType::Distant;
+    sun.transform = lookAt(Vec3(0), Vec3(0, 0, -1), Vec3(0, 1, 0));
+    sun.intensity = 2;
+    sun.normalize = true;
+    sun.angleDegrees = 30;
+    // 2 times the mean cosine over the disc of directions, (1 + cos 15 deg) / 2.
+    const double want = 2 * (1 + std::cos(15 * kPi / 180)) / 2;
+    for (const auto& [lightRays, cosineRays] :
+         std::vector<std::pair<int, int>>{{16, 4}, {16, 0}, {0, 64}, {4, 16}})
+        EXPECT_NEAR(meanLayerIrradiance(sun, lightRays, cosineRays, true), want, 0.005 * want)
+            << lightRays << " light, " << cosineRays << " cosine";
 }

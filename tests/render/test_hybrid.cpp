@@ -3,6 +3,8 @@
 // wavelength mode (uniform light: the same image) and the random walk (across a shadow edge).
 #include "common/bump_maps.h"
 #include "common/render_helpers.h"
+#include "core/rng.h"
+#include "render/far_irradiance.h"
 
 #include <gtest/gtest.h>
 
@@ -31,14 +33,20 @@ SceneDesc slab(const MaterialDesc& m) {
 }
 
 // The slab lit from straight above, with the light cut off for x < 0 by a black sheet 1 mm
-// above it that the camera does not see; the mean of a 0.5 mm patch of the top at (x, 0).
-RGB acrossShadowEdge(ShadingMode mode, float x, int spp) {
+// above it that the camera does not see.
+SceneDesc shadowEdge() {
     SceneDesc s = slab(skin());
     MeshDesc sheet = makePlane(200);
     addMesh(s, sheet, glm::translate(Mat4(1), Vec3(-100, 0, 21)), addMaterial(s, lambert(RGB(0))),
             2);
     s.instances.back().visibleToCamera = false;
     s.lights.push_back(distantLight(Vec3(0, 0, 1), 3));
+    return s;
+}
+
+// The mean of a 0.5 mm patch of the shadow edge's top at (x, 0).
+RGB acrossShadowEdge(ShadingMode mode, float x, int spp) {
+    const SceneDesc s = shadowEdge();
     const Vec3 at(x, 0, 20);
     return meanPixel(
         render(s, lookAtCamera(at + Vec3(0, 0.01f, 40), at, 0.7f), mediumSettings(mode, spp))
@@ -57,6 +65,10 @@ TEST(HybridMode, UniformLightGivesTheWavelengthShading) {
     const Rendered h = render(s, cam, mediumSettings(ShadingMode::Hybrid, 256));
     ASSERT_NE(h.renderer->hybridCache(), nullptr);
     EXPECT_GT(h.renderer->hybridCache()->stats().samples, 1000u);
+    // What the set-up built, as `dermis render` prints it.
+    EXPECT_NE(h.renderer->setupReport().find("hybrid: far irradiance at the samples"),
+              std::string::npos)
+        << h.renderer->setupReport();
     const RGB hybrid = meanPixel(h.color());
     const RGB wavelength =
         meanPixel(render(s, cam, mediumSettings(ShadingMode::Wavelength, 256)).color());
@@ -154,4 +166,77 @@ TEST(HybridMode, FixedSeedRepeatsAndOtherModesBuildNoCache) {
     EXPECT_TRUE(allFinite(a));
     EXPECT_EQ(render(s, cam, mediumSettings(ShadingMode::Wavelength, 1)).renderer->hybridCache(),
               nullptr);
+}
+
+// The far irradiance between cache samples (far_irradiance.h): on a plane sampled at random
+// (spacing 1), a slowly varying field comes back within its change over a mm; a sheet 0.5 mm behind
+// it that faces the other way (the far side of a thin part) never mixes in, however bright;
+// where only coarse samples (spacing 4) are, they answer; where none reaches, nothing does.
+TEST(HybridMode, FarIrradianceFieldInterpolatesTheSamplesOfItsSide) {
+    std::vector<IrradianceSample> samples;
+    std::vector<RGB> value;
+    auto field = [](const Vec3& p) { return RGB(1 + 0.05f * p.x, 2, 0.5f); };
+    Rng rng(5, 1);
+    for (int i = 0; i < 1600; ++i) { // 40 x 40 mm, one sample per mm^2
+        const Vec3 p(40 * rng.next() - 20, 40 * rng.next() - 20, 0);
+        samples.push_back({p, 1.0f, RGB(0), Vec3(0, 0, 1)});
+        value.push_back(field(p));
+        samples.push_back({p - Vec3(0, 0, 0.5f), 1.0f, RGB(0), Vec3(0, 0, -1)});
+        value.push_back(RGB(1000));
+    }
+    for (int i = 0; i < 100; ++i) { // 40 x 40 mm beside it, one sample per 16 mm^2
+        const Vec3 p(40 * rng.next() + 20, 40 * rng.next() - 20, 0);
+        samples.push_back({p, 16.0f, RGB(0), Vec3(0, 0, 1)});
+        value.push_back(RGB(7));
+    }
+    const FarIrradianceField f(samples, value);
+    EXPECT_EQ(f.size(), samples.size());
+    for (float x = -15; x <= 15; x += 2.5f) {
+        const Vec3 at(x, 0.3f * x, 0);
+        RGB got;
+        ASSERT_TRUE(f.interpolate(at, Vec3(0, 0, 1), &got)) << x;
+        for (int c = 0; c < 3; ++c)
+            EXPECT_NEAR(got[c], field(at)[c], 0.05f) << "x " << x << " c " << c; // a mm of slope
+    }
+    RGB coarse;
+    ASSERT_TRUE(f.interpolate(Vec3(40, 0, 0), Vec3(0, 0, 1), &coarse));
+    EXPECT_EQ(coarse, RGB(7));
+    RGB none;
+    EXPECT_FALSE(f.interpolate(Vec3(0, 0, 30), Vec3(0, 0, 1), &none));
+    EXPECT_FALSE(f.interpolate(Vec3(200, 0, 0), Vec3(0, 0, 1), &none));
+}
+
+// What a path vertex gets (interpolated between the samples) against the octree walk at that
+// very point, across the shadow edge of the walk test: within 5 per cent of the lit side.
+TEST(HybridMode, InterpolatedFarIrradianceMatchesTheOctreeWalk) {
+    const SceneDesc s = shadowEdge();
+    const Vec3 at(0, 0, 20);
+    const Rendered r = render(s, lookAtCamera(at + Vec3(0, 0.01f, 40), at, 12),
+                              mediumSettings(ShadingMode::Hybrid, 1));
+    const HybridMethod* h = r.renderer->hybrid();
+    ASSERT_NE(h, nullptr);
+    const RGB albedo = skin().diffuseColor.value;
+    const MaterialDesc& mat = r.world->material(0);
+    const DipoleProfile profile(dipoleMediumFromMaterial(mat, albedo));
+    RGB litSide(0);
+    std::vector<std::pair<RGB, RGB>> pairs;
+    for (float x = -5; x <= 5; x += 0.37f) {
+        Ray down;
+        down.o = Vec3(x, 0.2f, 30);
+        down.d = Vec3(0, 0, -1);
+        SurfaceHit hit;
+        ASSERT_TRUE(r.world->intersect(down, &hit));
+        const RGB got = h->farIrradiance(hit, hit.ng, albedo);
+        const RGB want = h->cache().farIrradiance(hit.instance, hit.p, hit.ns, profile, 2.0f);
+        pairs.push_back({got, want});
+        litSide = glm::max(litSide, want);
+    }
+    RGB worst(0);
+    for (const auto& [got, want] : pairs)
+        worst = glm::max(worst, glm::abs(got - want) / litSide);
+    std::printf("largest difference, of the lit side's: R %.3f G %.3f B %.3f\n", worst.x, worst.y,
+                worst.z);
+    EXPECT_LT(worst.x, 0.05f);
+    EXPECT_LT(worst.y, 0.07f);
+    EXPECT_LT(worst.z, 0.15f); // blue's far part is its shortest: 5% of blue's light
 }
