@@ -259,12 +259,6 @@ void score(Step& s, const Reference& ref, const Image& refDisplay) {
     s.band = relativeBandError(bandPass(s.image, ref.mask, 1, 4), ref.band, ref.mask);
 }
 
-std::string fmt(const char* f, double v) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, f, v);
-    return buf;
-}
-
 std::string timeCell(double t) {
     return t < 0 ? std::string("not reached") : fmt("%.2f s", t);
 }

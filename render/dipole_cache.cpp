@@ -9,7 +9,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <unordered_set>
 
 namespace dermis {
@@ -128,10 +127,8 @@ DipoleCache::DipoleCache(const World& world, const DipoleSettings& s,
     float widen = 1;
     if (expected > limit) {
         widen = float(std::sqrt(expected / limit));
-        char count[32]; // a double: the count may exceed any integer type
-        std::snprintf(count, sizeof count, "%.3g", expected);
         logMessage(LogLevel::Warning,
-                   "irradiance cache: " + std::string(count) +
+                   "irradiance cache: " + fmt("%.3g", expected) + // may exceed any integer type
                        " irradiance samples at the asked spacing exceed the limit of " +
                        std::to_string(s.maxSamples) + "; spacing widened " + std::to_string(widen) +
                        "x");

@@ -20,6 +20,7 @@ uint64_t mix(uint64_t k) { // splitmix64's finaliser: cell keys differ in few bi
 FarIrradianceField::FarIrradianceField(const std::vector<IrradianceSample>& samples,
                                        const std::vector<RGB>& value) {
     std::vector<Entry> entries;
+    std::vector<float> radii;
     entries.reserve(samples.size());
     float minRadius = kInfinity;
     for (size_t i = 0; i < samples.size() && i < value.size(); ++i) {
@@ -30,16 +31,16 @@ FarIrradianceField::FarIrradianceField(const std::vector<IrradianceSample>& samp
             !(len > 0.5f) || !std::isfinite(len))
             continue;
         entries.push_back({s.p, 1 / (radius * radius), s.n / len, value[i]});
+        radii.push_back(radius);
         minRadius = std::min(minRadius, radius);
     }
     std::vector<Entry> fine, coarse;
     float fineMax = 0, coarseMax = 0;
-    for (const Entry& e : entries) {
-        const float radius = 1 / std::sqrt(e.invRadius2);
-        const bool isFine = radius <= 2 * minRadius;
-        (isFine ? fine : coarse).push_back(e);
+    for (size_t i = 0; i < entries.size(); ++i) {
+        const bool isFine = radii[i] <= 2 * minRadius;
+        (isFine ? fine : coarse).push_back(entries[i]);
         float& m = isFine ? fineMax : coarseMax;
-        m = std::max(m, radius);
+        m = std::max(m, radii[i]);
     }
     fine_.build(std::move(fine), fineMax);
     coarse_.build(std::move(coarse), coarseMax);

@@ -150,10 +150,6 @@ const DipoleCache* Renderer::dipoleCache() const {
     return dipole_ ? &dipole_->cache() : nullptr;
 }
 
-const DipoleCache* Renderer::hybridCache() const {
-    return hybrid_ ? &hybrid_->cache() : nullptr;
-}
-
 int Renderer::passSize() const {
     // Small passes first for a fast first image, then larger ones for throughput.
     const int done = film_.samplesPerPixel();

@@ -67,10 +67,9 @@ class Renderer {
     // path event in `log`; returns its radiance.
     RGB debugSample(int x, int y, int sample, std::string* log) const;
     const PathTracer& tracer() const { return *tracer_; }
-    // The sss-dipole and hybrid irradiance passes, or null when no material renders in the
-    // mode.
+    // The sss-dipole irradiance pass and the hybrid method (with its own), or null when no
+    // material renders in the mode.
     const DipoleCache* dipoleCache() const;
-    const DipoleCache* hybridCache() const;
     const HybridMethod* hybrid() const { return hybrid_; }
     // Seconds the constructor took (the irradiance passes and what the methods precompute),
     // and a line per method that did such work, saying what it built: "" when none did.

@@ -63,8 +63,8 @@ TEST(HybridMode, UniformLightGivesTheWavelengthShading) {
     s.lights.push_back(uniformDome());
     const CameraDesc cam = lookAtCamera(Vec3(0, 0.01f, 60), Vec3(0, 0, 20), 30);
     const Rendered h = render(s, cam, mediumSettings(ShadingMode::Hybrid, 256));
-    ASSERT_NE(h.renderer->hybridCache(), nullptr);
-    EXPECT_GT(h.renderer->hybridCache()->stats().samples, 1000u);
+    ASSERT_NE(h.renderer->hybrid(), nullptr);
+    EXPECT_GT(h.renderer->hybrid()->cache().stats().samples, 1000u);
     // What the set-up built, as `dermis render` prints it.
     EXPECT_NE(h.renderer->setupReport().find("hybrid: far irradiance at the samples"),
               std::string::npos)
@@ -150,7 +150,7 @@ TEST(HybridMode, ModesWithAMediumLeaveOtherMaterialsAlone) {
     for (ShadingMode mode :
          {ShadingMode::Hybrid, ShadingMode::SssDipole, ShadingMode::SssRandomWalk}) {
         const Rendered r = render(s, cam, mediumSettings(mode, 4));
-        EXPECT_EQ(r.renderer->hybridCache(), nullptr) << shadingModeName(mode);
+        EXPECT_EQ(r.renderer->hybrid(), nullptr) << shadingModeName(mode);
         EXPECT_EQ(r.renderer->dipoleCache(), nullptr) << shadingModeName(mode);
         EXPECT_EQ(r.color().pixels, wavelength.pixels) << shadingModeName(mode);
     }
@@ -164,7 +164,7 @@ TEST(HybridMode, FixedSeedRepeatsAndOtherModesBuildNoCache) {
     const Image b = render(s, cam, mediumSettings(ShadingMode::Hybrid, 4, 7)).color();
     EXPECT_EQ(a.pixels, b.pixels);
     EXPECT_TRUE(allFinite(a));
-    EXPECT_EQ(render(s, cam, mediumSettings(ShadingMode::Wavelength, 1)).renderer->hybridCache(),
+    EXPECT_EQ(render(s, cam, mediumSettings(ShadingMode::Wavelength, 1)).renderer->hybrid(),
               nullptr);
 }
 
