@@ -10,11 +10,13 @@
 
 #include "core/log.h"
 #include "core/metrics.h"
+#include "render/dipole_cache.h"
 #include "render/framing.h"
 #include "render/geometry_cache.h"
 #include "render/gltf_loader.h"
 #include "render/output.h"
 #include "render/renderer.h"
+#include "render/walk_profile.h"
 
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -466,6 +468,45 @@ int benchTexture(const Options& o) {
 
 } // namespace
 
+// The hybrid mode's walk-profile table (render/walk_profile.h), simulated and written as C++
+// source; prints how it differs from the committed one and what it says of the default skin.
+int benchWalkTable(const std::string& output, int walks, uint64_t seed) {
+    const Clock::time_point t0 = Clock::now();
+    const WalkTable table = simulateWalkTable(walks, seed);
+    const double seconds = since(t0);
+    const WalkTable& committed = committedWalkTable();
+    float largest = 0;
+    for (size_t k = 0; k < table.within.size(); ++k)
+        largest = std::max(largest, std::abs(table.within[k] - committed.within[k]));
+    std::printf("walk-table: %d walks (seed %llu) in %.1f s; largest difference from the committed "
+                "table (%d walks): %.2e\n",
+                walks, (unsigned long long)seed, seconds, committed.walks, double(largest));
+    MaterialDesc skin = MaterialDesc::defaultSkin();
+    skin.scattering.unitsPerMm = 1;
+    const RGB albedo(0.63f, 0.42f, 0.34f);
+    const RGB walk =
+        RGB(1) - WalkProfile(mediumFromMaterial(skin.scattering, albedo), table).fractionWithin(2);
+    const RGB dipole =
+        RGB(1) - DipoleProfile(dipoleMediumFromMaterial(skin, albedo)).fractionWithin(2);
+    std::printf("default skin (albedo 0.63 0.42 0.34): light leaving beyond 2 mm, walk %.3f %.3f "
+                "%.3f, dipole %.3f %.3f %.3f\n",
+                walk.x, walk.y, walk.z, dipole.x, dipole.y, dipole.z);
+    if (output.empty()) return 0;
+    const std::string source = walkTableSource(table);
+    const std::string err = writeFileAtomic(output, [&](const std::string& tmp) -> std::string {
+        FILE* f = std::fopen(tmp.c_str(), "w");
+        if (!f) return "walk-table: cannot write '" + tmp + "'";
+        const bool ok = std::fwrite(source.data(), 1, source.size(), f) == source.size();
+        return std::fclose(f) == 0 && ok ? "" : "walk-table: cannot write '" + tmp + "'";
+    });
+    if (!err.empty()) {
+        std::fprintf(stderr, "dermis-bench: %s\n", err.c_str());
+        return 1;
+    }
+    std::printf("wrote %s\n", output.c_str());
+    return 0;
+}
+
 int main(int argc, char** argv) {
     setLogSink([](LogLevel l, const std::string& m) {
         if (l >= LogLevel::Warning) std::fprintf(stderr, "dermis: %s\n", m.c_str());
@@ -489,6 +530,16 @@ int main(int argc, char** argv) {
     common(app.add_subcommand("threads", "thread scaling: 1, 2 and all cores"), true);
     common(app.add_subcommand("texture", "cost of one normal-map look-up"), false);
     common(app.add_subcommand("preprocess", "every preprocessing stage on N^2 maps"), true);
+    std::string tableOutput;
+    int tableWalks = 4000000;
+    uint64_t tableSeed = 1;
+    CLI::App* walkTable = app.add_subcommand(
+        "walk-table",
+        "simulate the hybrid mode's walk-profile table (render/walk_profile_table.inc)");
+    walkTable->add_option("-o,--output", tableOutput, "write the table's source there");
+    walkTable->add_option("--walks", tableWalks, "walks simulated")
+        ->check(CLI::Range(1000, 1 << 30));
+    walkTable->add_option("--seed", tableSeed, "random seed");
     bench::StudyOptions so;
     CLI::App* study = app.add_subcommand(
         "study", "skin methods against the random walk on the displaced head: error against "
@@ -519,6 +570,7 @@ int main(int argc, char** argv) {
         if (o.size == 0) o.size = size;
         if (o.spp == 0) o.spp = spp;
     };
+    if (app.got_subcommand("walk-table")) return benchWalkTable(tableOutput, tableWalks, tableSeed);
     if (app.got_subcommand("trace")) return defaults(1024, 1), benchTrace(o);
     if (app.got_subcommand("subdiv")) return benchSubdiv(o);
     if (app.got_subcommand("texture")) return benchTexture(o);

@@ -175,6 +175,7 @@ struct Curve {
     std::vector<Step> steps;
     PathCounters counters;
     double setupSeconds = 0; // of the last render's Renderer (the dipole's pass)
+    std::string setupReport; // Renderer::setupReport: the caches' samples and seconds
 };
 
 // Time at which a log-log curve first reaches `target` (interpolated), or -1.
@@ -325,6 +326,7 @@ Curve runMethod(const Method& m, const World& world, const View& v, int threads,
     const auto t0 = Clock::now();
     Renderer r(world, Camera(v.camera, v.width, v.height), rs);
     c.setupSeconds = since(t0);
+    c.setupReport = r.setupReport();
     for (int spp = 1; spp <= m.maxSpp; spp *= 2) {
         r.renderPass(spp - r.film().samplesPerPixel());
         Step s;
@@ -483,13 +485,6 @@ int runStudy(const StudyOptions& o) {
     std::string err;
     baseWorld.build(base, WorldOptions(), &err);
     std::vector<View> views = studyViews(baseWorld, head.unitsPerMm, o.quick);
-    if (!o.views.empty())
-        views.erase(std::remove_if(views.begin(), views.end(),
-                                   [&](const View& v) {
-                                       return std::find(o.views.begin(), o.views.end(), v.name) ==
-                                              o.views.end();
-                                   }),
-                    views.end());
 
     // 1. The truth, with the simulate route over what the close-up sees.
     TruthJob truth;
@@ -500,6 +495,8 @@ int runStudy(const StudyOptions& o) {
     truth.outputDir = truthDir;
     truth.profileWalks = o.quick ? 100000 : 1000000;
     truth.simulateSpp = o.quick ? 8 : 64;
+    // From every view, whichever --views runs: the truth (and so each view's reference) is the
+    // same for a part of the study as for the whole.
     for (const View& v : views) {
         if (v.name != "closeup") continue;
         const Camera cam(v.camera, v.width, v.height);
@@ -522,6 +519,13 @@ int runStudy(const StudyOptions& o) {
                 "route over uv (%.4f, %.4f)-(%.4f, %.4f)\n",
                 truthDir.c_str(), truth.simulateRegion.x, truth.simulateRegion.y,
                 truth.simulateRegion.z, truth.simulateRegion.w);
+    if (!o.views.empty())
+        views.erase(std::remove_if(views.begin(), views.end(),
+                                   [&](const View& v) {
+                                       return std::find(o.views.begin(), o.views.end(), v.name) ==
+                                              o.views.end();
+                                   }),
+                    views.end());
     const auto tTruth = Clock::now();
     // Progress: a line per stage and tenth.
     auto last = std::make_shared<std::pair<std::string, int>>("", -1);
@@ -554,8 +558,8 @@ int runStudy(const StudyOptions& o) {
          RGB(0.2f, 0.45f, 0.9f)},
         {"geometry", "geometry (no maps)", SceneKind::Maps, ShadingMode::Geometry, fast,
          RGB(0.45f, 0.45f, 0.45f)},
-        {"hybrid", "hybrid (wavelength + far dipole)", SceneKind::Maps, ShadingMode::Hybrid, fast,
-         RGB(0.9f, 0.2f, 0.6f)},
+        {"hybrid", "hybrid (wavelength + far irradiance)", SceneKind::Maps, ShadingMode::Hybrid,
+         fast, RGB(0.9f, 0.2f, 0.6f)},
         {"sss-dipole", "sss-dipole", SceneKind::Maps, ShadingMode::SssDipole, o.quick ? 4 : 64,
          RGB(0.55f, 0.2f, 0.75f)},
         {"sss-randomwalk", "sss-randomwalk (truth geometry)", SceneKind::Truth,
@@ -605,6 +609,11 @@ int runStudy(const StudyOptions& o) {
             const Curve& c = vr.curves.back();
             std::printf("  %-32s %4d spp in %7.2f s\n", m.label.c_str(), c.steps.back().spp,
                         c.steps.back().seconds);
+            for (size_t b = 0, e; b < c.setupReport.size(); b = e + 1) { // set-up, indented
+                e = c.setupReport.find('\n', b);
+                if (e == std::string::npos) e = c.setupReport.size();
+                std::printf("    set-up: %s\n", c.setupReport.substr(b, e - b).c_str());
+            }
         }
         // 3. The reference, grown until its noise is a tenth of the best contestant's error.
         int spp = o.referenceSpp > 0 ? o.referenceSpp : (o.quick ? 64 : 256);
@@ -712,6 +721,8 @@ int runStudy(const StudyOptions& o) {
             maps.push_back(errorHeatMap(s.image, vr.ref.mean, vr.ref.mask, 0.5f));
             mapLabels.push_back(c.method->id);
             writeImageAtomic(vdir + "/" + c.method->id + "-error.png", maps.back(), 8);
+            // The last step, linear: for comparisons of one's own.
+            writeImageAtomic(vdir + "/" + c.method->id + "-last.exr", c.steps.back().image);
         }
         row.insert(row.end(), maps.begin(), maps.end());
         labels.insert(labels.end(), mapLabels.begin(), mapLabels.end());

@@ -73,6 +73,14 @@ RGB DipoleProfile::reflectanceWithin(float radius) const {
     return out;
 }
 
+RGB DipoleProfile::fractionWithin(float radius) const {
+    const RGB total = totalReflectance(), within = reflectanceWithin(radius);
+    RGB out;
+    for (int c = 0; c < 3; ++c)
+        out[c] = total[c] > 0 ? std::clamp(within[c] / total[c], 0.0f, 1.0f) : 1.0f;
+    return out;
+}
+
 RGB dipoleAlbedoForReflectance(const RGB& reflectance, float eta) {
     const float A = boundaryTerm(eta);
     RGB out;
@@ -106,7 +114,7 @@ int IrradianceTree::build(int first, int count, int depth) {
     Node n;
     n.bmin = Vec3(kInfinity);
     n.bmax = Vec3(-kInfinity);
-    glm::dvec3 weighted(0);
+    glm::dvec3 weighted(0), normal(0);
     double weight = 0;
     for (int i = first; i < first + count; ++i) {
         const IrradianceSample& s = samples_[i];
@@ -114,6 +122,7 @@ int IrradianceTree::build(int first, int count, int depth) {
         n.bmax = glm::max(n.bmax, s.p);
         n.area += s.area;
         n.power += glm::dvec3(s.irradiance) * double(s.area);
+        normal += glm::dvec3(s.n) * double(s.area);
         const double w = double(s.area) * (double(luminance(s.irradiance)) + 1e-12);
         weighted += glm::dvec3(s.p) * w;
         weight += w;
@@ -121,6 +130,8 @@ int IrradianceTree::build(int first, int count, int depth) {
     const Vec3 mean = Vec3(weighted / weight);
     n.centroid =
         weight > 0 && isFinite(mean) ? glm::clamp(mean, n.bmin, n.bmax) : 0.5f * (n.bmin + n.bmax);
+    const Vec3 meanNormal(n.area > 0 ? normal / n.area : glm::dvec3(0));
+    n.normal = isFinite(meanNormal) ? meanNormal : Vec3(0);
     n.first = first;
     n.count = count;
     for (int& c : n.child)
@@ -179,13 +190,13 @@ template <class F> int IrradianceTree::visit(const Vec3& x, float maxSolidAngle,
             glm::all(glm::greaterThanEqual(x, n.bmin)) && glm::all(glm::lessThanEqual(x, n.bmax));
         const double d2 = glm::dot(glm::dvec3(x - n.centroid), glm::dvec3(x - n.centroid));
         if (!inside && d2 > 0 && n.area / d2 < maxSolidAngle) {
-            f(n.centroid, Vec3(0), n.area, n.power); // the cluster as one sample, no normal
+            f(n.centroid, n.normal, n.area, n.power, true); // the cluster as one sample
             continue;
         }
         if (n.leaf) {
             for (int i = n.first; i < n.first + n.count; ++i) {
                 const IrradianceSample& s = samples_[i];
-                f(s.p, s.n, double(s.area), glm::dvec3(s.irradiance) * double(s.area));
+                f(s.p, s.n, double(s.area), glm::dvec3(s.irradiance) * double(s.area), false);
             }
             continue;
         }
@@ -198,35 +209,40 @@ template <class F> int IrradianceTree::visit(const Vec3& x, float maxSolidAngle,
 RGB IrradianceTree::radiantExitance(const Vec3& x, const DipoleProfile& profile,
                                     float maxSolidAngle, int* visited) const {
     glm::dvec3 sum(0);
-    const int count =
-        visit(x, maxSolidAngle, [&](const Vec3& p, const Vec3&, double, const glm::dvec3& power) {
-            sum += glm::dvec3(profile.rd(glm::length(x - p))) * power;
-        });
+    const int count = visit(x, maxSolidAngle,
+                            [&](const Vec3& p, const Vec3&, double, const glm::dvec3& power, bool) {
+                                sum += glm::dvec3(profile.rd(glm::length(x - p))) * power;
+                            });
     if (visited) *visited = count;
     return toFiniteRGB(sum);
 }
 
-RGB IrradianceTree::farIrradiance(const Vec3& x, const Vec3& n, const DipoleProfile& profile,
+RGB IrradianceTree::farIrradiance(const Vec3& x, const Vec3& n, const RadialProfile& profile,
                                   float nearRadius, float maxSolidAngle) const {
     glm::dvec3 farPower(0), farWeight(0), allPower(0), allWeight(0);
     const float near2 = nearRadius * nearRadius, nearNormal = 0.25f * nearRadius;
     visit(x, maxSolidAngle,
-          [&](const Vec3& p, const Vec3& pn, double area, const glm::dvec3& power) {
+          [&](const Vec3& p, const Vec3& pn, double area, const glm::dvec3& power, bool cluster) {
               const Vec3 d = p - x;
               const glm::dvec3 k(profile.rd(glm::length(d)));
               allPower += k * power;
               allWeight += k * area;
-              // Within the radius, a sample is far when it lies behind x's tangent plane, facing
-              // the other way: the far side of a thin part. Across a groove (in front, facing x) or
-              // on the walls of a crease it is near. A cluster, which has no normal, is far when it
-              // lies a quarter radius behind the tangent plane.
-              const float behind = -glm::dot(d, n);
+              // The far side of a thin part lies behind x's tangent plane, facing the other way
+              // (a cluster, whose normals differ, a quarter radius behind): within the radius it
+              // is far, and it counts in full. Across a groove (in front, facing x) or on the walls
+              // of a crease it is near. Elsewhere a sample counts by how much it faces x's side:
+              // the light below a fold reaches x around the fold, not across it.
+              // A normal not known (or a cluster's, whose normals cancel) counts as facing x.
+              const float length = glm::length(pn);
+              const bool known = length > 0.1f;
+              const float behind = -glm::dot(d, n), facing = known ? glm::dot(pn, n) / length : 1;
               const bool otherSide =
-                  pn == Vec3(0) ? behind > nearNormal : behind > 0 && glm::dot(pn, n) <= 0;
-              if (glm::dot(d, d) > near2 || otherSide) {
-                  farPower += k * power;
-                  farWeight += k * area;
-              }
+                  behind > (cluster || !known ? nearNormal : 0.0f) && (!known || facing <= 0);
+              const bool within = glm::dot(d, d) <= near2;
+              if (within && !otherSide) return;
+              const double agree = otherSide ? 1.0 : double(std::max(facing, 0.0f));
+              farPower += agree * k * power;
+              farWeight += agree * k * area;
           });
     glm::dvec3 out(0);
     for (int c = 0; c < 3; ++c)

@@ -5,6 +5,7 @@
 #pragma once
 
 #include "core/math.h"
+#include "radial_profile.h"
 
 #include <vector>
 
@@ -16,11 +17,13 @@ struct DipoleMedium {
     float eta = 1.4f;
 };
 
-class DipoleProfile {
+class DipoleProfile final : public RadialProfile {
   public:
     explicit DipoleProfile(const DipoleMedium& m);
     // Diffuse reflectance R_d(r) per unit area at distance r from the point of entry.
-    RGB rd(float r) const;
+    RGB rd(float r) const override;
+    // reflectanceWithin(radius) / totalReflectance().
+    RGB fractionWithin(float radius) const override;
     // Total diffuse reflectance: the integral of R_d over the plane, in closed form.
     RGB totalReflectance() const;
     // The part of it that leaves within `radius` of the point of entry (closed form too:
@@ -58,13 +61,15 @@ class IrradianceTree {
     IrradianceTree(std::vector<IrradianceSample> samples, int leafSize = 8);
     RGB radiantExitance(const Vec3& x, const DipoleProfile& profile, float maxSolidAngle,
                         int* nodesVisited = nullptr) const;
-    // The irradiance that reaches x from afar: the mean of E_i weighted by R_d(|x - p_i|) A_i
+    // The irradiance that reaches x from afar: the mean of E_i weighted by R(|x - p_i|) A_i
     // over the samples outside the near region: those within `nearRadius` of x that face the
     // side of x's normal n (the walls of a crease are near, the far side of a thin part is
     // far; a sample without a normal, or a cluster, is near within a quarter radius of x's
-    // tangent plane). A weighted mean, so uniform irradiance gives itself back. Per channel,
-    // where nothing is far, the mean over every sample; zero without samples.
-    RGB farIrradiance(const Vec3& x, const Vec3& n, const DipoleProfile& profile, float nearRadius,
+    // tangent plane). Beyond the radius each weight is also times the cosine between the
+    // sample's normal (a cluster's mean normal) and n, but for the far side of a thin part,
+    // which counts in full. A weighted mean, so uniform irradiance gives itself back. Per
+    // channel, where nothing is far, the mean over every sample; zero without samples.
+    RGB farIrradiance(const Vec3& x, const Vec3& n, const RadialProfile& profile, float nearRadius,
                       float maxSolidAngle) const;
     // The exact sum over every sample (for tests and for small clouds).
     RGB bruteForce(const Vec3& x, const DipoleProfile& profile) const;
@@ -79,13 +84,14 @@ class IrradianceTree {
         Vec3 bmin, bmax, centroid; // centroid weighted by area x luminance of irradiance
         double area = 0;
         glm::dvec3 power{0}; // sum of E_i A_i
+        Vec3 normal{0}; // area-weighted mean of the samples' normals (shorter where they differ)
         int child[8];
         int first = 0, count = 0; // leaf range into samples_
         bool leaf = true;
     };
     int build(int first, int count, int depth);
-    // Calls f(position, normal, area, irradiance x area (double)) for each sample or cluster
-    // (normal 0)
+    // Calls f(position, normal, area, irradiance x area (double), cluster) for each sample or
+    // cluster (its centroid and mean normal)
     // that the solid-angle criterion lets stand for its samples, seen from x; returns the
     // nodes seen.
     template <class F> int visit(const Vec3& x, float maxSolidAngle, F&& f) const;

@@ -62,7 +62,10 @@ std::vector<IrradianceSample> sampleInstance(const World& world, int instance, f
         const uint32_t t0 = uint32_t(task * kTrianglesPerTask);
         const uint32_t t1 = uint32_t(std::min<size_t>(triangles, t0 + kTrianglesPerTask));
         for (uint32_t tri = t0; tri < t1; ++tri) {
-            Rng rng(hashCombine(seed, (uint64_t(instance) << 32) | tri), 0x5eed);
+            // Two streams: where the samples are, and their irradiance (so that the number of
+            // rays does not move the samples).
+            const uint64_t triangleSeed = hashCombine(seed, (uint64_t(instance) << 32) | tri);
+            Rng rng(triangleSeed, 0x5eed), irradianceRng(triangleSeed, 0x1ab);
             SurfaceHit centre;
             world.surfacePoint(instance, tri, 1.0f / 3, 1.0f / 3, &centre);
             const bool dense = focus.near(centre.p);
@@ -70,11 +73,25 @@ std::vector<IrradianceSample> sampleInstance(const World& world, int instance, f
             const float expected = world.triangleArea(instance, tri) / cell;
             if (!std::isfinite(expected) || expected <= 0) continue;
             const int count = int(expected) + (rng.next() < expected - std::floor(expected));
+            // Stratified over the triangle: the R2 sequence (Roberts 2018), rotated at random
+            // per triangle, through Heitz's low-distortion map of the square onto the triangle
+            // (2019). Uniform random points leave gaps and clumps of a few spacings, which a
+            // mean over the samples near a shadow edge does not average away.
+            const Vec2 offset(rng.next(), rng.next());
             for (int k = 0; k < count; ++k) {
-                const float su = std::sqrt(rng.next()), v = rng.next();
+                constexpr double kA1 = 0.7548776662466927, kA2 = 0.5698402909980532;
+                Vec2 u(float(std::fmod(offset.x + k * kA1, 1.0)),
+                       float(std::fmod(offset.y + k * kA2, 1.0)));
+                if (u.y > u.x) {
+                    u.x *= 0.5f;
+                    u.y -= u.x;
+                } else {
+                    u.y *= 0.5f;
+                    u.x -= u.y;
+                }
                 SurfaceHit at;
-                world.surfacePoint(instance, tri, su * (1 - v), su * v, &at);
-                const LayerIrradiance e = irradiance(at, rng, taskCounters[task]);
+                world.surfacePoint(instance, tri, u.x, u.y, &at);
+                const LayerIrradiance e = irradiance(at, irradianceRng, taskCounters[task]);
                 DERMIS_DCHECK(isFinite(e.irradiance));
                 if (isFinite(e.irradiance))
                     parts[task].push_back({at.p, cell, glm::max(e.irradiance, RGB(0)), at.ns,
@@ -159,7 +176,7 @@ RGB DipoleCache::radiantExitance(int instance, const Vec3& p, const MaterialDesc
 }
 
 RGB DipoleCache::farIrradiance(int instance, const Vec3& p, const Vec3& n,
-                               const DipoleProfile& profile, float nearRadius) const {
+                               const RadialProfile& profile, float nearRadius) const {
     if (!covers(instance)) return RGB(0);
     return trees_[instance]->farIrradiance(p, n, profile, nearRadius, maxSolidAngle_);
 }

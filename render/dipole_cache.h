@@ -76,7 +76,7 @@ class DipoleCache {
                         const RGB& albedo) const;
     // The irradiance reaching p on `instance` from beyond `nearRadius` (scene units) through
     // `profile`: IrradianceTree::farIrradiance, with n the surface normal at p.
-    RGB farIrradiance(int instance, const Vec3& p, const Vec3& n, const DipoleProfile& profile,
+    RGB farIrradiance(int instance, const Vec3& p, const Vec3& n, const RadialProfile& profile,
                       float nearRadius) const;
     // Whether `instance` has samples.
     bool covers(int instance) const {

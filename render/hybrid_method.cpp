@@ -1,5 +1,7 @@
 #include "hybrid_method.h"
 
+#include "walk_profile.h"
+
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -12,13 +14,29 @@ RGB diffuseAlbedo(const RGB& baseColor) {
     return isFinite(baseColor) ? glm::clamp(baseColor, RGB(0), RGB(1)) : RGB(0);
 }
 
-// 1 - (what leaves within the radius) / (all that leaves), per channel.
-RGB farFractionOf(const DipoleProfile& profile, float radius) {
-    const RGB total = profile.totalReflectance(), within = profile.reflectanceWithin(radius);
-    RGB w(0);
+// Calls f(profile) with the radial profile of `mat`'s medium at `albedo`: the engine's own walk
+// (tabulated for an index-matched boundary, as the albedo route's is), else the dipole.
+template <class F> auto withProfile(const MaterialDesc& mat, const RGB& albedo, F&& f) {
+    const Medium medium = mediumFromMaterial(mat.scattering, albedo);
+    if (WalkProfile::tabulates(medium)) return f(WalkProfile(medium));
+    return f(DipoleProfile(dipoleMediumFromMaterial(mat, albedo)));
+}
+
+// The split for one albedo: the far fraction w from the medium's profile, and the gain
+// R / albedo, R being the walk's own reflectance where the walk is tabulated (the albedo
+// route's fit gives it within a few per cent of the albedo; the hybrid approximates the walk,
+// so it reflects what the walk does); the dipole's media keep the albedo (gain 1).
+HybridMethod::Split splitOf(const MaterialDesc& mat, const RGB& albedo, float radius) {
+    HybridMethod::Split split;
+    split.w = withProfile(mat, albedo, [radius](const RadialProfile& p) {
+        return glm::clamp(RGB(1) - p.fractionWithin(radius), RGB(0), RGB(1));
+    });
+    const Medium medium = mediumFromMaterial(mat.scattering, albedo);
+    if (!WalkProfile::tabulates(medium)) return split;
+    const RGB reflectance = WalkProfile(medium).totalReflectance();
     for (int c = 0; c < 3; ++c)
-        w[c] = total[c] > 0 ? std::clamp(1 - within[c] / total[c], 0.0f, 1.0f) : 0.0f;
-    return w;
+        if (albedo[c] > 1e-3f) split.gain[c] = std::clamp(reflectance[c] / albedo[c], 0.5f, 2.0f);
+    return split;
 }
 } // namespace
 
@@ -45,13 +63,14 @@ HybridMethod::HybridMethod(const World& world, std::unique_ptr<DipoleCache> cach
         const float radius = nearRadius(mat);
         const size_t slot = tableSlot(material);
         if (!tables_[slot]) {
-            auto t = std::make_unique<FarFractionTable>();
-            for (int k = 0; k <= FarFractionTable::kSize; ++k) {
-                const float a = float(k) / FarFractionTable::kSize;
-                const RGB w =
-                    farFractionOf(DipoleProfile(dipoleMediumFromMaterial(mat, RGB(a))), radius);
-                for (int c = 0; c < 3; ++c)
-                    t->w[c][k] = w[c];
+            auto t = std::make_unique<SplitTable>();
+            for (int k = 0; k <= SplitTable::kSize; ++k) {
+                const float a = float(k) / SplitTable::kSize;
+                const Split split = splitOf(mat, RGB(a), radius);
+                for (int c = 0; c < 3; ++c) {
+                    t->w[c][k] = split.w[c];
+                    t->gain[c][k] = split.gain[c];
+                }
             }
             tables_[slot] = std::move(t);
         }
@@ -61,8 +80,10 @@ HybridMethod::HybridMethod(const World& world, std::unique_ptr<DipoleCache> cach
         const float maxSolidAngle = cache_->maxSolidAngle();
         tbb::parallel_for(size_t(0), samples.size(), [&](size_t s) {
             const IrradianceSample& at = samples[s];
-            const DipoleProfile profile(dipoleMediumFromMaterial(mat, diffuseAlbedo(at.albedo)));
-            value[s] = tree->farIrradiance(at.p, at.n, profile, radius, maxSolidAngle);
+            value[s] =
+                withProfile(mat, diffuseAlbedo(at.albedo), [&](const RadialProfile& profile) {
+                    return tree->farIrradiance(at.p, at.n, profile, radius, maxSolidAngle);
+                });
         });
         fields_[i] = std::make_unique<FarIrradianceField>(samples, value);
     }
@@ -79,27 +100,28 @@ size_t HybridMethod::fieldBytes() const {
     return b;
 }
 
-RGB HybridMethod::FarFractionTable::at(const RGB& albedo) const {
-    RGB out;
+HybridMethod::Split HybridMethod::SplitTable::at(const RGB& albedo) const {
+    Split out;
     for (int c = 0; c < 3; ++c) {
         const float x = std::clamp(albedo[c], 0.0f, 1.0f) * kSize;
         const int k = std::min(int(x), kSize - 1);
-        out[c] = w[c][k] + (x - float(k)) * (w[c][k + 1] - w[c][k]);
+        const float f = x - float(k);
+        out.w[c] = w[c][k] + f * (w[c][k + 1] - w[c][k]);
+        out.gain[c] = gain[c][k] + f * (gain[c][k + 1] - gain[c][k]);
     }
     return out;
 }
 
-const HybridMethod::FarFractionTable* HybridMethod::table(int material) const {
+const HybridMethod::SplitTable* HybridMethod::table(int material) const {
     return tables_[tableSlot(material)].get();
 }
 
-RGB HybridMethod::farFraction(const SurfaceHit& hit, const RGB& albedo) const {
-    if (!cache_->covers(hit.instance)) return RGB(0);
+HybridMethod::Split HybridMethod::split(const SurfaceHit& hit, const RGB& albedo) const {
+    if (!cache_->covers(hit.instance)) return {};
     // A face's own material may differ from its instance's: no table is built for it.
-    if (const FarFractionTable* t = table(hit.material)) return t->at(diffuseAlbedo(albedo));
+    if (const SplitTable* t = table(hit.material)) return t->at(diffuseAlbedo(albedo));
     const MaterialDesc& mat = world_.material(hit.material);
-    return farFractionOf(DipoleProfile(dipoleMediumFromMaterial(mat, diffuseAlbedo(albedo))),
-                         nearRadius(mat));
+    return splitOf(mat, diffuseAlbedo(albedo), nearRadius(mat));
 }
 
 RGB HybridMethod::farIrradiance(const SurfaceHit& hit, const Vec3& ng, const RGB& albedo) const {
@@ -107,13 +129,15 @@ RGB HybridMethod::farIrradiance(const SurfaceHit& hit, const Vec3& ng, const RGB
     RGB far;
     if (fields_[hit.instance]->interpolate(hit.p, hit.ns, &far)) return far;
     const MaterialDesc& mat = world_.material(hit.material);
-    const DipoleProfile profile(dipoleMediumFromMaterial(mat, diffuseAlbedo(albedo)));
-    return cache_->farIrradiance(hit.instance, hit.p, ng, profile, nearRadius(mat));
+    return withProfile(mat, diffuseAlbedo(albedo), [&](const RadialProfile& profile) {
+        return cache_->farIrradiance(hit.instance, hit.p, ng, profile, nearRadius(mat));
+    });
 }
 
 void HybridMethod::adjustSurface(const SurfaceHit& hit, const ShadingContext& ctx,
                                  ShadedSurface& surf) const {
-    const RGB w = farFraction(hit, surf.baseColor);
+    const Split sp = split(hit, surf.baseColor);
+    const RGB& w = sp.w;
     if (!(maxComponent(w) > 0)) return;
     // A channel's own map (the technique's) is the relief's normal blurred by that channel's
     // whole profile, near part and far part: n_map ~ (1 - w) n_near + w n_mesh, the far part
@@ -127,16 +151,16 @@ void HybridMethod::adjustSurface(const SurfaceHit& hit, const ShadingContext& ct
         const Vec3& map = surf.bsdf.diffuseNormal(k);
         n[k] = channelMaps ? safeNormalize(map - std::min(w[k], 0.75f) * ctx.ns, ctx.ns) : map;
     }
-    surf.bsdf.reshapeDiffuse(RGB(1) - w, n);
+    surf.bsdf.reshapeDiffuse((RGB(1) - w) * sp.gain, n);
 }
 
 SubsurfaceEvent HybridMethod::scatter(const SubsurfaceVertex& v, Rng&, PathCounters&) const {
     SubsurfaceEvent ev;
-    const RGB w = farFraction(v.hit, v.surface.baseColor);
-    if (!(maxComponent(w) > 0)) return ev;
+    const Split sp = split(v.hit, v.surface.baseColor);
+    if (!(maxComponent(sp.w) > 0)) return ev;
     const RGB albedo = diffuseAlbedo(v.surface.baseColor);
     const RGB far = farIrradiance(v.hit, v.ctx.ng, albedo);
-    ev.emitted = v.surface.bsdf.layerTransmittanceOut() * w * albedo * far * kInvPi;
+    ev.emitted = v.surface.bsdf.layerTransmittanceOut() * sp.w * sp.gain * albedo * far * kInvPi;
     DERMIS_DCHECK(isFinite(ev.emitted));
     return ev;
 }

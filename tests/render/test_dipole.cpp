@@ -2,6 +2,7 @@
 #include "core/rng.h"
 #include "render/dipole.h"
 #include "render/dipole_cache.h"
+#include "render/hybrid_method.h"
 
 #include <gtest/gtest.h>
 
@@ -86,16 +87,20 @@ void addSheet(std::vector<IrradianceSample>& out, float z, E&& e, const Vec3& n 
             out.push_back({p, 0.25f, e(p), n});
         }
 }
-// The far irradiance's definition, summed over every sample: within the radius, only what
-// faces away from n is far.
+// The far irradiance's definition, summed over every sample: the far side of a thin part
+// (behind x's tangent plane, facing away) counts in full; within the radius nothing else
+// does; beyond it, a sample counts by how much it faces n's side.
 RGB farMeanBruteForce(const std::vector<IrradianceSample>& samples, const Vec3& x, const Vec3& n,
                       const DipoleProfile& prof, float radius) {
     RGB power(0), weight(0);
     for (const IrradianceSample& s : samples) {
         const Vec3 d = s.p - x;
-        if (glm::length(d) <= radius && glm::dot(s.n, n) > 0) continue;
-        power += prof.rd(glm::length(d)) * s.irradiance * s.area;
-        weight += prof.rd(glm::length(d)) * s.area;
+        const float facing = glm::dot(s.n, n);
+        const bool otherSide = glm::dot(d, n) < 0 && facing <= 0;
+        if (glm::length(d) <= radius && !otherSide) continue;
+        const float agree = otherSide ? 1 : std::max(facing, 0.0f);
+        power += agree * prof.rd(glm::length(d)) * s.irradiance * s.area;
+        weight += agree * prof.rd(glm::length(d)) * s.area;
     }
     return power / weight;
 }
@@ -127,6 +132,19 @@ TEST(Dipole, FarIrradianceIsTheProfileWeightedMeanBeyondTheNearRegion) {
         EXPECT_LT(far[c], 0.5f) << c;
     }
     EXPECT_GT(far.x, far.z); // red's profile reaches further into the lit side
+    // At the hybrid's looser criterion (HybridSettings: 0.2 sr), on either side of the edge:
+    // within 2 per cent in red, 5 in green, 12 in blue (whose far part is a twentieth of its
+    // light), clusters standing for samples across the near radius. 0.4 sr would be 12, 26
+    // and 48 per cent off on the dark side.
+    const float sa = HybridSettings::coarseCache().maxSolidAngle;
+    for (const Vec3& at : {dark, Vec3(2.5f, 0.1f, 0)}) {
+        const RGB loose = e.farIrradiance(at, up, prof, 2.0f, sa);
+        const RGB exact = farMeanBruteForce(edge, at, up, prof, 2.0f);
+        const RGB tolerance(0.02f, 0.05f, 0.12f);
+        for (int c = 0; c < 3; ++c)
+            EXPECT_NEAR(loose[c], exact[c], tolerance[c] * exact[c])
+                << "x " << at.x << " channel " << c;
+    }
 
     // A sheet lit from behind, 1 mm below a dark one: within the radius, yet far.
     std::vector<IrradianceSample> thin;
@@ -164,6 +182,32 @@ TEST(Dipole, FarIrradianceIsTheProfileWeightedMeanBeyondTheNearRegion) {
     const RGB withoutWalls = flat.farIrradiance(bottom, up, prof, 2.0f, 0.05f);
     for (int c = 0; c < 3; ++c)
         EXPECT_NEAR(withWalls[c], withoutWalls[c], 1e-3f * withoutWalls[c]) << c;
+
+    // Beyond the radius, across a fold: a lit wall 3 mm off, at right angles to the surface,
+    // faces none of x's side and adds nothing (its light reaches x around the fold, through
+    // the medium, not across the air); tilted back to face 60 degrees off n, it counts by the
+    // cosine (the definition's mean, the octree's clusters carrying their mean normal).
+    auto withWall = [&](const Vec3& wallNormal) {
+        std::vector<IrradianceSample> fold = crease;
+        fold.resize(6400); // the sheet alone
+        for (float y = -6; y <= 6; y += 0.5f)
+            for (float h = 0.25f; h <= 6; h += 0.5f)
+                fold.push_back(
+                    {Vec3(3 + h * wallNormal.z, y, -h * wallNormal.x), 0.25f, RGB(1), wallNormal});
+        return fold;
+    };
+    const std::vector<IrradianceSample> upright = withWall(Vec3(-1, 0, 0));
+    const RGB acrossUpright = IrradianceTree(upright).farIrradiance(bottom, up, prof, 2.0f, 0.05f);
+    for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(acrossUpright[c], withoutWalls[c], 1e-3f * withoutWalls[c]) << c;
+    const std::vector<IrradianceSample> tilted =
+        withWall(glm::normalize(Vec3(-std::sqrt(3.0f), 0, 1)));
+    const RGB acrossTilted = IrradianceTree(tilted).farIrradiance(bottom, up, prof, 2.0f, 0.05f);
+    const RGB tiltedBrute = farMeanBruteForce(tilted, bottom, up, prof, 2.0f);
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_GT(acrossTilted[c], 1.05f * withoutWalls[c]) << c;
+        EXPECT_NEAR(acrossTilted[c], tiltedBrute[c], 0.03f * tiltedBrute[c]) << c;
+    }
 }
 
 TEST(Dipole, HierarchicalSumMatchesTheBruteForceSum) {
@@ -332,4 +376,47 @@ TEST(DipoleMode, LayerIrradianceOfASoftDistantLightIsItsIrradiance) {
          std::vector<std::pair<int, int>>{{16, 4}, {16, 0}, {0, 64}, {4, 16}})
         EXPECT_NEAR(meanLayerIrradiance(sun, lightRays, cosineRays, true), want, 0.005 * want)
             << lightRays << " light, " << cosineRays << " cosine";
+}
+
+// The irradiance samples are stratified over each triangle, and the irradiance estimate does not
+// move them: on a 40 mm square at 1 mm spacing, no point of its inside is further than
+// 1.2 mm from a sample (independent uniform points leave gaps of 1.5 to 2 spacings, clumps
+// that a mean near a shadow edge does not average away), and an estimate that draws seven
+// random numbers gives the samples of one that draws one.
+TEST(DipoleCache, SamplesAreStratifiedAndTheEstimateDoesNotMoveThem) {
+    MaterialDesc m = MaterialDesc::defaultSkin();
+    m.scattering.unitsPerMm = 1;
+    SceneDesc s;
+    addMesh(s, makePlane(40), Mat4(1), addMaterial(s, m), 1);
+    World world;
+    std::string err;
+    ASSERT_TRUE(world.build(s, WorldOptions(), &err)) << err;
+    DipoleSettings settings;
+    settings.sampleSpacingMm = 1;
+    auto cacheDrawing = [&](int draws) {
+        const IrradianceFn fn = [draws](const SurfaceHit&, Rng& rng, PathCounters&) {
+            for (int k = 0; k < draws; ++k)
+                rng.next(); // as an estimate with more rays would
+            return LayerIrradiance{RGB(1), RGB(0.5f)};
+        };
+        return DipoleCache(world, settings, fn, 11, [](int) { return true; });
+    };
+    const DipoleCache one = cacheDrawing(1), seven = cacheDrawing(7);
+    ASSERT_TRUE(one.covers(0) && seven.covers(0));
+    const std::vector<IrradianceSample>& a = one.tree(0)->samples();
+    const std::vector<IrradianceSample>& b = seven.tree(0)->samples();
+    ASSERT_EQ(a.size(), b.size());
+    for (size_t i = 0; i < a.size(); ++i)
+        ASSERT_EQ(a[i].p, b[i].p) << i;
+    EXPECT_NEAR(double(a.size()), 1600.0, 4.0);
+    float widestGap = 0;
+    for (float y = -18; y <= 18; y += 0.25f)
+        for (float x = -18; x <= 18; x += 0.25f) {
+            float nearest = kInfinity;
+            for (const IrradianceSample& p : a)
+                nearest = std::min(nearest, glm::length(Vec2(p.p.x - x, p.p.y - y)));
+            widestGap = std::max(widestGap, nearest);
+        }
+    std::printf("widest gap %.2f mm at 1 mm spacing\n", widestGap);
+    EXPECT_LT(widestGap, 1.2f);
 }

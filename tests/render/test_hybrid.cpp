@@ -5,6 +5,7 @@
 #include "common/render_helpers.h"
 #include "core/rng.h"
 #include "render/far_irradiance.h"
+#include "render/walk_profile.h"
 
 #include <gtest/gtest.h>
 
@@ -56,7 +57,8 @@ RGB acrossShadowEdge(ShadingMode mode, float x, int spp) {
 } // namespace
 
 // Under uniform light the far irradiance is the local irradiance, so the far part gives back
-// exactly what the diffuse layer lost: the image is the wavelength mode's (within noise), and
+// exactly what the diffuse layer lost: the image is the wavelength mode's, its diffuse part
+// raised by the walk's reflectance over the albedo (0.9 per cent in red; within noise), and
 // never brighter than the walk on the same medium (furnace-safe).
 TEST(HybridMode, UniformLightGivesTheWavelengthShading) {
     SceneDesc s = slab(skin(0.18f));
@@ -74,10 +76,14 @@ TEST(HybridMode, UniformLightGivesTheWavelengthShading) {
         meanPixel(render(s, cam, mediumSettings(ShadingMode::Wavelength, 256)).color());
     const RGB walk =
         meanPixel(render(s, cam, mediumSettings(ShadingMode::SssRandomWalk, 1024)).color());
+    const MaterialDesc m = skin();
+    const RGB gain =
+        WalkProfile(mediumFromMaterial(m.scattering, m.diffuseColor.value)).totalReflectance() /
+        m.diffuseColor.value;
     for (int c = 0; c < 3; ++c) {
-        std::printf("channel %d: hybrid %.4f, wavelength %.4f, walk %.4f\n", c, hybrid[c],
-                    wavelength[c], walk[c]);
-        EXPECT_NEAR(hybrid[c], wavelength[c], 0.01f * wavelength[c]) << c;
+        std::printf("channel %d: hybrid %.4f, wavelength %.4f (x gain %.4f), walk %.4f\n", c,
+                    hybrid[c], wavelength[c], gain[c], walk[c]);
+        EXPECT_NEAR(hybrid[c], gain[c] * wavelength[c], 0.005f * wavelength[c]) << c;
         EXPECT_LE(hybrid[c], walk[c] * 1.03f + 0.002f) << c;
     }
 }
@@ -217,7 +223,7 @@ TEST(HybridMode, InterpolatedFarIrradianceMatchesTheOctreeWalk) {
     ASSERT_NE(h, nullptr);
     const RGB albedo = skin().diffuseColor.value;
     const MaterialDesc& mat = r.world->material(0);
-    const DipoleProfile profile(dipoleMediumFromMaterial(mat, albedo));
+    const WalkProfile profile(mediumFromMaterial(mat.scattering, albedo));
     RGB litSide(0);
     std::vector<std::pair<RGB, RGB>> pairs;
     for (float x = -5; x <= 5; x += 0.37f) {
