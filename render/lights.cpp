@@ -229,7 +229,8 @@ bool Light::sample(const Vec3& p, Vec2 u, LightSample* s) const {
         const Vec3 toC = center_ - p;
         const float d2 = glm::dot(toC, toC);
         if (delta_) {
-            if (d2 <= 0) return false;
+            // Too far for float (a fuzzed point at 3e38): its light is 0, its direction NaN.
+            if (!(d2 > 0) || !(d2 < kInfinity)) return false;
             s->distance = std::sqrt(d2);
             s->wi = toC / s->distance;
             s->radiance = radiance_ / d2; // intensity / distance^2, with pdf 1
