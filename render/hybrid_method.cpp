@@ -27,13 +27,18 @@ template <class F> auto withProfile(const MaterialDesc& mat, const RGB& albedo, 
 // route's fit gives it within a few per cent of the albedo; the hybrid approximates the walk,
 // so it reflects what the walk does); the dipole's media keep the albedo (gain 1).
 HybridMethod::Split splitOf(const MaterialDesc& mat, const RGB& albedo, float radius) {
-    HybridMethod::Split split;
-    split.w = withProfile(mat, albedo, [radius](const RadialProfile& p) {
+    auto farFraction = [radius](const RadialProfile& p) {
         return glm::clamp(RGB(1) - p.fractionWithin(radius), RGB(0), RGB(1));
-    });
+    };
+    HybridMethod::Split split;
     const Medium medium = mediumFromMaterial(mat.scattering, albedo);
-    if (!WalkProfile::tabulates(medium)) return split;
-    const RGB reflectance = WalkProfile(medium).totalReflectance();
+    if (!WalkProfile::tabulates(medium)) {
+        split.w = farFraction(DipoleProfile(dipoleMediumFromMaterial(mat, albedo)));
+        return split;
+    }
+    const WalkProfile walk(medium);
+    split.w = farFraction(walk);
+    const RGB reflectance = walk.totalReflectance();
     for (int c = 0; c < 3; ++c)
         if (albedo[c] > 1e-3f) split.gain[c] = std::clamp(reflectance[c] / albedo[c], 0.5f, 2.0f);
     return split;

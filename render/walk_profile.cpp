@@ -77,13 +77,16 @@ WalkTable simulateWalkTable(int walks, uint64_t seed) {
     table.seed = seed;
     table.reflectance.assign(Grid::kAlbedos, 0.0f);
     table.within.assign(size_t(Grid::kAlbedos) * Grid::kRadii, 1.0f);
+    std::array<float, Grid::kRadii> columnRadius;
+    for (int j = 0; j < Grid::kRadii; ++j)
+        columnRadius[size_t(j)] = Grid::radiusOfColumn(j);
     tbb::parallel_for(0, Grid::kAlbedos, [&](int i) {
         const double albedo = Grid::albedoOfRow(i);
         std::vector<double> cumulative(Grid::kRadii, 0.0);
         double sum = 0;
         int column = 0;
         for (const Exit& e : exits) {
-            while (column < Grid::kRadii && e.radius > Grid::radiusOfColumn(column))
+            while (column < Grid::kRadii && e.radius > columnRadius[size_t(column)])
                 cumulative[size_t(column++)] = sum;
             sum += std::pow(albedo, e.events);
         }
