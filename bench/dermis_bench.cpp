@@ -470,17 +470,23 @@ int benchTexture(const Options& o) {
 
 // The hybrid mode's walk-profile table (render/walk_profile.h), simulated and written as C++
 // source; prints how it differs from the committed one and what it says of the default skin.
-int benchWalkTable(const std::string& output, int walks, uint64_t seed) {
+int benchWalkTable(const std::string& output, int walks, int slabWalks, uint64_t seed) {
     const Clock::time_point t0 = Clock::now();
-    const WalkTable table = simulateWalkTable(walks, seed);
+    const WalkTable table = simulateWalkTable(walks, slabWalks, seed);
     const double seconds = since(t0);
     const WalkTable& committed = committedWalkTable();
-    float largest = 0;
-    for (size_t k = 0; k < table.within.size(); ++k)
-        largest = std::max(largest, std::abs(table.within[k] - committed.within[k]));
-    std::printf("walk-table: %d walks (seed %llu) in %.1f s; largest difference from the committed "
-                "table (%d walks): %.2e\n",
-                walks, (unsigned long long)seed, seconds, committed.walks, double(largest));
+    auto largest = [](const std::vector<float>& a, const std::vector<float>& b) {
+        float d = 0;
+        for (size_t k = 0; k < a.size() && k < b.size(); ++k)
+            d = std::max(d, std::abs(a[k] - b[k]));
+        return double(d);
+    };
+    std::printf("walk-table: %d walks and %d per slab (seed %llu) in %.1f s; largest difference "
+                "from the committed table (%d walks, %d per slab): fraction within %.2e, slab "
+                "transmittance %.2e\n",
+                walks, slabWalks, (unsigned long long)seed, seconds, committed.walks,
+                committed.slabWalks, largest(table.within, committed.within),
+                largest(table.slabTransmittance, committed.slabTransmittance));
     MaterialDesc skin = MaterialDesc::defaultSkin();
     skin.scattering.unitsPerMm = 1;
     const RGB albedo(0.63f, 0.42f, 0.34f);
@@ -491,6 +497,13 @@ int benchWalkTable(const std::string& output, int walks, uint64_t seed) {
     std::printf("default skin (albedo 0.63 0.42 0.34): light leaving beyond 2 mm, walk %.3f %.3f "
                 "%.3f, dipole %.3f %.3f %.3f\n",
                 walk.x, walk.y, walk.z, dipole.x, dipole.y, dipole.z);
+    const WalkProfile profile(mediumFromMaterial(skin.scattering, albedo), table);
+    for (float mm : {1.0f, 2.0f, 4.0f}) {
+        const RGB t = profile.slabTransmittance(mm), r = profile.slabReflectance(mm);
+        std::printf("  a %.0f mm slab of it: transmittance %.3f %.3f %.3f, reflectance %.3f %.3f "
+                    "%.3f\n",
+                    mm, t.x, t.y, t.z, r.x, r.y, r.z);
+    }
     if (output.empty()) return 0;
     const std::string source = walkTableSource(table);
     const std::string err = writeFileAtomic(output, [&](const std::string& tmp) -> std::string {
@@ -531,13 +544,15 @@ int main(int argc, char** argv) {
     common(app.add_subcommand("texture", "cost of one normal-map look-up"), false);
     common(app.add_subcommand("preprocess", "every preprocessing stage on N^2 maps"), true);
     std::string tableOutput;
-    int tableWalks = 4000000;
+    int tableWalks = 4000000, tableSlabWalks = 100000;
     uint64_t tableSeed = 1;
     CLI::App* walkTable = app.add_subcommand(
         "walk-table",
         "simulate the hybrid mode's walk-profile table (render/walk_profile_table.inc)");
     walkTable->add_option("-o,--output", tableOutput, "write the table's source there");
     walkTable->add_option("--walks", tableWalks, "walks simulated")
+        ->check(CLI::Range(1000, 1 << 30));
+    walkTable->add_option("--slab-walks", tableSlabWalks, "walks simulated per slab thickness")
         ->check(CLI::Range(1000, 1 << 30));
     walkTable->add_option("--seed", tableSeed, "random seed");
     bench::StudyOptions so;
@@ -570,7 +585,8 @@ int main(int argc, char** argv) {
         if (o.size == 0) o.size = size;
         if (o.spp == 0) o.spp = spp;
     };
-    if (app.got_subcommand("walk-table")) return benchWalkTable(tableOutput, tableWalks, tableSeed);
+    if (app.got_subcommand("walk-table"))
+        return benchWalkTable(tableOutput, tableWalks, tableSlabWalks, tableSeed);
     if (app.got_subcommand("trace")) return defaults(1024, 1), benchTrace(o);
     if (app.got_subcommand("subdiv")) return benchSubdiv(o);
     if (app.got_subcommand("texture")) return benchTexture(o);

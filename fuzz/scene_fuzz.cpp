@@ -332,9 +332,10 @@ int dermisFuzzOneScene(const uint8_t* data, size_t size) {
     rs.maxDepth = 4;
     rs.threads = 1;
     rs.seed = flags;
-    // Irradiance caches of a few thousand samples at most (their spacing widens): an input
-    // is a scene, not a benchmark.
-    rs.dipole.maxSamples = rs.hybrid.cache.maxSamples = 2000;
+    // Irradiance caches of a few hundred samples at most (their spacing widens): an input is
+    // a scene, not a benchmark. At 2000 the caches took 90% of the target's time (51 to 150
+    // inputs a second), and a campaign of a million inputs did not fit in two hours.
+    rs.dipole.maxSamples = rs.hybrid.cache.maxSamples = 250;
     const Camera camera(cd, kSide, kSide);
     const Renderer renderer(world, camera, rs);
     for (int y = 0; y < kSide; ++y)

@@ -217,30 +217,41 @@ RGB IrradianceTree::radiantExitance(const Vec3& x, const DipoleProfile& profile,
     return toFiniteRGB(sum);
 }
 
-RGB IrradianceTree::farIrradiance(const Vec3& x, const Vec3& n, const RadialProfile& profile,
-                                  float nearRadius, float maxSolidAngle) const {
-    glm::dvec3 farPower(0), farWeight(0), allPower(0), allWeight(0);
+IrradianceTree::FarLight IrradianceTree::farIrradiance(const Vec3& x, const Vec3& n,
+                                                       const RadialProfile& profile,
+                                                       float nearRadius,
+                                                       float maxSolidAngle) const {
+    glm::dvec3 farPower(0), farWeight(0), allPower(0), allWeight(0), through(0), throughWeight(0);
     const float near2 = nearRadius * nearRadius, nearNormal = 0.25f * nearRadius;
     visit(x, maxSolidAngle,
           [&](const Vec3& p, const Vec3& pn, double area, const glm::dvec3& power, bool cluster) {
               const Vec3 d = p - x;
-              const glm::dvec3 k(profile.rd(glm::length(d)));
+              const float r = glm::length(d);
+              const glm::dvec3 k(profile.rd(r));
               allPower += k * power;
               allWeight += k * area;
               // The far side of a thin part lies behind x's tangent plane, facing the other way
-              // (a cluster, whose normals differ, a quarter radius behind): within the radius it
-              // is far, and it counts in full. Across a groove (in front, facing x) or on the walls
-              // of a crease it is near. Elsewhere a sample counts by how much it faces x's side:
-              // the light below a fold reaches x around the fold, not across it.
+              // (a cluster, whose normals differ, a quarter radius behind). Across a groove (in
+              // front, facing x) or on the walls of a crease it is near within the radius.
+              // Elsewhere a sample counts by how much it faces x's side: the light below a fold
+              // reaches x around the fold, not across it.
               // A normal not known (or a cluster's, whose normals cancel) counts as facing x.
               const float length = glm::length(pn);
               const bool known = length > 0.1f;
               const float behind = -glm::dot(d, n), facing = known ? glm::dot(pn, n) / length : 1;
               const bool otherSide =
                   behind > (cluster || !known ? nearNormal : 0.0f) && (!known || facing <= 0);
-              const bool within = glm::dot(d, d) <= near2;
-              if (within && !otherSide) return;
-              const double agree = otherSide ? 1.0 : double(std::max(facing, 0.0f));
+              if (otherSide) {
+                  // Not nearer than the sample's own extent: its light enters over its area,
+                  // not at one point (the density grows as 1 / r towards a thin part's face).
+                  const float spread = 0.5f * float(std::sqrt(area));
+                  const glm::dvec3 t(profile.transmissionDensity(std::max(r, spread)));
+                  through += t * power;
+                  throughWeight += t * area;
+                  return;
+              }
+              if (glm::dot(d, d) <= near2) return;
+              const double agree = double(std::max(facing, 0.0f));
               farPower += agree * k * power;
               farWeight += agree * k * area;
           });
@@ -249,7 +260,11 @@ RGB IrradianceTree::farIrradiance(const Vec3& x, const Vec3& n, const RadialProf
         out[c] = farWeight[c] > 0   ? farPower[c] / farWeight[c]
                  : allWeight[c] > 0 ? allPower[c] / allWeight[c]
                                     : 0.0;
-    return toFiniteRGB(out);
+    FarLight light;
+    light.beyond = toFiniteRGB(out);
+    light.transmitted = toFiniteRGB(through);
+    light.throughWeight = toFiniteRGB(throughWeight);
+    return light;
 }
 
 } // namespace dermis

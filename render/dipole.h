@@ -24,6 +24,10 @@ class DipoleProfile final : public RadialProfile {
     RGB rd(float r) const override;
     // reflectanceWithin(radius) / totalReflectance().
     RGB fractionWithin(float radius) const override;
+    // Through a thin part, the profile at the distance through (Jensen et al.'s translucency):
+    // R_d(r); and the lit face keeps all its reflectance (the dipole has no slab).
+    RGB transmissionDensity(float r) const override { return rd(r); }
+    RGB reflectanceKept(const RGB&) const override { return RGB(1); }
     // Total diffuse reflectance: the integral of R_d over the plane, in closed form.
     RGB totalReflectance() const;
     // The part of it that leaves within `radius` of the point of entry (closed form too:
@@ -61,16 +65,22 @@ class IrradianceTree {
     IrradianceTree(std::vector<IrradianceSample> samples, int leafSize = 8);
     RGB radiantExitance(const Vec3& x, const DipoleProfile& profile, float maxSolidAngle,
                         int* nodesVisited = nullptr) const;
-    // The irradiance that reaches x from afar: the mean of E_i weighted by R(|x - p_i|) A_i
-    // over the samples outside the near region: those within `nearRadius` of x that face the
-    // side of x's normal n (the walls of a crease are near, the far side of a thin part is
-    // far; a sample without a normal, or a cluster, is near within a quarter radius of x's
-    // tangent plane). Beyond the radius each weight is also times the cosine between the
-    // sample's normal (a cluster's mean normal) and n, but for the far side of a thin part,
-    // which counts in full. A weighted mean, so uniform irradiance gives itself back. Per
-    // channel, where nothing is far, the mean over every sample; zero without samples.
-    RGB farIrradiance(const Vec3& x, const Vec3& n, const RadialProfile& profile, float nearRadius,
-                      float maxSolidAngle) const;
+    // The light that reaches x from afar (FarLight), over the samples outside the near region:
+    // those within `nearRadius` of x that face the side of x's normal n are near (the walls of
+    // a crease), the far side of a thin part is not (a sample without a normal, or a cluster,
+    // is near within a quarter radius of x's tangent plane).
+    // - On x's side, the mean of E_i weighted by R(|x - p_i|) A_i and by the cosine between the
+    //   sample's normal (a cluster's mean normal) and n: uniform irradiance gives itself back.
+    //   Per channel, where nothing is far, the mean over every sample; zero without samples.
+    // - The far side of a thin part, at any distance: the sum of E_i A_i times the profile's
+    //   transmission density at |x - p_i| (not a mean: a part that ends transmits less).
+    struct FarLight {
+        RGB beyond{0};        // the mean on x's side
+        RGB transmitted{0};   // exitance at x of the light that crossed
+        RGB throughWeight{0}; // the same with every E_i 1: the part's transmittance
+    };
+    FarLight farIrradiance(const Vec3& x, const Vec3& n, const RadialProfile& profile,
+                           float nearRadius, float maxSolidAngle) const;
     // The exact sum over every sample (for tests and for small clouds).
     RGB bruteForce(const Vec3& x, const DipoleProfile& profile) const;
     size_t size() const { return samples_.size(); }

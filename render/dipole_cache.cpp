@@ -175,9 +175,10 @@ RGB DipoleCache::radiantExitance(int instance, const Vec3& p, const MaterialDesc
     return trees_[instance]->radiantExitance(p, profile, maxSolidAngle_);
 }
 
-RGB DipoleCache::farIrradiance(int instance, const Vec3& p, const Vec3& n,
-                               const RadialProfile& profile, float nearRadius) const {
-    if (!covers(instance)) return RGB(0);
+IrradianceTree::FarLight DipoleCache::farIrradiance(int instance, const Vec3& p, const Vec3& n,
+                                                    const RadialProfile& profile,
+                                                    float nearRadius) const {
+    if (!covers(instance)) return {};
     return trees_[instance]->farIrradiance(p, n, profile, nearRadius, maxSolidAngle_);
 }
 

@@ -74,10 +74,11 @@ class DipoleCache {
     // there. Zero for an instance without samples.
     RGB radiantExitance(int instance, const Vec3& p, const MaterialDesc& mat,
                         const RGB& albedo) const;
-    // The irradiance reaching p on `instance` from beyond `nearRadius` (scene units) through
-    // `profile`: IrradianceTree::farIrradiance, with n the surface normal at p.
-    RGB farIrradiance(int instance, const Vec3& p, const Vec3& n, const RadialProfile& profile,
-                      float nearRadius) const;
+    // The light reaching p on `instance` from beyond `nearRadius` (scene units) through
+    // `profile`: IrradianceTree::farIrradiance, with n the surface normal at p (nothing on an
+    // instance without samples).
+    IrradianceTree::FarLight farIrradiance(int instance, const Vec3& p, const Vec3& n,
+                                           const RadialProfile& profile, float nearRadius) const;
     // Whether `instance` has samples.
     bool covers(int instance) const {
         return instance >= 0 && size_t(instance) < trees_.size() && trees_[instance];

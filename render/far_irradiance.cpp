@@ -15,11 +15,17 @@ uint64_t mix(uint64_t k) { // splitmix64's finaliser: cell keys differ in few bi
     k *= 0x94d049bb133111ebull;
     return k ^ (k >> 31);
 }
+
+bool allFinite(const FarValue& v) {
+    return dermis::isFinite(v.beyond) && dermis::isFinite(v.transmitted) &&
+           dermis::isFinite(v.kept);
+}
 } // namespace
 
 FarIrradianceField::FarIrradianceField(const std::vector<IrradianceSample>& samples,
-                                       const std::vector<RGB>& value) {
+                                       const std::vector<FarValue>& value) {
     std::vector<Entry> entries;
+    std::vector<FarValue> values;
     std::vector<float> radii;
     entries.reserve(samples.size());
     float minRadius = kInfinity;
@@ -27,26 +33,30 @@ FarIrradianceField::FarIrradianceField(const std::vector<IrradianceSample>& samp
         const IrradianceSample& s = samples[i];
         const float len = glm::length(s.n);
         const float radius = kSupport * std::sqrt(s.area);
-        if (!isFinite(s.p) || !isFinite(value[i]) || !(radius > 0) || !std::isfinite(radius) ||
+        if (!isFinite(s.p) || !allFinite(value[i]) || !(radius > 0) || !std::isfinite(radius) ||
             !(len > 0.5f) || !std::isfinite(len))
             continue;
-        entries.push_back({s.p, 1 / (radius * radius), s.n / len, value[i]});
+        entries.push_back({s.p, 1 / (radius * radius), s.n / len});
+        values.push_back(value[i]);
         radii.push_back(radius);
         minRadius = std::min(minRadius, radius);
     }
     std::vector<Entry> fine, coarse;
+    std::vector<FarValue> fineValues, coarseValues;
     float fineMax = 0, coarseMax = 0;
     for (size_t i = 0; i < entries.size(); ++i) {
         const bool isFine = radii[i] <= 2 * minRadius;
         (isFine ? fine : coarse).push_back(entries[i]);
+        (isFine ? fineValues : coarseValues).push_back(values[i]);
         float& m = isFine ? fineMax : coarseMax;
         m = std::max(m, radii[i]);
     }
-    fine_.build(std::move(fine), fineMax);
-    coarse_.build(std::move(coarse), coarseMax);
+    fine_.build(fine, fineValues, fineMax);
+    coarse_.build(coarse, coarseValues, coarseMax);
 }
 
-void FarIrradianceField::Level::build(std::vector<Entry> all, float maxRadius) {
+void FarIrradianceField::Level::build(const std::vector<Entry>& all,
+                                      const std::vector<FarValue>& allValues, float maxRadius) {
     if (all.empty()) return;
     cellSize = 2 * maxRadius;
     const GridCells grid{cellSize};
@@ -55,9 +65,11 @@ void FarIrradianceField::Level::build(std::vector<Entry> all, float maxRadius) {
         keyed[i] = {GridCells::key(grid.cellOf(all[i].p)), uint32_t(i)};
     std::sort(keyed.begin(), keyed.end()); // by key, then by index: independent of threads
     entries.resize(all.size());
+    values.resize(all.size());
     size_t cells = 0;
     for (size_t i = 0; i < keyed.size(); ++i) {
         entries[i] = all[keyed[i].second];
+        values[i] = allValues[keyed[i].second];
         cells += i == 0 || keyed[i].first != keyed[i - 1].first;
     }
     size_t size = 16;
@@ -84,7 +96,7 @@ const FarIrradianceField::Level::Slot* FarIrradianceField::Level::find(uint64_t 
     }
 }
 
-float FarIrradianceField::Level::gather(const Vec3& x, const Vec3& n, RGB* sum) const {
+float FarIrradianceField::Level::gather(const Vec3& x, const Vec3& n, FarValue* sum) const {
     if (entries.empty()) return 0;
     // The 2 x 2 x 2 cells nearest x: those within half a cell of it on every axis.
     const GridCells grid{cellSize};
@@ -100,19 +112,22 @@ float FarIrradianceField::Level::gather(const Vec3& x, const Vec3& n, RGB* sum) 
             const float facing = 2 * glm::dot(e.n, n) - 1; // 0 at 60 degrees, 1 when aligned
             if (!(u < 1) || !(facing > 0)) continue;
             const float w = (1 - u) * (1 - u) * facing;
-            *sum += w * e.value;
+            const FarValue& v = values[i];
+            sum->beyond += w * v.beyond;
+            sum->transmitted += w * v.transmitted;
+            sum->kept += w * v.kept;
             weight += w;
         }
     }
     return weight;
 }
 
-bool FarIrradianceField::interpolate(const Vec3& x, const Vec3& n, RGB* out) const {
+bool FarIrradianceField::interpolate(const Vec3& x, const Vec3& n, FarValue* out) const {
     for (const Level* level : {&fine_, &coarse_}) {
-        RGB sum(0);
+        FarValue sum{RGB(0), RGB(0), RGB(0)};
         const float weight = level->gather(x, n, &sum);
         if (weight > 1e-8f) { // a mean of finite values, not one of vanishing weights
-            *out = sum / weight;
+            *out = {sum.beyond / weight, sum.transmitted / weight, sum.kept / weight};
             return true;
         }
     }
@@ -126,7 +141,8 @@ size_t FarIrradianceField::size() const {
 size_t FarIrradianceField::bytes() const {
     size_t b = 0;
     for (const Level* level : {&fine_, &coarse_})
-        b += level->entries.size() * sizeof(Entry) + level->table.size() * sizeof(Level::Slot);
+        b += level->entries.size() * (sizeof(Entry) + sizeof(FarValue)) +
+             level->table.size() * sizeof(Level::Slot);
     return b;
 }
 

@@ -43,6 +43,10 @@ HybridMethod::Split splitOf(const MaterialDesc& mat, const RGB& albedo, float ra
         if (albedo[c] > 1e-3f) split.gain[c] = std::clamp(reflectance[c] / albedo[c], 0.5f, 2.0f);
     return split;
 }
+
+FarValue farValue(const IrradianceTree::FarLight& light, const RadialProfile& profile) {
+    return {light.beyond, light.transmitted, profile.reflectanceKept(light.throughWeight)};
+}
 } // namespace
 
 size_t HybridMethod::tableSlot(int material) const {
@@ -81,13 +85,14 @@ HybridMethod::HybridMethod(const World& world, std::unique_ptr<DipoleCache> cach
         }
         // Each sample's value depends on that sample alone: the same for any thread count.
         const std::vector<IrradianceSample>& samples = tree->samples();
-        std::vector<RGB> value(samples.size());
+        std::vector<FarValue> value(samples.size());
         const float maxSolidAngle = cache_->maxSolidAngle();
         tbb::parallel_for(size_t(0), samples.size(), [&](size_t s) {
             const IrradianceSample& at = samples[s];
             value[s] =
                 withProfile(mat, diffuseAlbedo(at.albedo), [&](const RadialProfile& profile) {
-                    return tree->farIrradiance(at.p, at.n, profile, radius, maxSolidAngle);
+                    return farValue(tree->farIrradiance(at.p, at.n, profile, radius, maxSolidAngle),
+                                    profile);
                 });
         });
         fields_[i] = std::make_unique<FarIrradianceField>(samples, value);
@@ -129,21 +134,22 @@ HybridMethod::Split HybridMethod::split(const SurfaceHit& hit, const RGB& albedo
     return splitOf(mat, diffuseAlbedo(albedo), nearRadius(mat));
 }
 
-RGB HybridMethod::farIrradiance(const SurfaceHit& hit, const Vec3& ng, const RGB& albedo) const {
-    if (!cache_->covers(hit.instance)) return RGB(0);
-    RGB far;
+FarValue HybridMethod::farLight(const SurfaceHit& hit, const Vec3& ng, const RGB& albedo) const {
+    if (!cache_->covers(hit.instance)) return {};
+    FarValue far;
     if (fields_[hit.instance]->interpolate(hit.p, hit.ns, &far)) return far;
     const MaterialDesc& mat = world_.material(hit.material);
     return withProfile(mat, diffuseAlbedo(albedo), [&](const RadialProfile& profile) {
-        return cache_->farIrradiance(hit.instance, hit.p, ng, profile, nearRadius(mat));
+        return farValue(cache_->farIrradiance(hit.instance, hit.p, ng, profile, nearRadius(mat)),
+                        profile);
     });
 }
 
-void HybridMethod::adjustSurface(const SurfaceHit& hit, const ShadingContext& ctx,
-                                 ShadedSurface& surf) const {
+RGB HybridMethod::adjustSurface(const SurfaceHit& hit, const ShadingContext& ctx,
+                                ShadedSurface& surf) const {
     const Split sp = split(hit, surf.baseColor);
     const RGB& w = sp.w;
-    if (!(maxComponent(w) > 0)) return;
+    if (!(maxComponent(w) > 0)) return RGB(0);
     // A channel's own map (the technique's) is the relief's normal blurred by that channel's
     // whole profile, near part and far part: n_map ~ (1 - w) n_near + w n_mesh, the far part
     // having averaged the relief away. The near part keeps its own, sharper normal
@@ -156,18 +162,13 @@ void HybridMethod::adjustSurface(const SurfaceHit& hit, const ShadingContext& ct
         const Vec3& map = surf.bsdf.diffuseNormal(k);
         n[k] = channelMaps ? safeNormalize(map - std::min(w[k], 0.75f) * ctx.ns, ctx.ns) : map;
     }
-    surf.bsdf.reshapeDiffuse((RGB(1) - w) * sp.gain, n);
-}
-
-SubsurfaceEvent HybridMethod::scatter(const SubsurfaceVertex& v, Rng&, PathCounters&) const {
-    SubsurfaceEvent ev;
-    const Split sp = split(v.hit, v.surface.baseColor);
-    if (!(maxComponent(sp.w) > 0)) return ev;
-    const RGB albedo = diffuseAlbedo(v.surface.baseColor);
-    const RGB far = farIrradiance(v.hit, v.ctx.ng, albedo);
-    ev.emitted = v.surface.bsdf.layerTransmittanceOut() * sp.w * sp.gain * albedo * far * kInvPi;
-    DERMIS_DCHECK(isFinite(ev.emitted));
-    return ev;
+    const RGB albedo = diffuseAlbedo(surf.baseColor);
+    const FarValue far = farLight(hit, ctx.ng, albedo);
+    surf.bsdf.reshapeDiffuse((RGB(1) - w) * sp.gain * far.kept, n);
+    const RGB emitted = surf.bsdf.layerTransmittanceOut() *
+                        (w * sp.gain * far.kept * albedo * far.beyond + far.transmitted) * kInvPi;
+    DERMIS_DCHECK(isFinite(emitted));
+    return emitted;
 }
 
 } // namespace dermis

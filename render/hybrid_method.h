@@ -9,14 +9,18 @@
 // the surface's own diffuse layer, shaded with the per-channel normal maps, sharpened by what
 // the far part of the profile had blurred into them (HybridMethod::adjustSurface); the far
 // part is the irradiance the cache holds beyond that radius (IrradianceTree::farIrradiance, a
-// mean weighted by the same profile), leaving as a Lambertian exit through the specular layer:
-//   L = g ((1 - w) L_near + (1 - E(mu_o)) w albedo E_far / pi),
+// mean weighted by the same profile), leaving as a Lambertian exit through the specular layer.
+// A thin part (an ear, a nostril's wing) adds the light that crossed it, E_T: the cache's
+// samples on its far side weighted by the walk's slab transmittance (walk_profile.h), and
+// keeps only the slab's share k of the reflectance, the rest having left by the far side:
+//   L = g k ((1 - w) L_near + (1 - E(mu_o)) w albedo E_far / pi) + (1 - E(mu_o)) E_T / pi,
 // g being the walk's reflectance over the albedo (within a few per cent of 1).
-// E_far is a weighted mean, so under uniform light it is the local irradiance, and the mode
-// gives the wavelength mode's image: it cannot reflect more than the wavelength mode does
-// there. What it adds is light across shadow edges, curvature wider than the near radius and
-// the far side of thin parts (ears, nostrils: within the radius, what faces the other way is
-// far; the walls of a crease, facing the same side, are near).
+// E_far is a weighted mean, so under uniform light it is the local irradiance, and on a thick
+// part the mode gives the wavelength mode's image: it cannot reflect more than the wavelength
+// mode does there. On a flat slab under uniform light it gives the walk's slab reflectance
+// plus its transmittance. What it adds is light across shadow edges, curvature wider than the
+// near radius and light through thin parts (the walls of a crease, facing the same side, are
+// near).
 //
 // Cost: E_far is computed once per cache sample when the method is made (with the albedo
 // there) and interpolated between samples at a path vertex (far_irradiance.h); w comes from
@@ -42,6 +46,11 @@ struct HybridSettings {
     // and a looser octree criterion than the dipole's are enough (the study's full face: with
     // 16 rays, 4 bounces and 0.1 sr the set-up took 4.8 s). Much looser is not: at 0.4 sr,
     // clusters across the near radius put E_far 12% off beside a shadow edge (test_dipole).
+    // Samples 1 mm apart. In the study (relMSE of the close-up, the full face, the back-lit
+    // ear) 1 mm gave 4.62e-3, 2.10e-3, 6.39e-3; 1.5 mm 4.46e-3, 2.17e-3, 4.83e-3 with a third of
+    // the full face's set-up; 2 mm 4.12e-3, 2.26e-3, 5.63e-3. But at 1.5 mm a 1 mm slab's light
+    // through it falls 6 to 14% short of the walk's (HybridMode.ThinPartTransmitsAsTheWalk):
+    // the samples no longer resolve the transmission density, which peaks at the thickness.
     static DipoleSettings coarseCache() {
         DipoleSettings s;
         s.sampleSpacingMm = 1;
@@ -57,12 +66,14 @@ class HybridMethod : public SubsurfaceMethod {
     // Precomputes the far irradiance at every sample of `cache` (in parallel).
     HybridMethod(const World& world, std::unique_ptr<DipoleCache> cache, float nearRadiusMm);
     ~HybridMethod() override;
-    // Keeps 1 - w of the diffuse layer.
-    void adjustSurface(const SurfaceHit& hit, const ShadingContext& ctx,
-                       ShadedSurface& surf) const override;
-    // The far part, w albedo E_far, as emitted light; the path goes on from the surface.
-    SubsurfaceEvent scatter(const SubsurfaceVertex& v, Rng& rng,
-                            PathCounters& counters) const override;
+    // Keeps k (1 - w) of the diffuse layer; returns the far part and the light through a thin
+    // part (one look-up of the field for both).
+    RGB adjustSurface(const SurfaceHit& hit, const ShadingContext& ctx,
+                      ShadedSurface& surf) const override;
+    // Nothing more: the path goes on from the surface.
+    SubsurfaceEvent scatter(const SubsurfaceVertex&, Rng&, PathCounters&) const override {
+        return {};
+    }
     const DipoleCache& cache() const { return *cache_; }
 
     // How a material with diffuse albedo `albedo` splits its light, per channel: the far
@@ -72,9 +83,9 @@ class HybridMethod : public SubsurfaceMethod {
         RGB w{0}, gain{1};
     };
     Split split(const SurfaceHit& hit, const RGB& albedo) const;
-    // E_far at a surface point of a covered instance: interpolated between the samples, or
-    // (where none reaches) from the octree.
-    RGB farIrradiance(const SurfaceHit& hit, const Vec3& ng, const RGB& albedo) const;
+    // E_far, E_T and k at a surface point of a covered instance: interpolated between the
+    // samples, or (where none reaches) from the octree.
+    FarValue farLight(const SurfaceHit& hit, const Vec3& ng, const RGB& albedo) const;
     // Seconds spent on the far irradiance at the samples, and the memory it holds.
     double precomputeSeconds() const { return precomputeSeconds_; }
     size_t fieldBytes() const;

@@ -147,7 +147,14 @@ RGB PathTracer::trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& c
 
         // The albedo AOV above is the whole surface's; the method may keep part of it.
         const SubsurfaceMethod* method = modes_.method[int(mode)];
-        if (method) method->adjustSurface(hit, ctx, surf);
+        if (method) {
+            const RGB ownLight = method->adjustSurface(hit, ctx, surf);
+            DERMIS_DCHECK(isFinite(ownLight));
+            L += beta * ownLight;
+            if (log)
+                *log += fmt("  subsurface light the method adds at the surface %s\n",
+                            str(ownLight).c_str());
+        }
         const Bsdf* bsdf = &surf.bsdf;
         const RGB direct = nextEvent(*bsdf, hit, st.sourceTag, rng, counters);
         DERMIS_DCHECK(isFinite(direct));

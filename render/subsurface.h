@@ -46,8 +46,12 @@ class SubsurfaceMethod {
     virtual ~SubsurfaceMethod() = default;
     // Called once the vertex is shaded, before the path tracer uses its Bsdf (light sample,
     // continuation): a method that keeps part of the surface's own diffuse layer scales it
-    // here. The modes that replace the diffuse layer have none to change.
-    virtual void adjustSurface(const SurfaceHit&, const ShadingContext&, ShadedSurface&) const {}
+    // here, and returns the radiance towards wo it estimates itself for the rest (added to the
+    // path as the surface's own emission is). The modes that replace the diffuse layer have
+    // none to change: they do their work in scatter().
+    virtual RGB adjustSurface(const SurfaceHit&, const ShadingContext&, ShadedSurface&) const {
+        return RGB(0);
+    }
     virtual SubsurfaceEvent scatter(const SubsurfaceVertex& v, Rng& rng,
                                     PathCounters& counters) const = 0;
 };

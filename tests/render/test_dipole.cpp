@@ -4,6 +4,8 @@
 #include "render/dipole_cache.h"
 #include "render/hybrid_method.h"
 
+#include "render/walk_profile.h"
+
 #include <gtest/gtest.h>
 
 using namespace dermis;
@@ -87,36 +89,49 @@ void addSheet(std::vector<IrradianceSample>& out, float z, E&& e, const Vec3& n 
             out.push_back({p, 0.25f, e(p), n});
         }
 }
-// The far irradiance's definition, summed over every sample: the far side of a thin part
-// (behind x's tangent plane, facing away) counts in full; within the radius nothing else
-// does; beyond it, a sample counts by how much it faces n's side.
-RGB farMeanBruteForce(const std::vector<IrradianceSample>& samples, const Vec3& x, const Vec3& n,
-                      const DipoleProfile& prof, float radius) {
+// The far light's definition, summed over every sample: the far side of a thin part (behind
+// x's tangent plane, facing away) is transmitted light, weighted by the transmission density;
+// on x's side nothing within the radius counts, and beyond it a sample counts by how much it
+// faces n's side.
+IrradianceTree::FarLight farLightBruteForce(const std::vector<IrradianceSample>& samples,
+                                            const Vec3& x, const Vec3& n, const RadialProfile& prof,
+                                            float radius) {
     RGB power(0), weight(0);
+    IrradianceTree::FarLight light;
     for (const IrradianceSample& s : samples) {
         const Vec3 d = s.p - x;
         const float facing = glm::dot(s.n, n);
-        const bool otherSide = glm::dot(d, n) < 0 && facing <= 0;
-        if (glm::length(d) <= radius && !otherSide) continue;
-        const float agree = otherSide ? 1 : std::max(facing, 0.0f);
+        if (glm::dot(d, n) < 0 && facing <= 0) {
+            const RGB t = prof.transmissionDensity(glm::length(d));
+            light.transmitted += t * s.irradiance * s.area;
+            light.throughWeight += t * s.area;
+            continue;
+        }
+        if (glm::length(d) <= radius) continue;
+        const float agree = std::max(facing, 0.0f);
         power += agree * prof.rd(glm::length(d)) * s.irradiance * s.area;
         weight += agree * prof.rd(glm::length(d)) * s.area;
     }
-    return power / weight;
+    light.beyond = power / weight;
+    return light;
+}
+RGB farMeanBruteForce(const std::vector<IrradianceSample>& samples, const Vec3& x, const Vec3& n,
+                      const RadialProfile& prof, float radius) {
+    return farLightBruteForce(samples, x, n, prof, radius).beyond;
 }
 } // namespace
 
 // The hybrid mode's far term: a mean of the irradiance beyond the near region, weighted by the
 // profile. Uniform irradiance gives itself back; across a shadow edge the dark side receives
-// some of the lit side's light, red the most; the far side of a thin sheet is far even within
-// the radius.
+// some of the lit side's light, red the most; the far side of a thin sheet is light that
+// crosses it, the walk's slab transmittance.
 TEST(Dipole, FarIrradianceIsTheProfileWeightedMeanBeyondTheNearRegion) {
     const DipoleProfile prof(skin1());
     const Vec3 up(0, 0, 1);
     std::vector<IrradianceSample> uniform;
     addSheet(uniform, 0, [](const Vec3&) { return RGB(2.5f); });
     const IrradianceTree u(uniform);
-    const RGB same = u.farIrradiance(Vec3(3, 1, 0), up, prof, 2.0f, 0.05f);
+    const RGB same = u.farIrradiance(Vec3(3, 1, 0), up, prof, 2.0f, 0.05f).beyond;
     for (int c = 0; c < 3; ++c)
         EXPECT_NEAR(same[c], 2.5f, 1e-4f) << c;
 
@@ -124,7 +139,7 @@ TEST(Dipole, FarIrradianceIsTheProfileWeightedMeanBeyondTheNearRegion) {
     addSheet(edge, 0, [](const Vec3& p) { return RGB(p.x > 0 ? 1.0f : 0.0f); });
     const IrradianceTree e(edge);
     const Vec3 dark(-2.5f, 0.1f, 0);
-    const RGB far = e.farIrradiance(dark, up, prof, 2.0f, 0.05f);
+    const RGB far = e.farIrradiance(dark, up, prof, 2.0f, 0.05f).beyond;
     const RGB brute = farMeanBruteForce(edge, dark, up, prof, 2.0f);
     for (int c = 0; c < 3; ++c) {
         EXPECT_NEAR(far[c], brute[c], 0.03f * brute[c]) << c;
@@ -138,7 +153,7 @@ TEST(Dipole, FarIrradianceIsTheProfileWeightedMeanBeyondTheNearRegion) {
     // and 48 per cent off on the dark side.
     const float sa = HybridSettings::coarseCache().maxSolidAngle;
     for (const Vec3& at : {dark, Vec3(2.5f, 0.1f, 0)}) {
-        const RGB loose = e.farIrradiance(at, up, prof, 2.0f, sa);
+        const RGB loose = e.farIrradiance(at, up, prof, 2.0f, sa).beyond;
         const RGB exact = farMeanBruteForce(edge, at, up, prof, 2.0f);
         const RGB tolerance(0.02f, 0.05f, 0.12f);
         for (int c = 0; c < 3; ++c)
@@ -146,26 +161,42 @@ TEST(Dipole, FarIrradianceIsTheProfileWeightedMeanBeyondTheNearRegion) {
                 << "x " << at.x << " channel " << c;
     }
 
-    // A sheet lit from behind, 1 mm below a dark one: within the radius, yet far.
+    // A sheet lit from behind, 1 mm below a dark one: the light that crosses is the sum over
+    // the back sheet, the walk's slab transmittance at 1 mm where the back is lit all over (the
+    // octree's clusters at the hybrid's criterion within 2 per cent of the exact sum, 4 in
+    // blue, whose density falls fastest), and none of it in the mean.
     std::vector<IrradianceSample> thin;
     addSheet(thin, 0, [](const Vec3&) { return RGB(0); });
     addSheet(
-        thin, -1, [](const Vec3&) { return RGB(1); }, Vec3(0, 0, -1));
+        thin, -1, [](const Vec3&) { return RGB(2); }, Vec3(0, 0, -1));
     const IrradianceTree t(thin);
     const Vec3 front(0.1f, 0.1f, 0);
-    const RGB through = t.farIrradiance(front, up, prof, 2.0f, 0.05f);
-    const RGB throughBrute = farMeanBruteForce(thin, front, up, prof, 2.0f);
-    for (int c = 0; c < 3; ++c)
-        EXPECT_NEAR(through[c], throughBrute[c], 0.03f * throughBrute[c]) << c;
-    // More than the back sheet beyond 2 mm alone gives (a near region by distance only).
-    std::vector<IrradianceSample> backFar;
-    for (const IrradianceSample& s : thin)
-        if (s.p.z == 0 || glm::length(s.p - front) > 2.0f) backFar.push_back(s);
-    const RGB withoutNearBack = IrradianceTree(backFar).farIrradiance(front, up, prof, 2.0f, 0.05f);
+    MaterialDesc walkSkin = MaterialDesc::defaultSkin();
+    walkSkin.scattering.unitsPerMm = 1;
+    const WalkProfile walk(mediumFromMaterial(walkSkin.scattering, RGB(0.63f, 0.42f, 0.34f)));
+    const IrradianceTree::FarLight through = t.farIrradiance(front, up, walk, 2.0f, sa);
+    const IrradianceTree::FarLight throughBrute = farLightBruteForce(thin, front, up, walk, 2.0f);
+    const RGB slab = walk.slabTransmittance(1);
     for (int c = 0; c < 3; ++c) {
-        std::printf("channel %d: through the sheet %.4f, by distance only %.4f\n", c, through[c],
-                    withoutNearBack[c]);
-        EXPECT_GT(through[c], 1.1f * withoutNearBack[c]) << c;
+        std::printf("channel %d: through the sheet %.4f (exact sum %.4f), slab transmittance x 2 "
+                    "%.4f\n",
+                    c, through.transmitted[c], throughBrute.transmitted[c], 2 * slab[c]);
+        const float clusters = c == 2 ? 0.04f : 0.02f;
+        EXPECT_NEAR(through.transmitted[c], throughBrute.transmitted[c],
+                    clusters * throughBrute.transmitted[c])
+            << c;
+        EXPECT_NEAR(through.throughWeight[c], slab[c], 0.03f * slab[c]) << c;
+        EXPECT_NEAR(through.transmitted[c], 2 * slab[c], 0.03f * 2 * slab[c]) << c;
+        EXPECT_EQ(through.beyond[c], 0.0f) << c;
+    }
+    // A part that ends transmits less: the back sheet cut where the point is gives about half.
+    std::vector<IrradianceSample> edge2;
+    for (const IrradianceSample& s : thin)
+        if (s.p.z == 0 || s.p.x < 0.1f) edge2.push_back(s);
+    const RGB half = IrradianceTree(edge2).farIrradiance(front, up, walk, 2.0f, sa).transmitted;
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_GT(half[c], 0.35f * through.transmitted[c]) << c;
+        EXPECT_LT(half[c], 0.65f * through.transmitted[c]) << c;
     }
 
     // The lit walls of a crease within the radius, facing the same side (45 degrees off n),
@@ -178,8 +209,9 @@ TEST(Dipole, FarIrradianceIsTheProfileWeightedMeanBeyondTheNearRegion) {
         for (float z = 0.25f; z <= 1.25f; z += 0.5f)
             if (glm::length(Vec3(z, y, z) - bottom) < 1.9f)
                 crease.push_back({Vec3(z, y, z), 0.25f, RGB(1), glm::normalize(Vec3(-1, 0, 1))});
-    const RGB withWalls = IrradianceTree(crease).farIrradiance(bottom, up, prof, 2.0f, 0.05f);
-    const RGB withoutWalls = flat.farIrradiance(bottom, up, prof, 2.0f, 0.05f);
+    const RGB withWalls =
+        IrradianceTree(crease).farIrradiance(bottom, up, prof, 2.0f, 0.05f).beyond;
+    const RGB withoutWalls = flat.farIrradiance(bottom, up, prof, 2.0f, 0.05f).beyond;
     for (int c = 0; c < 3; ++c)
         EXPECT_NEAR(withWalls[c], withoutWalls[c], 1e-3f * withoutWalls[c]) << c;
 
@@ -197,12 +229,14 @@ TEST(Dipole, FarIrradianceIsTheProfileWeightedMeanBeyondTheNearRegion) {
         return fold;
     };
     const std::vector<IrradianceSample> upright = withWall(Vec3(-1, 0, 0));
-    const RGB acrossUpright = IrradianceTree(upright).farIrradiance(bottom, up, prof, 2.0f, 0.05f);
+    const RGB acrossUpright =
+        IrradianceTree(upright).farIrradiance(bottom, up, prof, 2.0f, 0.05f).beyond;
     for (int c = 0; c < 3; ++c)
         EXPECT_NEAR(acrossUpright[c], withoutWalls[c], 1e-3f * withoutWalls[c]) << c;
     const std::vector<IrradianceSample> tilted =
         withWall(glm::normalize(Vec3(-std::sqrt(3.0f), 0, 1)));
-    const RGB acrossTilted = IrradianceTree(tilted).farIrradiance(bottom, up, prof, 2.0f, 0.05f);
+    const RGB acrossTilted =
+        IrradianceTree(tilted).farIrradiance(bottom, up, prof, 2.0f, 0.05f).beyond;
     const RGB tiltedBrute = farMeanBruteForce(tilted, bottom, up, prof, 2.0f);
     for (int c = 0; c < 3; ++c) {
         EXPECT_GT(acrossTilted[c], 1.05f * withoutWalls[c]) << c;

@@ -180,34 +180,41 @@ TEST(HybridMode, FixedSeedRepeatsAndOtherModesBuildNoCache) {
 // where only coarse samples (spacing 4) are, they answer; where none reaches, nothing does.
 TEST(HybridMode, FarIrradianceFieldInterpolatesTheSamplesOfItsSide) {
     std::vector<IrradianceSample> samples;
-    std::vector<RGB> value;
+    std::vector<FarValue> value;
     auto field = [](const Vec3& p) { return RGB(1 + 0.05f * p.x, 2, 0.5f); };
+    auto at = [](const RGB& beyond, float kept = 1) {
+        return FarValue{beyond, 0.5f * beyond, RGB(kept)};
+    };
     Rng rng(5, 1);
     for (int i = 0; i < 1600; ++i) { // 40 x 40 mm, one sample per mm^2
         const Vec3 p(40 * rng.next() - 20, 40 * rng.next() - 20, 0);
         samples.push_back({p, 1.0f, RGB(0), Vec3(0, 0, 1)});
-        value.push_back(field(p));
+        value.push_back(at(field(p)));
         samples.push_back({p - Vec3(0, 0, 0.5f), 1.0f, RGB(0), Vec3(0, 0, -1)});
-        value.push_back(RGB(1000));
+        value.push_back(at(RGB(1000), 0.2f));
     }
     for (int i = 0; i < 100; ++i) { // 40 x 40 mm beside it, one sample per 16 mm^2
         const Vec3 p(40 * rng.next() + 20, 40 * rng.next() - 20, 0);
         samples.push_back({p, 16.0f, RGB(0), Vec3(0, 0, 1)});
-        value.push_back(RGB(7));
+        value.push_back(at(RGB(7)));
     }
     const FarIrradianceField f(samples, value);
     EXPECT_EQ(f.size(), samples.size());
     for (float x = -15; x <= 15; x += 2.5f) {
-        const Vec3 at(x, 0.3f * x, 0);
-        RGB got;
-        ASSERT_TRUE(f.interpolate(at, Vec3(0, 0, 1), &got)) << x;
-        for (int c = 0; c < 3; ++c)
-            EXPECT_NEAR(got[c], field(at)[c], 0.05f) << "x " << x << " c " << c; // a mm of slope
+        const Vec3 p(x, 0.3f * x, 0);
+        FarValue got;
+        ASSERT_TRUE(f.interpolate(p, Vec3(0, 0, 1), &got)) << x;
+        for (int c = 0; c < 3; ++c) { // a mm of slope
+            EXPECT_NEAR(got.beyond[c], field(p)[c], 0.05f) << "x " << x << " c " << c;
+            EXPECT_NEAR(got.transmitted[c], 0.5f * field(p)[c], 0.025f) << "x " << x << " c " << c;
+            EXPECT_NEAR(got.kept[c], 1.0f, 1e-5f) << "x " << x << " c " << c;
+        }
     }
-    RGB coarse;
+    FarValue coarse;
     ASSERT_TRUE(f.interpolate(Vec3(40, 0, 0), Vec3(0, 0, 1), &coarse));
-    EXPECT_EQ(coarse, RGB(7));
-    RGB none;
+    EXPECT_EQ(coarse.beyond, RGB(7));
+    EXPECT_EQ(coarse.transmitted, RGB(3.5f));
+    FarValue none;
     EXPECT_FALSE(f.interpolate(Vec3(0, 0, 30), Vec3(0, 0, 1), &none));
     EXPECT_FALSE(f.interpolate(Vec3(200, 0, 0), Vec3(0, 0, 1), &none));
 }
@@ -232,8 +239,9 @@ TEST(HybridMode, InterpolatedFarIrradianceMatchesTheOctreeWalk) {
         down.d = Vec3(0, 0, -1);
         SurfaceHit hit;
         ASSERT_TRUE(r.world->intersect(down, &hit));
-        const RGB got = h->farIrradiance(hit, hit.ng, albedo);
-        const RGB want = h->cache().farIrradiance(hit.instance, hit.p, hit.ns, profile, 2.0f);
+        const RGB got = h->farLight(hit, hit.ng, albedo).beyond;
+        const RGB want =
+            h->cache().farIrradiance(hit.instance, hit.p, hit.ns, profile, 2.0f).beyond;
         pairs.push_back({got, want});
         litSide = glm::max(litSide, want);
     }
@@ -245,4 +253,48 @@ TEST(HybridMode, InterpolatedFarIrradianceMatchesTheOctreeWalk) {
     EXPECT_LT(worst.x, 0.05f);
     EXPECT_LT(worst.y, 0.07f);
     EXPECT_LT(worst.z, 0.15f); // blue's far part is its shortest: 5% of blue's light
+}
+
+namespace {
+// A slab `thickness` mm thick, 80 mm square, its top face at z = thickness / 2.
+SceneDesc thinSlab(float thickness) {
+    SceneDesc s;
+    MeshDesc box = makeBox(1, true);
+    for (Vec3& p : box.positions)
+        p *= Vec3(40, 40, 0.5f * thickness);
+    addMesh(s, box, Mat4(1), addMaterial(s, skin()), 1);
+    return s;
+}
+RGB thinSlabTop(SceneDesc s, float thickness, ShadingMode mode, int spp) {
+    const Vec3 at(0, 0, 0.5f * thickness);
+    return meanPixel(
+        render(s, lookAtCamera(at + Vec3(0, 0.01f, 40), at, 3), mediumSettings(mode, spp)).color());
+}
+} // namespace
+
+// A thin part (render/walk_profile.h's slab table): a slab of skin 1 and 3 mm thick, lit from
+// below, shows the light that crossed it on top as the walk does (the wavelength mode: black);
+// under a uniform dome it reflects the slab's share and transmits the rest, as the walk does,
+// and never more (furnace-safe).
+TEST(HybridMode, ThinPartTransmitsAsTheWalk) {
+    for (float t : {1.0f, 3.0f}) {
+        SceneDesc lit = thinSlab(t);
+        lit.lights.push_back(distantLight(Vec3(0, 0, -1), 3));
+        const RGB hybrid = thinSlabTop(lit, t, ShadingMode::Hybrid, 64);
+        const RGB walk = thinSlabTop(lit, t, ShadingMode::SssRandomWalk, 512);
+        const RGB wavelength = thinSlabTop(lit, t, ShadingMode::Wavelength, 16);
+        SceneDesc dome = thinSlab(t);
+        dome.lights.push_back(uniformDome());
+        const RGB hybridDome = thinSlabTop(dome, t, ShadingMode::Hybrid, 64);
+        const RGB walkDome = thinSlabTop(dome, t, ShadingMode::SssRandomWalk, 512);
+        EXPECT_LT(maxComponent(wavelength), 1e-4f) << t;
+        for (int c = 0; c < 3; ++c) {
+            std::printf("%.0f mm, channel %d: lit from below, hybrid %.4f walk %.4f; uniform dome, "
+                        "hybrid %.4f walk %.4f\n",
+                        t, c, hybrid[c], walk[c], hybridDome[c], walkDome[c]);
+            EXPECT_NEAR(hybrid[c], walk[c], 0.06f * walk[c] + 0.002f) << t << " mm, " << c;
+            EXPECT_NEAR(hybridDome[c], walkDome[c], 0.05f * walkDome[c]) << t << " mm, " << c;
+            EXPECT_LE(hybridDome[c], walkDome[c] * 1.02f) << t << " mm, " << c;
+        }
+    }
 }

@@ -34,17 +34,29 @@ Medium skinMedium() {
 TEST(WalkProfile, CommittedTableIsTheSimulation) {
     const WalkTable& committed = committedWalkTable();
     ASSERT_GT(committed.walks, 0) << "render/walk_profile_table.inc holds no simulation";
-    const WalkTable fresh = simulateWalkTable(200000, 12345);
+    const WalkTable fresh = simulateWalkTable(200000, 5000, 12345);
     float worstWithin = 0, worstReflectance = 0;
     for (size_t k = 0; k < fresh.within.size(); ++k)
         worstWithin = std::max(worstWithin, std::abs(fresh.within[k] - committed.within[k]));
     for (size_t i = 0; i < fresh.reflectance.size(); ++i)
         worstReflectance =
             std::max(worstReflectance, std::abs(fresh.reflectance[i] - committed.reflectance[i]));
-    std::printf("largest difference: fraction within %.4f, reflectance %.4f\n", worstWithin,
-                worstReflectance);
+    // The slabs, from 5000 walks each (a standard deviation of 0.007 at most).
+    float worstSlab = 0;
+    for (size_t k = 0; k < fresh.slabTransmittance.size(); ++k)
+        worstSlab = std::max({worstSlab,
+                              std::abs(fresh.slabTransmittance[k] - committed.slabTransmittance[k]),
+                              std::abs(fresh.slabReflectance[k] - committed.slabReflectance[k])});
+    std::printf("largest difference: fraction within %.4f, reflectance %.4f, slabs %.4f\n",
+                worstWithin, worstReflectance, worstSlab);
     EXPECT_LT(worstWithin, 0.01f);
     EXPECT_LT(worstReflectance, 0.005f);
+    EXPECT_LT(worstSlab, 0.03f);
+    // The thickest slab reflects what the half-space does.
+    for (int i = 0; i < WalkTableGrid::kAlbedos; ++i)
+        EXPECT_NEAR(committed.slabReflectance[size_t(i + 1) * WalkTableGrid::kThicknesses - 1],
+                    committed.reflectance[size_t(i)], 0.01f)
+            << "albedo " << WalkTableGrid::albedoOfRow(i);
 }
 
 // The engine's own random walk (randomWalk on a World: Embree, the medium's coefficients, the
@@ -99,7 +111,7 @@ TEST(WalkProfile, DescribesTheEnginesWalk) {
 
 // The density rd integrates (2 pi r rd(r) dr) to the reflectance times the fraction within,
 // through the disc below the grid, the log-spaced columns and the tail beyond.
-TEST(WalkProfile, DensityIntegratesToTheFractionWithin) {
+TEST(WalkProfile, DensitiesIntegrateToTheFractionWithinAndTheSlabTransmittance) {
     Medium m = skinMedium();
     m.sigmaS *= 1000.0f; // scene units a thousandth of the mm: the grid's far end within reach
     m.sigmaT *= 1000.0f;
@@ -123,6 +135,23 @@ TEST(WalkProfile, DensityIntegratesToTheFractionWithin) {
             EXPECT_NEAR(sum[c], want[c], 0.01 * profile.totalReflectance()[c])
                 << "radius " << radius << " channel " << c;
     }
+    // The transmission density over a slab's far face, from the thickness out (r dr = rho d
+    // rho): the slab's transmittance. Log-spaced steps to 1e4 mean free paths.
+    for (float thickness : {2e-6f, 5e-4f, 1e-3f, 2e-3f, 4e-3f}) {
+        double sum[3] = {0, 0, 0};
+        const int steps = 20000;
+        const double ratio = std::pow(10.0 / thickness, 1.0 / steps);
+        for (double a = thickness, i = 0; i < steps; ++i, a *= ratio) {
+            const double b = a * ratio;
+            const RGB fa = profile.transmissionDensity(float(a)),
+                      fb = profile.transmissionDensity(float(b));
+            for (int c = 0; c < 3; ++c)
+                sum[c] += 0.5 * (2 * kPi * a * fa[c] + 2 * kPi * b * fb[c]) * (b - a);
+        }
+        const RGB want = profile.slabTransmittance(thickness);
+        for (int c = 0; c < 3; ++c)
+            EXPECT_NEAR(sum[c], want[c], 0.01) << "thickness " << thickness << " channel " << c;
+    }
 }
 
 // Absurd radii and media give finite values, fractions within 0 to 1 that never decrease.
@@ -141,6 +170,15 @@ TEST(WalkProfile, AbsurdInputStaysFinite) {
                         glm::all(glm::lessThanEqual(f, RGB(1))))
                 << r;
             EXPECT_GE(std::min({d.x, d.y, d.z}), 0.0f) << r;
+            // The slab's: fractions within 0 and 1, a density at least 0, however absurd.
+            const RGB t = profile.slabTransmittance(r), sr = profile.slabReflectance(r),
+                      td = profile.transmissionDensity(r), kept = profile.reflectanceKept(RGB(r));
+            for (const RGB& fraction : {t, sr, kept})
+                EXPECT_TRUE(isFinite(fraction) &&
+                            glm::all(glm::greaterThanEqual(fraction, RGB(0))) &&
+                            glm::all(glm::lessThanEqual(fraction, RGB(1))))
+                    << r;
+            EXPECT_TRUE(isFinite(td) && glm::all(glm::greaterThanEqual(td, RGB(0)))) << r;
             if (!std::isnan(r)) {
                 EXPECT_TRUE(glm::all(glm::greaterThanEqual(f, last))) << r;
                 last = f;
