@@ -22,10 +22,10 @@
 // near radius and light through thin parts (the walls of a crease, facing the same side, are
 // near).
 //
-// Cost: E_far is computed once per cache sample when the method is made (with the albedo
-// there) and interpolated between samples at a path vertex (far_irradiance.h); w comes from
-// a table per material over a channel's albedo, as does g. A vertex then costs a few hash-grid
-// look-ups.
+// Cost: E_far, E_T and k are computed once per cache sample when the method is made (with the
+// albedo there) and interpolated between samples at a path vertex (far_irradiance.h); w comes
+// from a table per material over a channel's albedo, as does g. A vertex then costs one
+// look-up of the hash grid.
 #pragma once
 
 #include "dipole_cache.h"
