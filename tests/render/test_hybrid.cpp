@@ -23,12 +23,12 @@ MaterialDesc skin(float specular = 0) {
     return m;
 }
 
-// A thick slab, top face at z = 20, 80 mm square.
-SceneDesc slab(const MaterialDesc& m) {
+// A slab `thickness` mm thick (thick by default), 80 mm square, its top face at z = thickness / 2.
+SceneDesc slab(const MaterialDesc& m, float thickness = 40) {
     SceneDesc s;
     MeshDesc box = makeBox(1, true);
     for (Vec3& p : box.positions)
-        p *= Vec3(40, 40, 20);
+        p *= Vec3(40, 40, 0.5f * thickness);
     addMesh(s, box, Mat4(1), addMaterial(s, m), 1);
     return s;
 }
@@ -256,15 +256,6 @@ TEST(HybridMode, InterpolatedFarIrradianceMatchesTheOctreeWalk) {
 }
 
 namespace {
-// A slab `thickness` mm thick, 80 mm square, its top face at z = thickness / 2.
-SceneDesc thinSlab(float thickness) {
-    SceneDesc s;
-    MeshDesc box = makeBox(1, true);
-    for (Vec3& p : box.positions)
-        p *= Vec3(40, 40, 0.5f * thickness);
-    addMesh(s, box, Mat4(1), addMaterial(s, skin()), 1);
-    return s;
-}
 RGB thinSlabTop(SceneDesc s, float thickness, ShadingMode mode, int spp) {
     const Vec3 at(0, 0, 0.5f * thickness);
     return meanPixel(
@@ -278,12 +269,12 @@ RGB thinSlabTop(SceneDesc s, float thickness, ShadingMode mode, int spp) {
 // and never more (furnace-safe).
 TEST(HybridMode, ThinPartTransmitsAsTheWalk) {
     for (float t : {1.0f, 3.0f}) {
-        SceneDesc lit = thinSlab(t);
+        SceneDesc lit = slab(skin(), t);
         lit.lights.push_back(distantLight(Vec3(0, 0, -1), 3));
         const RGB hybrid = thinSlabTop(lit, t, ShadingMode::Hybrid, 64);
         const RGB walk = thinSlabTop(lit, t, ShadingMode::SssRandomWalk, 512);
         const RGB wavelength = thinSlabTop(lit, t, ShadingMode::Wavelength, 16);
-        SceneDesc dome = thinSlab(t);
+        SceneDesc dome = slab(skin(), t);
         dome.lights.push_back(uniformDome());
         const RGB hybridDome = thinSlabTop(dome, t, ShadingMode::Hybrid, 64);
         const RGB walkDome = thinSlabTop(dome, t, ShadingMode::SssRandomWalk, 512);
