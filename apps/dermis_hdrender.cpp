@@ -515,6 +515,11 @@ struct Harness {
                     real("dermis:bvhSeconds"), real("dermis:textureMegabytes"),
                     count("dermis:texturesReleased"), count64("dermis:droppedSamples"),
                     count64("dermis:negativeSamples"));
+        const VtValue perMaterial = get("dermis:normalSetMegabytes");
+        if (perMaterial.IsHolding<VtDictionary>())
+            for (const auto& [material, mb] : perMaterial.UncheckedGet<VtDictionary>())
+                std::printf("%s: material '%s': normal set %.1f MB in memory\n", label.c_str(),
+                            material.c_str(), VtValue::Cast<double>(mb).GetWithDefault(0.0));
     }
 
     // Renders and writes every AOV (first to `out`). Returns "" or an error.

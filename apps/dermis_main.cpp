@@ -182,6 +182,10 @@ std::string buildWorld(SceneDesc& scene, const Args& a, World& world, double* se
                             ? (" (edges about " + std::to_string(m.edgeLength) + " units)").c_str()
                             : "",
                         m.triangles, m.bytes / 1e6, m.seconds);
+    if (!a.quiet)
+        for (const WorldStats::MaterialMemory& m : world.stats().materialMemory)
+            std::printf("material '%s': normal set %.1f MB in memory\n", m.material.c_str(),
+                        m.normalSetBytes / 1e6);
     return {};
 }
 

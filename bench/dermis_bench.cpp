@@ -17,6 +17,7 @@
 #include "render/output.h"
 #include "render/renderer.h"
 #include "render/walk_profile.h"
+#include "shading/packed_texture.h"
 
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -496,45 +497,143 @@ int benchPreprocess(const Options& o) {
     return failures ? 1 : 0;
 }
 
-// Cost of one normal-map look-up: OIIO TextureSystem (3 channels), and the
-// packed in-memory set (3 and 12 channels), on the head's generated maps.
+// Cost of one normal-map look-up: OIIO TextureSystem (3 channels), the float pyramid of the
+// whole set (the engine's look-up before the compact set) and the compact set (octahedral,
+// 32 bits a normal) that renders use, on the head's generated maps; and how far the compact
+// set's directions are from the float pyramid's.
 int benchTexture(const Options& o) {
     HeadSetup head;
     if (!headWithMaps(o, &head)) return 0;
-    const SceneDesc& scene = head.scene;
+    // The skin material's set, as prepareMaterial packs it: specular, then red, green, blue.
+    std::vector<TextureRef> refs;
+    for (const MaterialDesc& m : head.scene.materials) {
+        if (m.type != MaterialType::Skin || !m.diffuseNormal[0].present()) continue;
+        for (const NormalInput* in :
+             {&m.specularNormal, &m.diffuseNormal[0], &m.diffuseNormal[1], &m.diffuseNormal[2]})
+            if (in->present()) refs.push_back(head.scene.textures[in->texture]);
+        break;
+    }
+    if (refs.size() < 3) {
+        std::fprintf(stderr, "texture: the head's maps have no wavelength-dependent set\n");
+        return 1;
+    }
     TextureStore store;
-    std::vector<TextureHandle> h;
-    for (const TextureRef& r : scene.textures)
-        h.push_back(store.add(r));
-    const TextureHandle packed = store.addPacked(scene.textures);
+    const TextureHandle oiioMap = store.add(refs[0]);
+    std::vector<Image> maps(refs.size());
+    for (size_t i = 0; i < refs.size(); ++i)
+        if (!readDataMap(refs[i], &maps[i]) || maps[i].width != maps[0].width ||
+            maps[i].height != maps[0].height) {
+            std::fprintf(stderr, "texture: cannot read '%s' as a map of the set\n",
+                         refs[i].path.c_str());
+            return 1;
+        }
+    const int nm = int(maps.size()), w = maps[0].width, h = maps[0].height;
+    Image base(w, h, 3 * nm);
+    for (int m = 0; m < nm; ++m)
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                for (int c = 0; c < 3; ++c)
+                    base.at(x, y)[3 * m + c] = maps[m].at(x, y)[c];
+    CompactNormalSet compact(w, h, nm, refs[0].wrapS, refs[0].wrapT);
+    for (int m = 0; m < nm; ++m)
+        compact.setNormal(m, maps[m]);
+    maps.clear();
+    const PackedTexture floats(std::move(base), refs[0].wrapS, refs[0].wrapT);
+
     const int n = 2000000;
-    auto uvAt = [](int i) {
+    auto stAt = [](int i) {
         float s = i * 0.618034f, t = i * 0.7548777f;
         return Vec2(s - std::floor(s), t - std::floor(t));
     };
+    const float width = 0.001f; // about a texel of the finest level
     double acc = 0;
-    auto t0 = Clock::now();
-    for (int i = 0; i < n; ++i)
-        acc += store.lookup(h[0], uvAt(i), 0.001f).x;
-    const double oiio = since(t0) / n * 1e9;
+    auto timed = [&](auto&& lookup) {
+        const auto t0 = Clock::now();
+        for (int i = 0; i < n; ++i)
+            acc += lookup(stAt(i));
+        return since(t0) / n * 1e9;
+    };
+    const double oiio = timed([&](Vec2 st) { return store.lookup(oiioMap, st, width).x; });
+    float f[12];
     Vec3 v[4];
-    t0 = Clock::now();
-    for (int i = 0; i < n; ++i) {
-        store.lookupPacked(packed, uvAt(i), 0.001f, 0, 1, v);
-        acc += v[0].x;
+    // Best of two, alternating, so that neither pays for a cold cache or a busy core alone.
+    double floatOne = 1e30, floatAll = 1e30, compactOne = 1e30, compactAll = 1e30;
+    for (int round = 0; round < 2; ++round) {
+        floatOne = std::min(floatOne, timed([&](Vec2 st) {
+                                floats.lookup(st, width, 0, 3, f);
+                                return f[0];
+                            }));
+        compactOne = std::min(compactOne, timed([&](Vec2 st) {
+                                  compact.lookup(st, width, 0, 1, v);
+                                  return v[0].x;
+                              }));
+        floatAll = std::min(floatAll, timed([&](Vec2 st) {
+                                floats.lookup(st, width, 0, 3 * nm, f);
+                                return f[3 * nm - 1];
+                            }));
+        compactAll = std::min(compactAll, timed([&](Vec2 st) {
+                                  compact.lookup(st, width, 0, nm, v);
+                                  return v[nm - 1].z;
+                              }));
     }
-    const double one = since(t0) / n * 1e9;
-    t0 = Clock::now();
-    for (int i = 0; i < n; ++i) {
-        store.lookupPacked(packed, uvAt(i), 0.001f, 0, 4, v);
-        acc += v[3].x;
-    }
-    const double four = since(t0) / n * 1e9;
-    std::printf(
-        "texture: 1024^2 normal maps, random uv, trilinear, single thread (checksum %.1f)\n", acc);
-    std::printf("  OIIO TextureSystem, 1 map (3 ch) : %7.1f ns\n", oiio);
-    std::printf("  packed set, 1 map (3 ch)         : %7.1f ns\n", one);
-    std::printf("  packed set, 4 maps (12 ch)       : %7.1f ns\n", four);
+
+    // Directions: each texel of each level as encoded, then look-ups of both at the finest
+    // level and across levels (the float look-up blends the texels' vectors, the compact one
+    // their directions).
+    double texelMax = 0;
+    for (const Image& level : floats.levels())
+        for (int y = 0; y < level.height; ++y)
+            for (int x = 0; x < level.width; ++x)
+                for (int m = 0; m < nm; ++m) {
+                    const float* p = level.at(x, y) + 3 * m;
+                    const Vec3 exact(p[0], p[1], p[2]);
+                    if (glm::length(exact) > 1e-6f)
+                        texelMax = std::max(
+                            texelMax,
+                            double(angleDeg(exact, decodeOctahedral(encodeOctahedral(exact)))));
+                }
+    struct AngleSummary {
+        double mean = 0, p999 = 0, max = 0;
+    };
+    auto lookupError = [&](float lookupWidth) {
+        std::vector<double> e;
+        for (int i = 0; i < 200000; ++i) {
+            floats.lookup(stAt(i), lookupWidth, 0, 3 * nm, f);
+            compact.lookup(stAt(i), lookupWidth, 0, nm, v);
+            for (int m = 0; m < nm; ++m)
+                e.push_back(angleDeg(Vec3(f[3 * m], f[3 * m + 1], f[3 * m + 2]), v[m]));
+        }
+        AngleSummary a;
+        for (double x : e)
+            a.mean += x / double(e.size());
+        std::sort(e.begin(), e.end());
+        a.p999 = e[e.size() * 999 / 1000];
+        a.max = e.back();
+        return a;
+    };
+    const AngleSummary fine = lookupError(0), coarse = lookupError(5.5f / float(std::max(w, h)));
+
+    std::printf("texture: %dx%d set of %d normal maps, random st, single thread (checksum %.1f)\n",
+                w, h, nm, acc);
+    std::printf("  %-34s %9s %9s\n", "look-up", "1 map", "all maps");
+    std::printf("  %-34s %7.1f ns %9s\n", "OIIO TextureSystem (3 channels)", oiio, "");
+    std::printf("  %-34s %7.1f ns %7.1f ns\n", "float pyramid (12 floats a texel)", floatOne,
+                floatAll);
+    std::printf("  %-34s %7.1f ns %7.1f ns\n", "compact set (32 bits a normal)", compactOne,
+                compactAll);
+    std::printf("  compact / float time: %.2fx (1 map), %.2fx (all maps) (target <= 1)\n",
+                compactOne / floatOne, compactAll / floatAll);
+    std::printf("  memory: float %.1f MB, compact %.1f MB: %.2fx less (target >= 3)\n",
+                floats.bytes() / 1e6, compact.bytes() / 1e6,
+                double(floats.bytes()) / double(compact.bytes()));
+    std::printf("  angle from the float pyramid, degrees: every texel of every level encoded: "
+                "max %.5f (target < 0.01)\n",
+                texelMax);
+    std::printf("    look-ups at the finest level: mean %.5f, 99.9%% below %.5f, max %.5f\n",
+                fine.mean, fine.p999, fine.max);
+    std::printf("    look-ups 5.5 texels wide (trilinear; the compact set blends directions, the "
+                "float one vectors): mean %.5f, 99.9%% below %.5f, max %.3f\n",
+                coarse.mean, coarse.p999, coarse.max);
     return 0;
 }
 

@@ -60,6 +60,13 @@ inline float safeAcos(float v) {
     return std::acos(std::clamp(v, -1.0f, 1.0f));
 }
 
+// Angle in degrees between two vectors; atan2 keeps small angles accurate,
+// where acos of a float dot product cannot resolve below ~0.02 degrees.
+inline double angleDeg(const Vec3& a, const Vec3& b) {
+    const glm::dvec3 da(a), db(b);
+    return std::atan2(glm::length(glm::cross(da, db)), glm::dot(da, db)) * 180.0 / M_PI;
+}
+
 // Normalises v, or returns the fallback when v has no usable length (zero, NaN, Inf).
 inline Vec3 safeNormalize(const Vec3& v, const Vec3& fallback) {
     const float len2 = glm::dot(v, v);

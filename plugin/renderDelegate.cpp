@@ -235,6 +235,10 @@ VtDictionary HdDermisRenderDelegate::GetRenderStats() const {
     // In-memory packed normal sets, and texture versions the last edit no longer needed.
     stats["dermis:textureMegabytes"] = double(world.textureBytes) / 1e6;
     stats["dermis:texturesReleased"] = int(world.texturesReleased);
+    VtDictionary perMaterial; // the in-memory normal set of each material that has one
+    for (const dermis::WorldStats::MaterialMemory& m : world.materialMemory)
+        perMaterial[m.material] = double(m.normalSetBytes) / 1e6;
+    stats["dermis:normalSetMegabytes"] = perMaterial;
     return stats;
 }
 

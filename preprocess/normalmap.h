@@ -27,13 +27,6 @@ inline bool isValidNormal(const Vec3& n) {
 // (0,0,0) (holes), the rest are normalised. Only the first 3 channels are kept.
 Image sanitizeNormals(const Image& raw);
 
-// Angle in degrees between two vectors; atan2 keeps small angles accurate,
-// where acos of a float dot product cannot resolve below ~0.02 degrees.
-inline double angleDeg(const Vec3& a, const Vec3& b) {
-    const glm::dvec3 da(a), db(b);
-    return std::atan2(glm::length(glm::cross(da, db)), glm::dot(da, db)) * 180.0 / M_PI;
-}
-
 // Mean angle (degrees) between two sanitised fields over texels valid in both
 // (and where `mask`, if given, is non-zero). 0 when no texel qualifies.
 double meanAngleDeg(const Image& a, const Image& b, const std::vector<uint8_t>* mask = nullptr);

@@ -147,8 +147,12 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
               &m.displacement.texture})
             fix(*t);
     }
-    for (const MaterialDesc& m : materials_)
+    for (const MaterialDesc& m : materials_) {
         runtimes_.push_back(prepareMaterial(m, *textures_, scene.textures, textureHandles_));
+        if (runtimes_.back().packedNormals >= 0)
+            stats_.materialMemory.push_back(
+                {m.name, textures_->packedBytes(runtimes_.back().packedNormals)});
+    }
     // A shared store frees the versions of files this scene no longer reads.
     if (options.textures) stats_.texturesReleased = textures_->endBuild();
     stats_.textureBytes = textures_->residentBytes();

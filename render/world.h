@@ -57,6 +57,13 @@ struct WorldStats {
     GeometryCounts geometry;     // meshes built, refitted and reused (from a GeometryCache)
     size_t texturesReleased = 0; // shared store: entries this build no longer needed
     size_t textureBytes = 0;     // in-memory packed normal sets of the store
+    // The in-memory normal set of each material that has one (the rest of a material's
+    // textures are in OpenImageIO's bounded cache).
+    struct MaterialMemory {
+        std::string material;
+        size_t normalSetBytes = 0;
+    };
+    std::vector<MaterialMemory> materialMemory;
 };
 
 struct WorldOptions {

@@ -1,37 +1,88 @@
-// An in-memory mipmapped texture of float channels with trilinear filtering,
-// for the wavelength-dependent normal set (specular, red, green, blue normal
-// maps of one material, packed 3 channels each). OpenImageIO's TextureSystem
-// costs about 0.8 us per 3-channel look-up and scales with the channel count
-// (3.3 us for 12 here); `dermis-bench texture` measures both; the set is read once
-// through OIIO and looked up here, in every shading mode, so that the
-// technique and its single-map baseline pay the same per channel.
+// In-memory mipmapped textures for the wavelength-dependent normal set (specular, red, green,
+// blue normal maps of one material), looked up with trilinear filtering in every shading mode,
+// so that the technique and its single-map baseline pay the same per map. OpenImageIO's
+// TextureSystem costs about 0.8 us per 3-channel look-up and scales with the channel count
+// (3.3 us for 12); `dermis-bench texture` measures it beside these.
+//
+// CompactNormalSet is what renders use: each normal of each texel of each level is a unit
+// vector in 32 bits (octahedral, 16 bits per coordinate), a third of the 12 floats a texel of
+// the float pyramid takes. PackedTexture is that float pyramid: the exact reference the
+// compact set is measured against (tests, `dermis-bench texture`).
 #pragma once
 
 #include "core/image.h"
 #include "texture.h"
 
+#include <cstdint>
 #include <vector>
 
 namespace dermis {
 
+// A 2x2 box-filtered level (odd sizes repeat the last row or column), as both pyramids build.
+Image halfSize(const Image& level);
+
+// Where a trilinear look-up of filter width `width` (st units) reads: level and the weight of
+// the next coarser one.
+struct MipChoice {
+    int level = 0;
+    float fraction = 0;
+};
+MipChoice chooseMipLevel(float width, int finestWidth, int finestHeight, int levelCount);
+
+// The four texels of a bilinear look-up in one level: texel indices (-1: outside, black wrap)
+// and weights.
+struct BilinearTaps {
+    int64_t texel[4];
+    float weight[4];
+};
+BilinearTaps bilinearTaps(int width, int height, Vec2 st, TextureWrap wrapS, TextureWrap wrapT);
+
 class PackedTexture {
   public:
-    // Builds the pyramid (2x2 box filter) from a base level.
+    // Builds the pyramid (halfSize) from a base level of at most 12 channels.
     explicit PackedTexture(Image base, TextureWrap wrapS, TextureWrap wrapT);
-    int channels() const { return channels_; }
+    int channels() const { return levels_[0].channels; }
+    const std::vector<Image>& levels() const { return levels_; }
     size_t bytes() const;
     // Channels [first, first + count) at st (texture space, t = 0 at the top row),
     // filter width in st units.
     void lookup(Vec2 st, float width, int first, int count, float* out) const;
 
   private:
+    std::vector<Image> levels_;
+    TextureWrap wrapS_, wrapT_;
+};
+
+// Octahedral encoding of a direction in 32 bits: the code of the four nearest whose decoded
+// direction is closest (at most about 0.003 degrees off). A zero or non-finite vector encodes
+// as kZeroNormalCode, which decodes to the zero vector (a map's "no normal here", left to the
+// shading normal), so a texel of the float set that is zero stays zero.
+constexpr uint32_t kZeroNormalCode = 0;
+uint32_t encodeOctahedral(Vec3 n);
+Vec3 decodeOctahedral(uint32_t code); // unit length, or zero for kZeroNormalCode
+
+class CompactNormalSet {
+  public:
+    // `normals` (1..4) normals per texel on a width x height base level.
+    CompactNormalSet(int width, int height, int normals, TextureWrap wrapS, TextureWrap wrapT);
+    // Normal `i` of every texel of every level, from the first three channels of a base level
+    // of this set's size: the coarser levels are the box-filtered vectors, each then encoded
+    // (as the float pyramid's, whose directions they keep). False on a size mismatch.
+    bool setNormal(int i, const Image& base);
+    int normals() const { return normals_; }
+    size_t bytes() const;
+    // Normals [first, first + count) at st, as PackedTexture::lookup: the trilinear blend of
+    // the texels' unit normals (not unit itself: the caller normalises after its own decoding).
+    void lookup(Vec2 st, float width, int first, int count, Vec3* out) const;
+
+  private:
     struct Level {
         int width, height;
-        std::vector<float> texels;
+        std::vector<uint32_t> codes; // texel-major: normals_ codes per texel
     };
-    void bilinear(const Level& l, Vec2 st, int first, int count, float* out) const;
+
     std::vector<Level> levels_;
-    int channels_;
+    int normals_;
     TextureWrap wrapS_, wrapT_;
 };
 

@@ -46,10 +46,10 @@ static bool sameRef(const TextureRef& r, const TextureRef& ref) {
 
 struct TextureEntry {
     TextureRef ref;
-    std::vector<TextureRef> packedRefs;    // the maps of a packed set
-    std::vector<FileStamp> stamps;         // of ref.path, or of each packed map
-    std::shared_ptr<PackedTexture> packed; // in-memory set (addPacked), else null
-    std::string resolvedPath;              // the file the TextureSystem reads
+    std::vector<TextureRef> packedRefs;       // the maps of a packed set
+    std::vector<FileStamp> stamps;            // of ref.path, or of each packed map
+    std::shared_ptr<CompactNormalSet> packed; // in-memory set (addPacked), else null
+    std::string resolvedPath;                 // the file the TextureSystem reads
     OIIO::TextureSystem::TextureHandle* handle = nullptr;
     int channels = 0;
     int width = 0, height = 0; // of the finest level
@@ -278,6 +278,13 @@ size_t TextureStore::endBuild() {
     return released;
 }
 
+size_t TextureStore::packedBytes(TextureHandle h) const {
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    if (h < 0 || size_t(h) >= impl_->entries.size()) return 0;
+    const TextureEntry& e = impl_->entries[h];
+    return e.packed ? e.packed->bytes() : 0;
+}
+
 size_t TextureStore::residentBytes() const {
     std::lock_guard<std::mutex> lock(impl_->mutex);
     size_t bytes = 0;
@@ -335,6 +342,19 @@ Vec4 TextureStore::lookup(TextureHandle h, Vec2 uv, float width) const {
     return Vec4(out[0], out[1], out[2], out[3]) * e.ref.scale + e.ref.bias;
 }
 
+bool readDataMap(const TextureRef& ref, Image* out) {
+    if (!readImage(ref.path, *out).ok || out->channels < 3) return false;
+    for (int y = 0; y < out->height; ++y)
+        for (int x = 0; x < out->width; ++x) {
+            float* p = out->at(x, y);
+            for (int c = 0; c < 3; ++c) {
+                const float v = p[c] * ref.scale[c] + ref.bias[c];
+                p[c] = std::isfinite(v) ? v : ref.fallback[c];
+            }
+        }
+    return true;
+}
+
 TextureHandle TextureStore::addPacked(const std::vector<TextureRef>& refs) {
     if (refs.empty() || refs.size() > 4) return -1;
     ColorManager& cm = ColorManager::instance();
@@ -358,32 +378,32 @@ TextureHandle TextureStore::addPacked(const std::vector<TextureRef>& refs) {
             }
         }
     }
-    std::vector<Image> images(refs.size());
+    // One map at a time: a 4096^2 set never holds more than one map's floats beside the codes.
+    std::unique_ptr<CompactNormalSet> set;
+    int w = 0, h = 0;
     for (size_t i = 0; i < refs.size(); ++i) {
-        if (!readImage(refs[i].path, images[i]).ok || images[i].channels < 3) return -1;
-        if (images[i].width != images[0].width || images[i].height != images[0].height) return -1;
+        Image image;
+        if (!readDataMap(refs[i], &image)) return -1;
+        if (!set) {
+            w = image.width;
+            h = image.height;
+            set = std::make_unique<CompactNormalSet>(w, h, int(refs.size()), refs[0].wrapS,
+                                                     refs[0].wrapT);
+        }
+        if (image.width != w || image.height != h) return -1;
+        set->setNormal(int(i), image);
     }
-    const int w = images[0].width, h = images[0].height, nc = int(3 * refs.size());
-    Image packed(w, h, nc);
-    for (size_t i = 0; i < refs.size(); ++i)
-        for (int y = 0; y < h; ++y)
-            for (int x = 0; x < w; ++x)
-                for (int c = 0; c < 3; ++c) {
-                    float v = images[i].at(x, y)[c] * refs[i].scale[c] + refs[i].bias[c];
-                    if (!std::isfinite(v)) v = refs[i].fallback[c];
-                    packed.at(x, y)[3 * i + c] = v;
-                }
     TextureEntry e;
     e.ref = refs[0];
     e.ref.scale = Vec4(1);
     e.ref.bias = Vec4(0);
-    e.channels = nc;
+    e.channels = int(3 * refs.size());
     e.width = w;
     e.height = h;
     e.valid = true;
     e.packedRefs = refs;
     e.stamps = stamps;
-    e.packed = std::make_shared<PackedTexture>(std::move(packed), refs[0].wrapS, refs[0].wrapT);
+    e.packed = std::move(set);
     std::lock_guard<std::mutex> lock(impl_->mutex);
     impl_->entries.push_back(std::move(e));
     return TextureHandle(impl_->entries.size() - 1);
@@ -396,10 +416,7 @@ bool TextureStore::lookupPacked(TextureHandle h, Vec2 uv, float width, int first
     Vec2 st = applyUvTransform(e.ref, uv);
     if (e.ref.flipV) st.y = 1 - st.y;
     if (!isFinite(st)) return false;
-    float v[12];
-    e.packed->lookup(st, width, 3 * first, 3 * count, v);
-    for (int i = 0; i < count; ++i)
-        out[i] = Vec3(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
+    e.packed->lookup(st, width, first, count, out);
     return true;
 }
 

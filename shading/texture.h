@@ -31,6 +31,8 @@ struct TextureRef {
     bool flipV = true;                  // glTF and USD put v = 0 at the image's bottom
 };
 
+struct Image;
+
 using TextureHandle = int; // index into a TextureStore; -1 = none
 
 class TextureStore {
@@ -56,13 +58,14 @@ class TextureStore {
     Vec4 lookup(TextureHandle h, Vec2 uv, float width) const;
 
     // Up to four data maps with the same look-up coordinates (the wavelength-
-    // dependent normal set) packed into one in-memory mipmapped texture (3
-    // channels each, scale and bias applied; see packed_texture.h). Returns -1
-    // when they cannot be packed (colour data, different sizes or uv
-    // transforms, unreadable): then they are looked up one by one.
+    // dependent normal set) packed into one in-memory mipmapped texture: scale and
+    // bias applied, each texel's vector kept as a direction in 32 bits (see
+    // CompactNormalSet in packed_texture.h). Returns -1 when they cannot be packed
+    // (colour data, different sizes or uv transforms, unreadable): then they are
+    // looked up one by one.
     TextureHandle addPacked(const std::vector<TextureRef>& refs);
-    // Maps [first, first + count) of a packed set at uv; false (use the
-    // fallbacks) on failure.
+    // Maps [first, first + count) of a packed set at uv: the filtered blend of the texels'
+    // unit vectors, to be normalised by the caller; false (use the fallbacks) on failure.
     bool lookupPacked(TextureHandle h, Vec2 uv, float width, int first, int count, Vec3* out) const;
 
     size_t size() const;
@@ -76,6 +79,7 @@ class TextureStore {
     size_t endBuild();
     // Bytes of the in-memory packed sets (OpenImageIO's cache is bounded on its own).
     size_t residentBytes() const;
+    size_t packedBytes(TextureHandle h) const; // of one packed set; 0 for any other handle
 
     // Folder for converted textures: $DERMIS_TEXTURE_CACHE, else
     // $XDG_CACHE_HOME/dermis/textures, else ~/.cache/dermis/textures.
@@ -88,5 +92,10 @@ class TextureStore {
 };
 
 Vec2 applyUvTransform(const TextureRef& ref, Vec2 uv);
+
+// A data map of at least 3 channels (a normal map) as a packed set holds it: its first three
+// channels with the reference's scale and bias applied, non-finite results replaced by the
+// fallback. False when the file cannot be read or has fewer than 3 channels.
+bool readDataMap(const TextureRef& ref, Image* out);
 
 } // namespace dermis

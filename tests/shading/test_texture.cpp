@@ -151,14 +151,15 @@ TEST(Texture, EndBuildReleasesThePackedSetsTheBuildNoLongerUsed) {
     ASSERT_GE(first, 0);
     EXPECT_EQ(store.endBuild(), 0u);
     const size_t oneSet = store.residentBytes();
-    // 16x16 to 1x1, 12 floats a texel: 341 texels.
-    EXPECT_EQ(oneSet, size_t(341) * 12 * sizeof(float));
+    // 16x16 to 1x1, four 32-bit normals a texel: 341 texels.
+    EXPECT_EQ(oneSet, size_t(341) * 4 * sizeof(uint32_t));
+    EXPECT_EQ(store.packedBytes(first), oneSet);
 
     store.beginBuild(); // an edit that leaves the maps alone keeps the set
     EXPECT_EQ(store.addPacked(refs), first);
     EXPECT_EQ(store.endBuild(), 0u);
 
-    rewrite(refs[2].path, 0.75f);
+    rewrite(refs[2].path, -0.25f);
     store.beginBuild(); // one map re-exported: a new set, and the old one freed
     const TextureHandle second = store.addPacked(refs);
     ASSERT_GE(second, 0);
@@ -167,8 +168,9 @@ TEST(Texture, EndBuildReleasesThePackedSetsTheBuildNoLongerUsed) {
     EXPECT_EQ(store.residentBytes(), oneSet);
     Vec3 v[4];
     ASSERT_TRUE(store.lookupPacked(second, Vec2(0.5f), 0, 0, 4, v));
-    EXPECT_NEAR(v[2].x, 0.75f, 1e-4f);
-    EXPECT_NEAR(v[1].x, 0.25f, 1e-4f);
+    // The set keeps directions: the re-exported map now points away from the others.
+    EXPECT_NEAR(v[2].x, -1 / std::sqrt(3.0f), 1e-4f);
+    EXPECT_NEAR(v[1].x, 1 / std::sqrt(3.0f), 1e-4f);
     // The released handle stays in range and gives the fallback, never freed memory.
     EXPECT_FALSE(store.isValid(first));
     EXPECT_FALSE(store.lookupPacked(first, Vec2(0.5f), 0, 0, 4, v));
