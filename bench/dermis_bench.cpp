@@ -79,11 +79,10 @@ int benchTrace(const Options& o) {
         for (int x = 0; x < n; ++x)
             rays.push_back(cam.generateRay(x + 0.5f, y + 0.5f, Vec2(0.5f)));
     const Vec3 toLight = glm::normalize(Vec3(0.4f, 0.7f, 0.6f));
-    RTCScene rtc = world.embreeScene();
 
     // Bare loop: the same camera rays, closest hit, then a shadow ray from o + t d nudged
     // by a fixed epsilon (what a minimal renderer does).
-    auto bare = [&](size_t* hits) {
+    auto bare = [&](RTCScene rtc, size_t* hits) {
         RTCIntersectContext ctx;
         rtcInitIntersectContext(&ctx);
         size_t h = 0;
@@ -135,12 +134,15 @@ int benchTrace(const Options& o) {
     WorldOptions cachedOptions;
     cachedOptions.cache = &cache;
     cached.build(cachedScene, cachedOptions, &err);
-    double tBare = 1e30, tEngine = 1e30, tCached = 1e30;
-    size_t hb = 0, he = 0, hc = 0;
+    double tBare = 1e30, tEngine = 1e30, tCached = 1e30, tBareCached = 1e30;
+    size_t hb = 0, he = 0, hc = 0, hbc = 0;
     for (int rep = 0; rep < 3; ++rep) {
         auto t0 = Clock::now();
-        bare(&hb);
+        bare(world.embreeScene(), &hb);
         tBare = std::min(tBare, since(t0));
+        t0 = Clock::now();
+        bare(cached.embreeScene(), &hbc);
+        tBareCached = std::min(tBareCached, since(t0));
         t0 = Clock::now();
         engine(world, &he);
         tEngine = std::min(tEngine, since(t0));
@@ -158,6 +160,9 @@ int benchTrace(const Options& o) {
     std::printf("  engine, cached   : %.3f s  %.2f Mrays/s  (%.3fx the engine: meshes as "
                 "instances, as in Hydra)\n",
                 tCached, raysTotal / tCached * 1e-6, tCached / tEngine);
+    std::printf("  bare loop, cached: %.3f s  %.2f Mrays/s  (%.3fx the bare loop: Embree's own "
+                "instance cost)\n",
+                tBareCached, raysTotal / tBareCached * 1e-6, tBareCached / tBare);
     if (hb != he) std::printf("  note: hit counts differ (bare %zu, engine %zu)\n", hb, he);
     return 0;
 }

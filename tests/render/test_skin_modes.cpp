@@ -92,3 +92,20 @@ TEST(SkinModes, WavelengthBlursRedMoreThanBlueAndKeepsSpecularDetail) {
     EXPECT_LT(detail(geo, 0), r);
     EXPECT_NE(wl.pixels, nm.pixels);
 }
+
+// The packed set's memory is reported for the material that has one (render stats), and only
+// for it: the equal maps are one map, never packed.
+TEST(SkinModes, WorldReportsTheMemoryOfEachMaterialsNormalSet) {
+    const BumpyScene distinct = bumpySphere(false), equal = bumpySphere(true);
+    World w;
+    std::string error;
+    ASSERT_TRUE(w.build(distinct.scene, WorldOptions(), &error)) << error;
+    ASSERT_EQ(w.stats().materialMemory.size(), 1u);
+    EXPECT_EQ(w.stats().materialMemory[0].material, distinct.scene.materials[0].name);
+    // 128x128 to 1x1 (21845 texels), four 32-bit normals a texel.
+    EXPECT_EQ(w.stats().materialMemory[0].normalSetBytes, size_t(21845) * 4 * 4);
+    EXPECT_EQ(w.stats().textureBytes, w.stats().materialMemory[0].normalSetBytes);
+    World e;
+    ASSERT_TRUE(e.build(equal.scene, WorldOptions(), &error)) << error;
+    EXPECT_TRUE(e.stats().materialMemory.empty());
+}
