@@ -19,6 +19,8 @@
 #include "render/walk_profile.h"
 #include "shading/packed_texture.h"
 
+#include <glm/gtc/matrix_transform.hpp>
+
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -48,6 +50,7 @@ double peakRssMb() {
 struct Options {
     std::string head = shippedHead().path;
     int size = 0, spp = 0; // 0: the benchmark's own default
+    int refineLevel = 0;   // trace: the head refined (Loop) to this level
 };
 
 bool loadHead(const Options& o, SceneDesc* s) {
@@ -66,6 +69,11 @@ bool loadHead(const Options& o, SceneDesc* s) {
 int benchTrace(const Options& o) {
     SceneDesc scene;
     if (!loadHead(o, &scene)) return 0;
+    if (o.refineLevel > 0)
+        for (MeshDesc& m : scene.meshes) {
+            m.scheme = SubdivScheme::Loop;
+            m.refineLevel = o.refineLevel;
+        }
     World world;
     std::string err;
     world.build(scene, WorldOptions(), &err);
@@ -125,19 +133,24 @@ int benchTrace(const Options& o) {
         }
         *hits = h;
     };
-    // The Hydra delegate's World: meshes kept in a GeometryCache, each placed as an instance.
+    // The Hydra delegate's World: meshes kept in a GeometryCache, traced in its top level.
     GeometryCache cache;
     SceneDesc cachedScene = scene;
     for (size_t i = 0; i < cachedScene.meshes.size(); ++i)
         cachedScene.meshes[i].cacheSlot = uint64_t(i) + 1;
-    World cached;
+    auto cachedWorld = std::make_unique<World>();
     WorldOptions cachedOptions;
     cachedOptions.cache = &cache;
-    cached.build(cachedScene, cachedOptions, &err);
+    auto t0 = Clock::now();
+    cachedWorld->build(cachedScene, cachedOptions, &err);
+    const double firstBuild = since(t0);
+    const WorldStats firstStats = cachedWorld->stats();
+    const World& cached = *cachedWorld;
     double tBare = 1e30, tEngine = 1e30, tCached = 1e30, tBareCached = 1e30;
     size_t hb = 0, he = 0, hc = 0, hbc = 0;
-    for (int rep = 0; rep < 3; ++rep) {
-        auto t0 = Clock::now();
+    const int reps = 5;
+    for (int rep = 0; rep < reps; ++rep) {
+        t0 = Clock::now();
         bare(world.embreeScene(), &hb);
         tBare = std::min(tBare, since(t0));
         t0 = Clock::now();
@@ -152,17 +165,31 @@ int benchTrace(const Options& o) {
     }
     const double raysTotal = double(rays.size() + hb);
     std::printf("trace: head %zu triangles, %dx%d primary rays (%zu hits) + shadow rays, single "
-                "thread, best of 3\n",
-                world.stats().outputTriangles, n, n, he);
+                "thread, best of %d\n",
+                world.stats().outputTriangles, n, n, he, reps);
     std::printf("  bare Embree loop : %.3f s  %.2f Mrays/s\n", tBare, raysTotal / tBare * 1e-6);
     std::printf("  engine           : %.3f s  %.2f Mrays/s\n", tEngine, raysTotal / tEngine * 1e-6);
     std::printf("  overhead ratio   : %.3fx (target <= 1.3x)\n", tEngine / tBare);
-    std::printf("  engine, cached   : %.3f s  %.2f Mrays/s  (%.3fx the engine: meshes as "
-                "instances, as in Hydra)\n",
+    std::printf("  engine, cached   : %.3f s  %.2f Mrays/s  (%.3fx the engine, target <= "
+                "1.03x: the Hydra delegate's World, meshes kept in a GeometryCache)\n",
                 tCached, raysTotal / tCached * 1e-6, tCached / tEngine);
-    std::printf("  bare loop, cached: %.3f s  %.2f Mrays/s  (%.3fx the bare loop: Embree's own "
-                "instance cost)\n",
+    std::printf("  bare loop, cached: %.3f s  %.2f Mrays/s  (%.3fx the bare loop on the "
+                "flattened World)\n",
                 tBareCached, raysTotal / tBareCached * 1e-6, tBareCached / tBare);
+    // A transform edit of every mesh, as a host moving the head: the cache moves the
+    // world-space copies and refits their BVHs.
+    cachedWorld.reset(); // the delegate releases the old World before it builds the new one
+    for (InstanceDesc& inst : cachedScene.instances)
+        inst.transform = glm::translate(Mat4(1), Vec3(0.01f, 0.02f, 0)) * inst.transform;
+    World edited;
+    t0 = Clock::now();
+    edited.build(cachedScene, cachedOptions, &err);
+    const double editBuild = since(t0);
+    std::printf("  transform edit   : World build %.4f s (BVH %.4f s; %d meshes built, %d moved) "
+                "against the first build's %.4f s (BVH %.4f s; without a cache %.4f s)\n",
+                editBuild, edited.stats().bvhSeconds, edited.stats().geometry.built,
+                edited.stats().geometry.moved, firstBuild, firstStats.bvhSeconds,
+                world.stats().bvhSeconds);
     if (hb != he) std::printf("  note: hit counts differ (bare %zu, engine %zu)\n", hb, he);
     return 0;
 }
@@ -713,7 +740,9 @@ int main(int argc, char** argv) {
         }
         return c;
     };
-    common(app.add_subcommand("trace", "engine tracing against a bare Embree loop"), true);
+    common(app.add_subcommand("trace", "engine tracing against a bare Embree loop"), true)
+        ->add_option("--refine-level", o.refineLevel, "refine the head (Loop) to this level")
+        ->check(CLI::Range(0, 4));
     common(app.add_subcommand("subdiv", "refinement and BVH build per million triangles"), false);
     common(app.add_subcommand("modes", "shading modes at equal spp"), true);
     common(app.add_subcommand("threads", "thread scaling: 1, 2 and all cores"), true);
