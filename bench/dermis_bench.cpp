@@ -19,6 +19,10 @@
 #include "render/walk_profile.h"
 #include "shading/packed_texture.h"
 
+#include <opensubdiv/far/primvarRefiner.h>
+#include <opensubdiv/far/topologyDescriptor.h>
+#include <opensubdiv/far/topologyRefinerFactory.h>
+
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <sys/resource.h>
@@ -29,6 +33,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <thread>
 
@@ -41,12 +46,6 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
 }
-double peakRssMb() {
-    rusage u{};
-    getrusage(RUSAGE_SELF, &u);
-    return u.ru_maxrss / 1024.0;
-}
-
 struct Options {
     std::string head = shippedHead().path;
     int size = 0, spp = 0; // 0: the benchmark's own default
@@ -194,25 +193,144 @@ int benchTrace(const Options& o) {
     return 0;
 }
 
+// Linux's account of this process's memory: the resident size now and its peak since
+// resetPeakRss(), in MB (/proc/self/status; 0 where absent).
+double statusMb(const char* field) {
+    std::ifstream f("/proc/self/status");
+    std::string line;
+    while (std::getline(f, line))
+        if (line.rfind(field, 0) == 0) return std::atof(line.c_str() + std::strlen(field)) / 1024;
+    return 0;
+}
+void resetPeakRss() {
+    std::ofstream("/proc/self/clear_refs") << "5"; // VmHWM back to VmRSS
+}
+
+template <int N> struct FarPrimvar {
+    float v[N];
+    void Clear(void* = nullptr) { std::fill(v, v + N, 0.0f); }
+    void AddWithWeight(const FarPrimvar& s, float w) {
+        for (int i = 0; i < N; ++i)
+            v[i] += w * s.v[i];
+    }
+};
+
+// Bare OpenSubdiv: the outputs of the engine's refinement (limit positions, limit normals and
+// tangents, face-varying uvs, the triangles' indices) from the same welded topology, and
+// nothing else: no validation, no per-corner arrays, no uv tangent frames.
+size_t bareFarRefine(const MeshDesc& d, int level) {
+    namespace Far = OpenSubdiv::Far;
+    namespace Sdc = OpenSubdiv::Sdc;
+    std::vector<int> remap;
+    const std::vector<Vec3> welded = weldPositions(d.positions, &remap);
+    std::vector<int> indices(d.faceVertexIndices.size());
+    for (size_t c = 0; c < indices.size(); ++c)
+        indices[c] = remap[d.faceVertexIndices[c]];
+    Far::TopologyDescriptor desc;
+    desc.numVertices = int(welded.size());
+    desc.numFaces = int(d.faceVertexCounts.size());
+    desc.numVertsPerFace = d.faceVertexCounts.data();
+    desc.vertIndicesPerFace = indices.data();
+    // The uvs, per input vertex: indexed by the unwelded corners.
+    Far::TopologyDescriptor::FVarChannel uvChannel;
+    uvChannel.numValues = int(d.uvs.size());
+    uvChannel.valueIndices = d.faceVertexIndices.data();
+    const bool uvs = d.uvs.size() == d.positions.size();
+    if (uvs) {
+        desc.numFVarChannels = 1;
+        desc.fvarChannels = &uvChannel;
+    }
+    Sdc::Options opts;
+    opts.SetVtxBoundaryInterpolation(Sdc::Options::VTX_BOUNDARY_EDGE_AND_CORNER);
+    opts.SetFVarLinearInterpolation(Sdc::Options::FVAR_LINEAR_CORNERS_PLUS1);
+    using Factory = Far::TopologyRefinerFactory<Far::TopologyDescriptor>;
+    std::unique_ptr<Far::TopologyRefiner> refiner(
+        Factory::Create(desc, Factory::Options(Sdc::SCHEME_LOOP, opts)));
+    if (!refiner) return 0;
+    Far::TopologyRefiner::UniformOptions uo(level);
+    uo.fullTopologyInLastLevel = true;
+    refiner->RefineUniform(uo);
+    std::vector<FarPrimvar<3>> verts(refiner->GetNumVerticesTotal());
+    for (size_t i = 0; i < welded.size(); ++i)
+        verts[i] = {{welded[i].x, welded[i].y, welded[i].z}};
+    std::vector<FarPrimvar<2>> fv(uvs ? refiner->GetNumFVarValuesTotal(0) : 0);
+    for (size_t i = 0; uvs && i < d.uvs.size(); ++i)
+        fv[i] = {{d.uvs[i].x, d.uvs[i].y}};
+    Far::PrimvarRefiner pr(*refiner);
+    FarPrimvar<3>* src = verts.data();
+    FarPrimvar<2>* fsrc = fv.data();
+    for (int l = 1; l <= level; ++l) {
+        FarPrimvar<3>* dst = src + refiner->GetLevel(l - 1).GetNumVertices();
+        pr.Interpolate(l, src, dst);
+        src = dst;
+        if (uvs) {
+            FarPrimvar<2>* fdst = fsrc + refiner->GetLevel(l - 1).GetNumFVarValues(0);
+            pr.InterpolateFaceVarying(l, fsrc, fdst, 0);
+            fsrc = fdst;
+        }
+    }
+    const Far::TopologyLevel& last = refiner->GetLevel(level);
+    const int n = last.GetNumVertices();
+    std::vector<FarPrimvar<3>> limit(n), du(n), dv(n);
+    pr.Limit(src, limit, du, dv);
+    std::vector<Vec3> normals(n);
+    for (int v = 0; v < n; ++v)
+        normals[v] = safeNormalize(glm::cross(Vec3(du[v].v[0], du[v].v[1], du[v].v[2]),
+                                              Vec3(dv[v].v[0], dv[v].v[1], dv[v].v[2])),
+                                   Vec3(0));
+    std::vector<FarPrimvar<2>> limitUv(uvs ? last.GetNumFVarValues(0) : 0);
+    if (uvs) pr.LimitFaceVarying(fsrc, limitUv, 0);
+    std::vector<uint32_t> triangles;
+    triangles.reserve(size_t(last.GetNumFaces()) * 3);
+    for (int f = 0; f < last.GetNumFaces(); ++f)
+        for (int v : last.GetFaceVertices(f))
+            triangles.push_back(uint32_t(v));
+    return triangles.size() / 3;
+}
+
 int benchSubdiv(const Options& o) {
     SceneDesc scene;
     if (!loadHead(o, &scene)) return 0;
-    std::printf("subdiv: head, Loop scheme (after welding UV seams)\n");
-    std::printf("  level  triangles   refine s   per Mtri   BVH s   per Mtri   peak RSS MB\n");
-    for (int level = 0; level <= 3; ++level) {
+    std::printf("subdiv: head, Loop scheme (after welding UV seams), single thread; the engine's "
+                "refinement (buildTriMesh) against bare OpenSubdiv on the same topology (best of "
+                "2), and a World build\n");
+    std::printf("  level  triangles   engine s   bare Far s   engine/bare (target <= 1.5)   peak "
+                "bytes/tri (target <= 250)   BVH s per Mtri\n");
+    for (int level = 1; level <= 3; ++level) {
         SceneDesc s = scene;
         for (MeshDesc& m : s.meshes) {
-            m.scheme = level > 0 ? SubdivScheme::Loop : SubdivScheme::None;
+            m.scheme = SubdivScheme::Loop;
             m.refineLevel = level;
+        }
+        double engine = 1e30, bare = 1e30, peakBytes = 0;
+        size_t triangles = 0, bareTriangles = 0;
+        for (int rep = 0; rep < 2; ++rep) {
+            auto t0 = Clock::now();
+            bareTriangles = 0;
+            for (const MeshDesc& m : s.meshes)
+                bareTriangles += bareFarRefine(m, level);
+            bare = std::min(bare, since(t0));
+            resetPeakRss();
+            const double before = statusMb("VmRSS:");
+            t0 = Clock::now();
+            triangles = 0;
+            {
+                std::vector<TriMesh> meshes;
+                for (const MeshDesc& m : s.meshes) {
+                    meshes.push_back(buildTriMesh(m));
+                    triangles += meshes.back().triangleCount();
+                }
+                engine = std::min(engine, since(t0));
+                peakBytes = (statusMb("VmHWM:") - before) * 1024 * 1024 / double(triangles);
+            }
         }
         World world;
         std::string err;
         world.build(s, WorldOptions(), &err);
-        const WorldStats& st = world.stats();
-        const double mt = st.outputTriangles * 1e-6;
-        std::printf("  %5d  %9zu   %8.3f   %8.3f   %5.3f   %8.3f   %8.1f\n", level,
-                    st.outputTriangles, st.refineSeconds, st.refineSeconds / mt, st.bvhSeconds,
-                    st.bvhSeconds / mt, peakRssMb());
+        std::printf("  %5d  %9zu   %8.3f   %10.3f   %27.2f   %26.0f   %14.3f%s\n", level, triangles,
+                    engine, bare, engine / bare, peakBytes,
+                    world.stats().bvhSeconds / (world.stats().outputTriangles * 1e-6),
+                    bareTriangles == triangles ? "" : "  (bare triangle count differs)");
     }
     return 0;
 }

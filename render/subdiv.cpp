@@ -8,6 +8,7 @@
 #include <opensubdiv/far/topologyDescriptor.h>
 #include <opensubdiv/far/topologyRefinerFactory.h>
 
+#include <algorithm>
 #include <chrono>
 #include <unordered_map>
 
@@ -15,6 +16,30 @@ namespace dermis {
 
 namespace Far = OpenSubdiv::Far;
 namespace Sdc = OpenSubdiv::Sdc;
+
+std::vector<Vec3> weldPositions(const std::vector<Vec3>& positions, std::vector<int>* remap) {
+    struct Key {
+        uint32_t x, y, z;
+        bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
+    };
+    struct KeyHash {
+        size_t operator()(const Key& k) const {
+            return (size_t(k.x) * 73856093u) ^ (size_t(k.y) * 19349663u) ^
+                   (size_t(k.z) * 83492791u);
+        }
+    };
+    std::unordered_map<Key, int, KeyHash> first;
+    remap->resize(positions.size());
+    std::vector<Vec3> welded;
+    for (size_t i = 0; i < positions.size(); ++i) {
+        const Vec3& v = positions[i];
+        const Key k{floatToBits(v.x + 0.0f), floatToBits(v.y + 0.0f), floatToBits(v.z + 0.0f)};
+        auto [it, inserted] = first.emplace(k, int(welded.size()));
+        if (inserted) welded.push_back(v);
+        (*remap)[i] = it->second;
+    }
+    return welded;
+}
 
 namespace {
 
@@ -144,26 +169,8 @@ Polygons validate(const MeshDesc& d) {
 // Merges vertices with bit-identical positions (glTF splits them at UV seams),
 // so that subdivision does not tear the surface along seams.
 void weldByPosition(Polygons& p) {
-    struct Key {
-        uint32_t x, y, z;
-        bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
-    };
-    struct KeyHash {
-        size_t operator()(const Key& k) const {
-            return (size_t(k.x) * 73856093u) ^ (size_t(k.y) * 19349663u) ^
-                   (size_t(k.z) * 83492791u);
-        }
-    };
-    std::unordered_map<Key, int, KeyHash> first;
-    std::vector<int> remap(p.positions.size());
-    std::vector<Vec3> welded;
-    for (size_t i = 0; i < p.positions.size(); ++i) {
-        const Vec3& v = p.positions[i];
-        const Key k{floatToBits(v.x + 0.0f), floatToBits(v.y + 0.0f), floatToBits(v.z + 0.0f)};
-        auto [it, inserted] = first.emplace(k, int(welded.size()));
-        if (inserted) welded.push_back(v);
-        remap[i] = it->second;
-    }
+    std::vector<int> remap;
+    std::vector<Vec3> welded = weldPositions(p.positions, &remap);
     if (welded.size() == p.positions.size()) return;
     for (int& i : p.indices)
         i = remap[i];
@@ -204,6 +211,11 @@ void triangulate(const Polygons& p, TriMesh& out) {
 void fillMissingNormals(TriMesh& m) {
     const size_t nt = m.triangleCount();
     const bool have = m.normals.size() == nt * 3;
+    // A refined mesh has its limit normals everywhere but at degenerate points: nothing to
+    // average then (the angle weights cost an acos per corner).
+    if (have && std::all_of(m.normals.begin(), m.normals.end(),
+                            [](const Vec3& n) { return glm::dot(n, n) >= 0.5f; }))
+        return;
     std::vector<Vec3> acc(m.positions.size(), Vec3(0));
     std::vector<Vec3> faceN(nt);
     for (size_t t = 0; t < nt; ++t) {
@@ -370,7 +382,22 @@ bool refine(const MeshDesc& d, const Polygons& p, int level, TriMesh& out) {
         if (!isFinite(out.positions[i]))
             out.positions[i] = Vec3(src[i].v[0], src[i].v[1], src[i].v[2]);
     }
-    // Map each refined face back to its base face for the elementId AOV.
+    // Free the refinement levels' points before the per-corner arrays exist (the peak).
+    std::vector<OsdPrimvar<3>>().swap(verts);
+    std::vector<OsdPrimvar<2>>().swap(fv);
+    std::vector<OsdPrimvar<3>>().swap(limitP);
+    std::vector<OsdPrimvar<3>>().swap(du);
+    std::vector<OsdPrimvar<3>>().swap(dv);
+    // The triangles (each refined face fanned), their uv corners and base faces (for the
+    // elementId AOV), read before the refiner goes: its topology is the largest part.
+    size_t triangles = 0;
+    for (int f = 0; f < last.GetNumFaces(); ++f)
+        if (!last.IsFaceHole(f))
+            triangles += size_t(std::max(0, last.GetFaceVertices(f).size() - 2));
+    out.indices.reserve(3 * triangles);
+    out.sourceFace.reserve(triangles);
+    std::vector<uint32_t> uvCorner;
+    if (!limitUv.empty()) uvCorner.reserve(3 * triangles);
     for (int f = 0; f < last.GetNumFaces(); ++f) {
         if (last.IsFaceHole(f)) continue;
         int base = f;
@@ -380,16 +407,20 @@ bool refine(const MeshDesc& d, const Polygons& p, int level, TriMesh& out) {
         Far::ConstIndexArray fuv;
         if (!limitUv.empty()) fuv = last.GetFaceFVarValues(f, 0);
         for (int k = 1; k + 1 < fvIdx.size(); ++k) {
-            const int c[3] = {0, k, k + 1};
-            for (int ci : c) {
+            for (int ci : {0, k, k + 1}) {
                 out.indices.push_back(uint32_t(fvIdx[ci]));
-                out.normals.push_back(vn[fvIdx[ci]]);
-                if (!limitUv.empty())
-                    out.uvs.push_back(Vec2(limitUv[fuv[ci]].v[0], limitUv[fuv[ci]].v[1]));
+                if (!limitUv.empty()) uvCorner.push_back(uint32_t(fuv[ci]));
             }
             out.sourceFace.push_back(uint32_t(p.sourceFace[base]));
         }
     }
+    refiner.reset();
+    out.normals.resize(out.indices.size());
+    for (size_t c = 0; c < out.indices.size(); ++c)
+        out.normals[c] = vn[out.indices[c]];
+    out.uvs.resize(uvCorner.size());
+    for (size_t c = 0; c < uvCorner.size(); ++c)
+        out.uvs[c] = Vec2(limitUv[uvCorner[c]].v[0], limitUv[uvCorner[c]].v[1]);
     return true;
 }
 

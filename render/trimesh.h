@@ -60,6 +60,11 @@ bool isClosedSurface(const MeshDesc& desc);
 // edge of the mesh halved per level (Loop and Catmull-Clark halve edges), 0 to 8.
 int refineLevelForEdgeLength(const MeshDesc& desc, float targetEdgeLength);
 
+// Positions that are bit for bit equal made one (-0 as +0): the distinct ones in first-seen
+// order, and for each input position its index among them. Refinement welds UV-seam duplicates
+// so; benchmarks of bare OpenSubdiv start from the same topology.
+std::vector<Vec3> weldPositions(const std::vector<Vec3>& positions, std::vector<int>* remap);
+
 // Per-corner tangents from UVs (handedness per triangle, so mirrored UVs work),
 // orthogonal to the corner normals. Without UVs: an arbitrary frame.
 void computeTangents(TriMesh& mesh);
