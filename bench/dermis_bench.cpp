@@ -132,6 +132,28 @@ int benchTrace(const Options& o) {
         }
         *hits = h;
     };
+    // The engine as the renderer traces camera rays: 16 at a time through Embree's packets
+    // (World::intersectCoherent; the renderer takes a pixel's samples, here 16 neighbours in a
+    // row), each hit's shadow ray alone.
+    auto enginePackets = [&](const World& w, size_t* hits) {
+        constexpr int kBatch = 16;
+        SurfaceHit hs[kBatch];
+        bool found[kBatch];
+        size_t h = 0;
+        for (size_t b = 0; b < rays.size(); b += kBatch) {
+            const int count = int(std::min<size_t>(kBatch, rays.size() - b));
+            w.intersectCoherent(&rays[b], count, hs, found);
+            for (int k = 0; k < count; ++k) {
+                if (!found[k]) continue;
+                ++h;
+                Ray s;
+                s.o = offsetRayOrigin(hs[k].p, hs[k].pError, hs[k].ng, toLight);
+                s.d = toLight;
+                w.occluded(s);
+            }
+        }
+        *hits = h;
+    };
     // The Hydra delegate's World: meshes kept in a GeometryCache, traced in its top level.
     GeometryCache cache;
     SceneDesc cachedScene = scene;
@@ -145,23 +167,37 @@ int benchTrace(const Options& o) {
     const double firstBuild = since(t0);
     const WorldStats firstStats = cachedWorld->stats();
     const World& cached = *cachedWorld;
-    double tBare = 1e30, tEngine = 1e30, tCached = 1e30, tBareCached = 1e30;
-    size_t hb = 0, he = 0, hc = 0, hbc = 0;
+    double tBare = 1e30, tEngine = 1e30, tCached = 1e30, tBareCached = 1e30, tPackets = 1e30;
+    size_t hb = 0, he = 0, hc = 0, hbc = 0, hp = 0;
     const int reps = 5;
+    std::vector<double> cachedRatios, packetGains;
     for (int rep = 0; rep < reps; ++rep) {
         t0 = Clock::now();
         bare(world.embreeScene(), &hb);
-        tBare = std::min(tBare, since(t0));
+        const double bareNow = since(t0);
+        tBare = std::min(tBare, bareNow);
         t0 = Clock::now();
         bare(cached.embreeScene(), &hbc);
         tBareCached = std::min(tBareCached, since(t0));
         t0 = Clock::now();
         engine(world, &he);
-        tEngine = std::min(tEngine, since(t0));
+        const double engineNow = since(t0);
+        tEngine = std::min(tEngine, engineNow);
+        t0 = Clock::now();
+        enginePackets(world, &hp);
+        tPackets = std::min(tPackets, since(t0));
+        packetGains.push_back(bareNow / since(t0));
         t0 = Clock::now();
         engine(cached, &hc);
-        tCached = std::min(tCached, since(t0));
+        const double cachedNow = since(t0);
+        tCached = std::min(tCached, cachedNow);
+        cachedRatios.push_back(cachedNow / engineNow);
     }
+    // The machine's speed drifts between runs: the ratio of neighbouring runs, at the median.
+    std::sort(cachedRatios.begin(), cachedRatios.end());
+    const double cachedRatio = cachedRatios[cachedRatios.size() / 2];
+    std::sort(packetGains.begin(), packetGains.end());
+    const double packetGain = packetGains[packetGains.size() / 2];
     const double raysTotal = double(rays.size() + hb);
     std::printf("trace: head %zu triangles, %dx%d primary rays (%zu hits) + shadow rays, single "
                 "thread, best of %d\n",
@@ -169,9 +205,15 @@ int benchTrace(const Options& o) {
     std::printf("  bare Embree loop : %.3f s  %.2f Mrays/s\n", tBare, raysTotal / tBare * 1e-6);
     std::printf("  engine           : %.3f s  %.2f Mrays/s\n", tEngine, raysTotal / tEngine * 1e-6);
     std::printf("  overhead ratio   : %.3fx (target <= 1.3x)\n", tEngine / tBare);
-    std::printf("  engine, cached   : %.3f s  %.2f Mrays/s  (%.3fx the engine, target <= "
-                "1.03x: the Hydra delegate's World, meshes kept in a GeometryCache)\n",
-                tCached, raysTotal / tCached * 1e-6, tCached / tEngine);
+    std::printf(
+        "  engine, packets  : %.3f s  %.2f Mrays/s  (%.2fx the bare single-ray loop's "
+        "throughput, the median, target >= 1.2x: camera rays 16 at a time, as the renderer traces "
+        "them)\n",
+        tPackets, raysTotal / tPackets * 1e-6, packetGain);
+    std::printf("  engine, cached   : %.3f s  %.2f Mrays/s  (%.3fx the engine, the median of "
+                "runs side by side, target <= 1.03x: the Hydra delegate's World, meshes kept in "
+                "a GeometryCache)\n",
+                tCached, raysTotal / tCached * 1e-6, cachedRatio);
     std::printf("  bare loop, cached: %.3f s  %.2f Mrays/s  (%.3fx the bare loop on the "
                 "flattened World)\n",
                 tBareCached, raysTotal / tBareCached * 1e-6, tBareCached / tBare);
@@ -190,6 +232,7 @@ int benchTrace(const Options& o) {
                 edited.stats().geometry.moved, firstBuild, firstStats.bvhSeconds,
                 world.stats().bvhSeconds);
     if (hb != he) std::printf("  note: hit counts differ (bare %zu, engine %zu)\n", hb, he);
+    if (hp != he) std::printf("  note: packets hit %zu, single rays %zu\n", hp, he);
     return 0;
 }
 

@@ -80,13 +80,28 @@ RGB PathTracer::cameraRadiance(const Ray& ray, Rng& rng, PathCounters& counters,
     return trace(ray, st, RGB(1), rng, counters, first, albedo, log);
 }
 
+RGB PathTracer::cameraRadiance(const Ray& ray, const TracedHit& firstHit, Rng& rng,
+                               PathCounters& counters, PixelFirstHit* first, RGB* albedo) const {
+    PathState st;
+    st.coneSpread = pixelSpread_;
+    st.given = &firstHit;
+    return trace(ray, st, RGB(1), rng, counters, first, albedo, nullptr);
+}
+
 RGB PathTracer::trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& counters,
                       PixelFirstHit* first, RGB* albedo, std::string* log) const {
     RGB L(0);
     const Vec3 cameraDir = ray.d;
     for (;;) {
         SurfaceHit hit;
-        const bool found = world_.intersect(ray, &hit, st.sourceTag);
+        bool found;
+        if (st.given) {
+            found = st.given->found;
+            if (found) hit = *st.given->hit;
+            st.given = nullptr;
+        } else {
+            found = world_.intersect(ray, &hit, st.sourceTag);
+        }
         const RGB le =
             emitted(ray, found, found ? hit.t : kInfinity, st.fromCamera, st.prevBsdfPdf);
         DERMIS_DCHECK(isFinite(le));

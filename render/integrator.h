@@ -41,6 +41,13 @@ class PathTracer {
     // --debug-sample).
     RGB cameraRadiance(const Ray& ray, Rng& rng, PathCounters& counters, PixelFirstHit* first,
                        RGB* albedo, std::string* log = nullptr) const;
+    // The same, with the ray's closest hit already found (World::intersectCoherent).
+    struct TracedHit {
+        bool found = false;
+        const SurfaceHit* hit = nullptr; // when found
+    };
+    RGB cameraRadiance(const Ray& ray, const TracedHit& firstHit, Rng& rng, PathCounters& counters,
+                       PixelFirstHit* first, RGB* albedo) const;
 
     // Irradiance entering the medium at a surface point through its specular layer: the
     // integral of L(wi) cos(n, wi) T_in(wi) over the hemisphere of its outward shading normal
@@ -63,6 +70,7 @@ class PathTracer {
         int transparentSteps = 0, culledSteps = 0;
         float coneWidth = 0, coneSpread = 0;
         uint64_t sourceTag = ~0ull;
+        const TracedHit* given = nullptr; // the first ray's hit, when already traced
     };
     RGB trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& counters,
               PixelFirstHit* first, RGB* albedo, std::string* log) const;

@@ -166,13 +166,18 @@ int Renderer::passSize() const {
     return std::clamp(done, 1, 16);
 }
 
+Ray Renderer::cameraSample(int x, int y, int s, Rng* rng) const {
+    *rng = pixelSampleRng(settings_.seed, uint32_t(x), uint32_t(y), uint32_t(s));
+    // The first sample goes through the pixel centre: its ids and depth are exact.
+    const Vec2 jitter = s == 0 ? Vec2(0.5f) : Vec2(rng->next(), rng->next());
+    const Vec2 lens(rng->next(), rng->next());
+    return camera_.generateRay(x + jitter.x, y + jitter.y, lens);
+}
+
 RGB Renderer::pixelSample(int x, int y, int s, PathCounters& counters, PixelFirstHit* first,
                           RGB* albedo, std::string* log) const {
-    Rng rng = pixelSampleRng(settings_.seed, uint32_t(x), uint32_t(y), uint32_t(s));
-    // The first sample goes through the pixel centre: its ids and depth are exact.
-    const Vec2 jitter = s == 0 ? Vec2(0.5f) : Vec2(rng.next(), rng.next());
-    const Vec2 lens(rng.next(), rng.next());
-    const Ray r = camera_.generateRay(x + jitter.x, y + jitter.y, lens);
+    Rng rng;
+    const Ray r = cameraSample(x, y, s, &rng);
     ++counters.cameraRays;
     return tracer_->cameraRadiance(r, rng, counters, first, albedo, log);
 }
@@ -192,15 +197,32 @@ void Renderer::renderTile(int x0, int y0, int x1, int y1, int s0, int s1, std::v
         for (int x = x0; x < x1; ++x) {
             const size_t i = size_t(y - oy) * w + size_t(x - ox);
             RGB sum(0), asum(0);
-            for (int s = s0; s < s1; ++s) {
-                PixelFirstHit first;
-                RGB a(0);
-                RGB L = pixelSample(x, y, s, counters, s == 0 ? &first : nullptr, &a, nullptr);
-                if (s == 0) firstHits[i] = first;
-                // Never a NaN pixel, and never silently: both are counted and reported.
-                if (!acceptSample(L, counters)) continue;
-                sum += L;
-                asum += a;
+            // A pixel's camera rays are traced together (Embree's packets: they are coherent),
+            // then each path goes on from its hit.
+            constexpr int kBatch = 16;
+            for (int b0 = s0; b0 < s1; b0 += kBatch) {
+                const int n = std::min(kBatch, s1 - b0);
+                Ray rays[kBatch];
+                Rng rngs[kBatch];
+                SurfaceHit hits[kBatch];
+                bool found[kBatch];
+                for (int k = 0; k < n; ++k)
+                    rays[k] = cameraSample(x, y, b0 + k, &rngs[k]);
+                counters.cameraRays += uint64_t(n);
+                world_.intersectCoherent(rays, n, hits, found);
+                for (int k = 0; k < n; ++k) {
+                    const int s = b0 + k;
+                    PixelFirstHit first;
+                    RGB a(0);
+                    const PathTracer::TracedHit traced{found[k], &hits[k]};
+                    RGB L = tracer_->cameraRadiance(rays[k], traced, rngs[k], counters,
+                                                    s == 0 ? &first : nullptr, &a);
+                    if (s == 0) firstHits[i] = first;
+                    // Never a NaN pixel, and never silently: both are counted and reported.
+                    if (!acceptSample(L, counters)) continue;
+                    sum += L;
+                    asum += a;
+                }
             }
             color[i] = sum;
             albedo[i] = asum;

@@ -91,6 +91,8 @@ class Renderer {
                     PathCounters& counters) const;
     RGB pixelSample(int x, int y, int sample, PathCounters& counters, PixelFirstHit* first,
                     RGB* albedo, std::string* log) const;
+    // A sample's camera ray, and its generator as the path goes on with it.
+    Ray cameraSample(int x, int y, int sample, Rng* rng) const;
 
     const World& world_;
     Camera camera_;

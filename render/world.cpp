@@ -406,17 +406,61 @@ bool World::intersect(const Ray& ray, SurfaceHit* hit, uint64_t tag) const {
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(top_, &ctx, &rh);
-    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+    return acceptHit(ray, rh.ray.tfar, rh.hit.u, rh.hit.v, rh.hit.geomID, rh.hit.instID[0],
+                     rh.hit.primID, hit);
+}
+
+bool World::acceptHit(const Ray& ray, float t, float u, float v, unsigned geomId, unsigned instId,
+                      unsigned primId, SurfaceHit* hit) const {
+    if (geomId == RTC_INVALID_GEOMETRY_ID) return false;
     // Without RTC_SCENE_FLAG_ROBUST, Embree reports a ray running along the edge of a triangle
     // whose plane holds it as a hit at t = 0/0 (found by fuzz_scene): no usable hit.
-    if (!(rh.ray.tfar >= ray.tMin) || !std::isfinite(rh.hit.u) || !std::isfinite(rh.hit.v))
-        return false;
-    const unsigned topId =
-        rh.hit.instID[0] != RTC_INVALID_GEOMETRY_ID ? rh.hit.instID[0] : rh.hit.geomID;
+    if (!(t >= ray.tMin) || !std::isfinite(u) || !std::isfinite(v)) return false;
+    const unsigned topId = instId != RTC_INVALID_GEOMETRY_ID ? instId : geomId;
     if (topId >= geomToInstance_.size() || geomToInstance_[topId] < 0) return false;
-    surfacePoint(geomToInstance_[topId], rh.hit.primID, rh.hit.u, rh.hit.v, hit);
-    hit->t = rh.ray.tfar;
+    surfacePoint(geomToInstance_[topId], primId, u, v, hit);
+    hit->t = t;
     return true;
+}
+
+void World::intersectCoherent(const Ray* rays, int count, SurfaceHit* hits, bool* found,
+                              uint64_t tag) const {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    for (int first = 0; first < count; first += 8) {
+        const int lanes = std::min(8, count - first);
+        alignas(32) RTCRayHit8 rh;
+        alignas(32) int valid[8];
+        for (int k = 0; k < 8; ++k) {
+            const Ray* ray = k < lanes ? &rays[first + k] : nullptr;
+            valid[k] = ray && !instances_.empty() && validRay(*ray, tag) ? -1 : 0;
+            Ray idle; // a well-formed ray for the lanes Embree skips
+            idle.o = Vec3(0);
+            idle.d = Vec3(0, 0, 1);
+            const Ray& r = valid[k] ? *ray : idle;
+            rh.ray.org_x[k] = r.o.x;
+            rh.ray.org_y[k] = r.o.y;
+            rh.ray.org_z[k] = r.o.z;
+            rh.ray.dir_x[k] = r.d.x;
+            rh.ray.dir_y[k] = r.d.y;
+            rh.ray.dir_z[k] = r.d.z;
+            rh.ray.tnear[k] = r.tMin;
+            rh.ray.tfar[k] = std::isfinite(r.tMax) ? r.tMax : std::numeric_limits<float>::max();
+            rh.ray.mask[k] = 0xFFFFFFFF;
+            rh.ray.time[k] = 0;
+            rh.ray.flags[k] = 0;
+            rh.ray.id[k] = unsigned(k);
+            rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+            rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+        }
+        rtcIntersect8(valid, top_, &ctx, &rh);
+        for (int k = 0; k < lanes; ++k)
+            found[first + k] =
+                valid[k] && acceptHit(rays[first + k], rh.ray.tfar[k], rh.hit.u[k], rh.hit.v[k],
+                                      rh.hit.geomID[k], rh.hit.instID[0][k], rh.hit.primID[k],
+                                      &hits[first + k]);
+    }
 }
 
 size_t World::triangleCount(int instance) const {

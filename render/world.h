@@ -115,6 +115,10 @@ class World {
     // which is reported once per `sourceTag` and never reaches Embree.
     bool intersect(const Ray& ray, SurfaceHit* hit, uint64_t sourceTag = ~0ull) const;
     bool occluded(const Ray& ray, uint64_t sourceTag = ~0ull) const;
+    // Closest hits of coherent rays (the samples of one pixel, a tile's camera rays), through
+    // Embree's 8-wide packets: found[i] and hits[i] as intersect(rays[i]) gives them.
+    void intersectCoherent(const Ray* rays, int count, SurfaceHit* hits, bool* found,
+                           uint64_t sourceTag = ~0ull) const;
 
     // Instances (placements of meshes) and their triangles, for passes over the
     // surface (the dipole's irradiance samples).
@@ -170,6 +174,9 @@ class World {
         std::string name;
     };
     bool validRay(const Ray& ray, uint64_t tag) const;
+    // An Embree hit as a SurfaceHit; false when there is none or it is unusable.
+    bool acceptHit(const Ray& ray, float t, float u, float v, unsigned geomId, unsigned instId,
+                   unsigned primId, SurfaceHit* hit) const;
     const TriMesh& triangles(const Instance& inst) const { return meshes_[inst.mesh].built->tri; }
 
     RTCDevice device_ = nullptr;
