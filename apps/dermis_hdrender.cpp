@@ -507,15 +507,14 @@ struct Harness {
         auto count64 = [&](const char* key) {
             return (long long)VtValue::Cast<int64_t>(get(key)).GetWithDefault(int64_t(0));
         };
-        std::printf("%s: meshes %d built, %d refitted, %d reused, %d moved (refine %.4f s, BVH "
-                    "%.4f s); "
+        std::printf("%s: meshes %d built, %d refitted, %d reused (refine %.4f s, BVH %.4f s); "
                     "packed textures %.1f MB, %d released; %lld NaN/Inf samples dropped, %lld "
                     "negative clamped\n",
                     label.c_str(), count("dermis:meshesBuilt"), count("dermis:meshesRefit"),
-                    count("dermis:meshesReused"), count("dermis:meshesMoved"),
-                    real("dermis:refineSeconds"), real("dermis:bvhSeconds"),
-                    real("dermis:textureMegabytes"), count("dermis:texturesReleased"),
-                    count64("dermis:droppedSamples"), count64("dermis:negativeSamples"));
+                    count("dermis:meshesReused"), real("dermis:refineSeconds"),
+                    real("dermis:bvhSeconds"), real("dermis:textureMegabytes"),
+                    count("dermis:texturesReleased"), count64("dermis:droppedSamples"),
+                    count64("dermis:negativeSamples"));
         const VtValue perMaterial = get("dermis:normalSetMegabytes");
         if (perMaterial.IsHolding<VtDictionary>())
             for (const auto& [material, mb] : perMaterial.UncheckedGet<VtDictionary>())

@@ -154,7 +154,7 @@ int benchTrace(const Options& o) {
         }
         *hits = h;
     };
-    // The Hydra delegate's World: meshes kept in a GeometryCache, traced in its top level.
+    // The Hydra delegate's World: meshes kept in a GeometryCache, each placed as an instance.
     GeometryCache cache;
     SceneDesc cachedScene = scene;
     for (size_t i = 0; i < cachedScene.meshes.size(); ++i)
@@ -217,8 +217,8 @@ int benchTrace(const Options& o) {
     std::printf("  bare loop, cached: %.3f s  %.2f Mrays/s  (%.3fx the bare loop on the "
                 "flattened World)\n",
                 tBareCached, raysTotal / tBareCached * 1e-6, tBareCached / tBare);
-    // A transform edit of every mesh, as a host moving the head: the cache moves the
-    // world-space copies and refits their BVHs.
+    // A transform edit of every mesh, as a host moving the head: the cache reuses the meshes'
+    // BVHs and builds the top level again.
     cachedWorld.reset(); // the delegate releases the old World before it builds the new one
     for (InstanceDesc& inst : cachedScene.instances)
         inst.transform = glm::translate(Mat4(1), Vec3(0.01f, 0.02f, 0)) * inst.transform;
@@ -226,10 +226,10 @@ int benchTrace(const Options& o) {
     t0 = Clock::now();
     edited.build(cachedScene, cachedOptions, &err);
     const double editBuild = since(t0);
-    std::printf("  transform edit   : World build %.4f s (BVH %.4f s; %d meshes built, %d moved) "
+    std::printf("  transform edit   : World build %.4f s (BVH %.4f s; %d meshes built, %d reused) "
                 "against the first build's %.4f s (BVH %.4f s; without a cache %.4f s)\n",
                 editBuild, edited.stats().bvhSeconds, edited.stats().geometry.built,
-                edited.stats().geometry.moved, firstBuild, firstStats.bvhSeconds,
+                edited.stats().geometry.reused, firstBuild, firstStats.bvhSeconds,
                 world.stats().bvhSeconds);
     if (hb != he) std::printf("  note: hit counts differ (bare %zu, engine %zu)\n", hb, he);
     if (hp != he) std::printf("  note: packets hit %zu, single rays %zu\n", hp, he);

@@ -230,7 +230,6 @@ VtDictionary HdDermisRenderDelegate::GetRenderStats() const {
     stats["dermis:meshesBuilt"] = world.geometry.built;
     stats["dermis:meshesRefit"] = world.geometry.refit;
     stats["dermis:meshesReused"] = world.geometry.reused;
-    stats["dermis:meshesMoved"] = world.geometry.moved; // world-space copies refitted
     stats["dermis:refineSeconds"] = world.refineSeconds;
     stats["dermis:bvhSeconds"] = world.bvhSeconds;
     // In-memory packed normal sets, and texture versions the last edit no longer needed.

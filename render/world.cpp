@@ -107,10 +107,7 @@ World::World() : textures_(std::make_shared<TextureStore>()) {}
 
 World::~World() {
     meshes_.clear(); // uncached meshes release their scenes before the device
-    if (topLender_)
-        topLender_->releaseTopLevel();
-    else if (top_)
-        rtcReleaseScene(top_);
+    if (top_) rtcReleaseScene(top_);
     if (device_) rtcReleaseDevice(device_);
 }
 
@@ -187,9 +184,6 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
     // Meshes not from the cache: this World's own, still mutable (flattened below).
     std::vector<std::shared_ptr<BuiltMesh>> own(scene.meshes.size());
     if (cache) cache->beginBuild();
-    // The cache's top level, unless another World holds it: then this one has its own, where
-    // every cached mesh is an instance.
-    RTCScene lent = cache ? cache->beginTopLevel() : nullptr;
     // The material and object scale of each mesh's first placement: its displacement, and its
     // millimetres for a target edge length.
     std::vector<int> firstMaterial(scene.meshes.size(), -1);
@@ -207,7 +201,7 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
         const MeshDesc& d = plan.desc;
         const DisplacementFn* disp = plan.displacement ? &plan.displacement : nullptr;
         if (cache && d.cacheSlot != 0) {
-            meshes_[i].built = cache->acquire(d, stats_.geometry, disp, !lent || uses[i] > 1);
+            meshes_[i].built = cache->acquire(d, stats_.geometry, disp);
         } else {
             own[i] = std::make_shared<BuiltMesh>();
             own[i]->tri = buildTriMesh(d, nullptr, disp);
@@ -230,20 +224,9 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
     stats_.refineSeconds = secondsSince(tRefine) - stats_.geometry.bvhSeconds;
 
     const auto tBvh = std::chrono::steady_clock::now();
-    if (lent) {
-        top_ = lent;
-        topLender_ = cache;
-    } else {
-        top_ = rtcNewScene(device_);
-        // Robust traversal always: Debian's Embree asserts on NaN hits that the fast mode can
-        // make.
-        rtcSetSceneFlags(top_, RTC_SCENE_FLAG_ROBUST);
-    }
-    auto attach = [&](RTCGeometry g) {
-        const unsigned id = lent ? cache->attachForThisBuild(g) : rtcAttachGeometry(top_, g);
-        rtcReleaseGeometry(g);
-        return id;
-    };
+    top_ = rtcNewScene(device_);
+    // Robust traversal always: Debian's Embree asserts on NaN hits that the fast mode can make.
+    rtcSetSceneFlags(top_, RTC_SCENE_FLAG_ROBUST);
     bmin_ = Vec3(kInfinity);
     bmax_ = Vec3(-kInfinity);
     for (const InstanceDesc& inst : placements) {
@@ -269,7 +252,9 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
                 n = safeNormalize(in.normalXf * n, Vec3(0, 0, 1));
             for (Vec4& tg : t.tangents)
                 tg = Vec4(safeNormalize(Mat3(in.xf) * Vec3(tg), Vec3(1, 0, 0)), tg.w);
-            geomId = attach(makeTriangleGeometry(device_, t));
+            RTCGeometry g = makeTriangleGeometry(device_, t);
+            geomId = rtcAttachGeometry(top_, g);
+            rtcReleaseGeometry(g);
             for (const Vec3& p : t.positions) {
                 bmin_ = glm::min(bmin_, p);
                 bmax_ = glm::max(bmax_, p);
@@ -277,19 +262,6 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
             in.xf = Mat4(1);
             in.normalXf = Mat3(1);
             in.areaScale = 1;
-        } else if (uses[inst.mesh] == 1 && lent) {
-            // Cached and placed once: the cache's world-space copy of its points, traced
-            // without an instance transform.
-            const GeometryCache::Flattened f =
-                cache->placeFlattened(scene.meshes[inst.mesh].cacheSlot, meshes_[inst.mesh].built,
-                                      in.xf, stats_.geometry);
-            geomId = f.geomId;
-            in.worldPositions = f.positions;
-            in.linearIdentity = Mat3(in.xf) == Mat3(1);
-            for (const Vec3& p : *f.positions) {
-                bmin_ = glm::min(bmin_, p);
-                bmax_ = glm::max(bmax_, p);
-            }
         } else {
             // Embree intersects an instance with the ray in its object space, where
             // ||inverse(A)|| * (|o| + |t|) must stay within range: lower the ray limit to
@@ -323,16 +295,12 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
             }
             rayLimit_ = std::min(rayLimit_, float(limit));
             if (mine && !mine->scene) buildMeshBvh(device_, *mine);
-            if (!mesh.scene) { // the cache builds one for every mesh it is asked to instance
-                logWarning("mesh '" + scene.meshes[inst.mesh].name +
-                           "': no BVH to instance (internal error); instance ignored");
-                continue;
-            }
             RTCGeometry g = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_INSTANCE);
             rtcSetGeometryInstancedScene(g, mesh.scene);
             rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, &in.xf[0][0]);
             rtcCommitGeometry(g);
-            geomId = attach(g);
+            geomId = rtcAttachGeometry(top_, g);
+            rtcReleaseGeometry(g);
             stats_.embreeInstances++;
             for (const Vec3& p : mesh.tri.positions) {
                 const Vec3 w = Vec3(in.xf * Vec4(p, 1));
@@ -346,10 +314,7 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
     }
     for (size_t i = 0; i < own.size(); ++i)
         if (own[i]) meshes_[i].built = std::move(own[i]);
-    if (lent)
-        cache->commitTopLevel();
-    else
-        rtcCommitScene(top_);
+    rtcCommitScene(top_);
     stats_.bvhSeconds = secondsSince(tBvh) + stats_.geometry.bvhSeconds;
     if (instances_.empty()) bmin_ = bmax_ = Vec3(0);
     stats_.meshes = int(scene.meshes.size());
@@ -473,9 +438,7 @@ float World::triangleArea(int instance, uint32_t tri) const {
     const uint32_t* idx = &m.indices[3 * size_t(tri)];
     Vec3 p[3];
     for (int k = 0; k < 3; ++k)
-        p[k] = inst.worldPositions ? (*inst.worldPositions)[idx[k]]
-               : inst.worldSpace   ? m.positions[idx[k]]
-                                   : Vec3(inst.xf * Vec4(m.positions[idx[k]], 1));
+        p[k] = inst.worldSpace ? m.positions[idx[k]] : Vec3(inst.xf * Vec4(m.positions[idx[k]], 1));
     return 0.5f * glm::length(glm::cross(p[1] - p[0], p[2] - p[0]));
 }
 
@@ -484,8 +447,7 @@ void World::surfacePoint(int ii, uint32_t tri, float b1, float b2, SurfaceHit* h
     const TriMesh& m = triangles(inst);
     const float b0 = 1 - b1 - b2;
     const uint32_t* idx = &m.indices[3 * tri];
-    const std::vector<Vec3>& points = inst.worldPositions ? *inst.worldPositions : m.positions;
-    const Vec3 &p0 = points[idx[0]], &p1 = points[idx[1]], &p2 = points[idx[2]];
+    const Vec3 &p0 = m.positions[idx[0]], &p1 = m.positions[idx[1]], &p2 = m.positions[idx[2]];
     // Hit point from barycentrics, with its rounding error bound (pbrt-v3 3.9.4).
     Vec3 p = b0 * p0 + b1 * p1 + b2 * p2;
     Vec3 err = gammaBound(7) * (glm::abs(b0 * p0) + glm::abs(b1 * p1) + glm::abs(b2 * p2));
@@ -493,14 +455,7 @@ void World::surfacePoint(int ii, uint32_t tri, float b1, float b2, SurfaceHit* h
     const size_t c = 3 * size_t(tri);
     Vec3 ns = b0 * m.normals[c] + b1 * m.normals[c + 1] + b2 * m.normals[c + 2];
     Vec4 tg = b0 * m.tangents[c] + b1 * m.tangents[c + 1] + b2 * m.tangents[c + 2];
-    float areaScale = inst.areaScale;
-    if (inst.worldPositions) {
-        areaScale = 1; // p and ng are world space already
-        if (!inst.linearIdentity) {
-            ns = inst.normalXf * ns;
-            tg = Vec4(Mat3(inst.xf) * Vec3(tg), tg.w);
-        }
-    } else if (!inst.worldSpace) {
+    if (!inst.worldSpace) {
         p = transformPointWithError(inst.xf, p, err, &err);
         ng = inst.normalXf * ng;
         ns = inst.normalXf * ns;
@@ -518,7 +473,7 @@ void World::surfacePoint(int ii, uint32_t tri, float b1, float b2, SurfaceHit* h
         hit->uv = b0 * t0 + b1 * t1 + b2 * t2;
         const float uvArea =
             std::abs((t1.x - t0.x) * (t2.y - t0.y) - (t2.x - t0.x) * (t1.y - t0.y));
-        const float worldArea = glm::length(ng) * areaScale;
+        const float worldArea = glm::length(ng) * inst.areaScale;
         hit->uvPerWorld = worldArea > 0 ? std::sqrt(uvArea / worldArea) : 0;
     }
     hit->hasColor = !m.colors.empty();

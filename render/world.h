@@ -76,9 +76,8 @@ struct WorldOptions {
     bool edgeLengthInMm = false;
     // Refinement beyond this many triangles per mesh is lowered a level at a time (warned).
     size_t maxTrianglesPerMesh = size_t(1) << 26;
-    // Keeps built meshes between builds (see geometry_cache.h): a mesh with a cacheSlot placed
-    // once is traced from a world-space copy in the cache's top level, one placed more often
-    // as instances of its BVH. Must outlive the World.
+    // Keeps built meshes between builds (see geometry_cache.h); every mesh with a cacheSlot is
+    // then placed as an instance. Must outlive the World.
     GeometryCache* cache = nullptr;
     // Textures kept between builds (files read again only when they change); null: this
     // World's own. No other World may read a shared store while this one builds: what this
@@ -157,10 +156,6 @@ class World {
         InstanceDesc desc;
         int mesh = -1;
         bool worldSpace = false; // mesh transformed into world space in the top scene
-        // A cached mesh placed once: traced from the cache's world-space copy of its points
-        // (its normals and tangents are still the mesh's, through normalXf unless that is 1).
-        const std::vector<Vec3>* worldPositions = nullptr;
-        bool linearIdentity = false; // xf has no rotation or scale: normals as they are
         Mat4 xf{1};
         Mat3 normalXf{1};
         // |det| of xf: an object-space cross product taken through normalXf has the world
@@ -181,7 +176,6 @@ class World {
 
     RTCDevice device_ = nullptr;
     RTCScene top_ = nullptr;
-    GeometryCache* topLender_ = nullptr; // the cache whose top level top_ is, while held
     std::vector<Mesh> meshes_;
     std::vector<Instance> instances_;
     std::vector<int> geomToInstance_; // top-level geomID -> instance

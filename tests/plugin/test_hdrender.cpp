@@ -220,8 +220,7 @@ TEST_P(HdRenderEdit, IsAbsorbedAsExpectedAndMatchesAFreshRender) {
     const std::string out = outPath("before.exr"), edited = outPath("before.edited.exr");
     const std::string log =
         renderOk(scene("light_dome.usda") + " -o " + out + " --edit " + scene(c.edit) + kQuick);
-    EXPECT_NE(log.find("render: meshes 3 built, 0 refitted, 0 reused, 0 moved"), std::string::npos)
-        << log;
+    EXPECT_NE(log.find("render: meshes 3 built, 0 refitted, 0 reused"), std::string::npos) << log;
     EXPECT_NE(log.find(std::string("edited: meshes ") + c.expected), std::string::npos)
         << "expected " << c.expected << ":\n"
         << log;
@@ -241,11 +240,10 @@ TEST_P(HdRenderEdit, IsAbsorbedAsExpectedAndMatchesAFreshRender) {
 
 INSTANTIATE_TEST_SUITE_P(
     ChangeTracking, HdRenderEdit,
-    // A moved mesh placed once: its world-space copy moves and its BVH is refitted.
-    ::testing::Values(EditCase{"edit_move.usda", "0 built, 0 refitted, 3 reused, 1 moved"},
-                      EditCase{"edit_material.usda", "0 built, 0 refitted, 3 reused, 0 moved"},
-                      EditCase{"edit_points.usda", "0 built, 1 refitted, 2 reused, 0 moved"},
-                      EditCase{"edit_topology.usda", "1 built, 0 refitted, 2 reused, 0 moved"}),
+    ::testing::Values(EditCase{"edit_move.usda", "0 built, 0 refitted, 3 reused"},
+                      EditCase{"edit_material.usda", "0 built, 0 refitted, 3 reused"},
+                      EditCase{"edit_points.usda", "0 built, 1 refitted, 2 reused"},
+                      EditCase{"edit_topology.usda", "1 built, 0 refitted, 2 reused"}),
     [](const ::testing::TestParamInfo<EditCase>& info) {
         std::string n = info.param.edit;
         n = n.substr(5, n.size() - 10); // edit_NAME.usda -> NAME

@@ -8,8 +8,6 @@
 
 #include <gtest/gtest.h>
 
-#include <memory>
-
 using namespace dermis;
 
 namespace {
@@ -73,7 +71,6 @@ TEST(GeometryCache, ReusesOnTransformEditsRefitsOnPointEditsRebuildsOnTopology) 
         const GeometryCounts c = build(w, twoMeshes(there, 0, 1), &cache);
         EXPECT_EQ(c.reused, 2);
         EXPECT_EQ(c.built + c.refit, 0);
-        EXPECT_EQ(c.moved, 1); // the sphere's world-space copy, refitted
         build(fresh, twoMeshes(there, 0, 1), nullptr);
         expectSameDepths(w, fresh);
         EXPECT_NEAR(depthAt(w, 0.7f, 0.2f), 10 + 0.3f - 0.5f, 1e-3f);
@@ -126,11 +123,9 @@ TEST(GeometryCache, DoesNotRefitAMeshThatAWorldStillReads) {
     EXPECT_NEAR(depthAt(second, -1.5f, 1.5f), 10.25f, 1e-4f);
 }
 
-// A cached mesh placed once is traced from the cache's world-space copy of its points; while
-// another World holds the cache's top level it is an instance (object-space triangles); an
-// uncached one is baked into world space. The hit and its texture footprint must come out the
-// same, also under a non-rigid transform; the copy is bit for bit the baked mesh.
-TEST(GeometryCache, CopiedInstancedAndBakedMeshesGiveTheSameHit) {
+// A cached mesh is an instance (object-space triangles), an uncached one used once is baked into
+// world space: the texture footprint must come out the same, also under a non-rigid transform.
+TEST(GeometryCache, InstancedAndFlattenedMeshesGiveTheSameHitDifferentials) {
     SceneDesc s;
     MeshDesc plane = makePlane(1, 1);
     plane.cacheSlot = 1;
@@ -138,69 +133,24 @@ TEST(GeometryCache, CopiedInstancedAndBakedMeshesGiveTheSameHit) {
     s.meshes = {plane};
     InstanceDesc in;
     in.mesh = 0;
-    in.transform = glm::rotate(glm::scale(Mat4(1), Vec3(2.0f, 3.0f, 1.0f)), 0.3f, Vec3(0, 1, 0));
+    in.transform = glm::scale(Mat4(1), Vec3(2.0f, 3.0f, 1.0f));
     s.instances = {in};
     GeometryCache cache;
-    auto copied = std::make_unique<World>();
-    World instanced, baked;
-    build(*copied, s, &cache);   // holds the cache's top level
-    build(instanced, s, &cache); // so this one builds its own, of instances
-    build(baked, s, nullptr);
-    ASSERT_EQ(copied->stats().embreeInstances, 0);
+    World instanced, flattened;
+    build(instanced, s, &cache);
+    build(flattened, s, nullptr);
     ASSERT_EQ(instanced.stats().embreeInstances, 1);
-    ASSERT_EQ(baked.stats().embreeInstances, 0);
+    ASSERT_EQ(flattened.stats().embreeInstances, 0);
     Ray r;
     r.o = Vec3(0.3f, -0.4f, 5);
     r.d = Vec3(0, 0, -1);
-    SurfaceHit b;
-    ASSERT_TRUE(baked.intersect(r, &b));
-    ASSERT_TRUE(b.hasUv);
+    SurfaceHit a, b;
+    ASSERT_TRUE(instanced.intersect(r, &a));
+    ASSERT_TRUE(flattened.intersect(r, &b));
+    ASSERT_TRUE(a.hasUv && b.hasUv);
     EXPECT_GT(b.uvPerWorld, 0.0f);
-    for (const World* w : std::initializer_list<const World*>{copied.get(), &instanced}) {
-        SurfaceHit a;
-        ASSERT_TRUE(w->intersect(r, &a));
-        ASSERT_TRUE(a.hasUv);
-        EXPECT_NEAR(a.uvPerWorld, b.uvPerWorld, 1e-5f * b.uvPerWorld);
-        EXPECT_NEAR(a.uv.x, b.uv.x, 1e-6f);
-        EXPECT_NEAR(a.uv.y, b.uv.y, 1e-6f);
-        EXPECT_NEAR(glm::dot(a.ns, b.ns), 1.0f, 1e-6f);
-        EXPECT_NEAR(glm::dot(glm::normalize(Vec3(a.tangent)), glm::normalize(Vec3(b.tangent))),
-                    1.0f, 1e-6f);
-        EXPECT_NEAR(a.t, b.t, 1e-5f);
-    }
-    SurfaceHit a;
-    ASSERT_TRUE(copied->intersect(r, &a));
-    EXPECT_EQ(a.t, b.t);
-    EXPECT_EQ(a.p, b.p);
-    EXPECT_EQ(a.pError, b.pError);
-    // The top level goes back to the cache with the World that held it.
-    copied.reset();
-    World again;
-    build(again, s, &cache);
-    EXPECT_EQ(again.stats().embreeInstances, 0);
-    EXPECT_EQ(again.stats().geometry.reused, 1);
-}
-
-// A mesh placed once has no BVH of its own (its copy has one); placed twice, it is instanced,
-// and its BVH is built from the cached triangles without refining them again.
-TEST(GeometryCache, AMeshPlacedAgainIsInstancedFromItsCachedTriangles) {
-    GeometryCache cache;
-    SceneDesc once = twoMeshes(Mat4(1), 0, 1);
-    {
-        World w;
-        build(w, once, &cache);
-        EXPECT_EQ(w.stats().embreeInstances, 0);
-    }
-    SceneDesc twice = once;
-    InstanceDesc moved = twice.instances[0];
-    moved.transform = glm::translate(Mat4(1), Vec3(1, 1, 0));
-    twice.instances.push_back(moved);
-    World w, fresh;
-    const GeometryCounts c = build(w, twice, &cache);
-    EXPECT_EQ(c.reused, 2);
-    EXPECT_EQ(c.built, 0);
-    EXPECT_EQ(w.stats().embreeInstances, 2);
-    build(fresh, twice, nullptr);
-    expectSameDepths(w, fresh);
-    EXPECT_NEAR(depthAt(w, 1, 1), 10 - 0.5f, 1e-3f);
+    EXPECT_NEAR(a.uvPerWorld, b.uvPerWorld, 1e-5f * b.uvPerWorld);
+    EXPECT_NEAR(a.uv.x, b.uv.x, 1e-6f);
+    EXPECT_NEAR(a.uv.y, b.uv.y, 1e-6f);
+    EXPECT_NEAR(glm::dot(a.ns, b.ns), 1.0f, 1e-6f);
 }
