@@ -393,6 +393,9 @@ void World::intersectCoherent(const Ray* rays, int count, SurfaceHit* hits, bool
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    Ray idle; // a well-formed ray for the lanes Embree skips
+    idle.o = Vec3(0);
+    idle.d = Vec3(0, 0, 1);
     for (int first = 0; first < count; first += 8) {
         const int lanes = std::min(8, count - first);
         alignas(32) RTCRayHit8 rh;
@@ -400,9 +403,6 @@ void World::intersectCoherent(const Ray* rays, int count, SurfaceHit* hits, bool
         for (int k = 0; k < 8; ++k) {
             const Ray* ray = k < lanes ? &rays[first + k] : nullptr;
             valid[k] = ray && !instances_.empty() && validRay(*ray, tag) ? -1 : 0;
-            Ray idle; // a well-formed ray for the lanes Embree skips
-            idle.o = Vec3(0);
-            idle.d = Vec3(0, 0, 1);
             const Ray& r = valid[k] ? *ray : idle;
             rh.ray.org_x[k] = r.o.x;
             rh.ray.org_y[k] = r.o.y;
