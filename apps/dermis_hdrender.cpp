@@ -18,6 +18,7 @@
 #include "pxr/base/gf/matrix4d.h"
 #include "pxr/base/gf/vec4f.h"
 #include "pxr/base/tf/diagnostic.h"
+#include "pxr/base/tf/stringUtils.h"
 #include "pxr/imaging/cameraUtil/framing.h"
 #include "pxr/imaging/hd/camera.h"
 #include "pxr/imaging/hd/engine.h"
@@ -70,7 +71,7 @@ struct Options {
     std::string stage, out, camera, renderer = "Dermis", edit, compare;
     int width = 512, height = 0, refine = 0, stress = 0;
     double tolerance = 0.01, timeout = 600;
-    bool sceneIndex = false;
+    bool sceneIndex = false, printStats = false;
     std::vector<std::string> aovs{"color"};
     std::vector<std::pair<std::string, std::string>> settings;
     std::vector<int> frames; // time codes; empty: the default time
@@ -152,6 +153,8 @@ int parseArgs(int argc, char** argv, Options* o) {
     app.add_option("--tolerance", o->tolerance, "for --compare")->check(CLI::NonNegativeNumber);
     app.add_flag("--scene-index", o->sceneIndex,
                  "UsdImagingStageSceneIndex instead of UsdImagingDelegate");
+    app.add_flag("--print-stats", o->printStats,
+                 "print every render stat the delegate gives, a 'stat NAME = VALUE' line each");
     app.add_option("--stress", o->stress,
                    "N random cycles of edit (move, hide, show a prim), Pause, Resume, Stop, "
                    "Restart and render steps; then the converged image must equal a fresh "
@@ -492,6 +495,10 @@ struct Harness {
     // Dermis's account of how the scene (or its last edit) was built, when the delegate gives one.
     void printWorldStats(const std::string& label) const {
         const VtDictionary stats = delegate->GetRenderStats();
+        if (opt.printStats)
+            for (const auto& [name, value] : stats)
+                std::printf("%s: stat %s = %s\n", label.c_str(), name.c_str(),
+                            TfStringify(value).c_str());
         auto get = [&](const char* key) -> VtValue {
             auto it = stats.find(key);
             return it == stats.end() ? VtValue() : it->second;
@@ -515,6 +522,13 @@ struct Harness {
                     real("dermis:bvhSeconds"), real("dermis:textureMegabytes"),
                     count("dermis:texturesReleased"), count64("dermis:droppedSamples"),
                     count64("dermis:negativeSamples"));
+        std::printf("%s: first image %.3f s in the delegate: sync %.3f s, scene %.3f s, World "
+                    "%.3f s (textures %.3f s), set-up %.3f s, first pass %.3f s; peak memory "
+                    "%.0f MB\n",
+                    label.c_str(), real("dermis:firstImageSeconds"), real("dermis:syncSeconds"),
+                    real("dermis:sceneSeconds"), real("dermis:worldSeconds"),
+                    real("dermis:textureSeconds"), real("dermis:setupSeconds"),
+                    real("dermis:firstPassSeconds"), double(count64("peakMemory")) / 1e6);
         const VtValue perMaterial = get("dermis:normalSetMegabytes");
         if (perMaterial.IsHolding<VtDictionary>())
             for (const auto& [material, mb] : perMaterial.UncheckedGet<VtDictionary>())

@@ -9,6 +9,7 @@
 #include "preprocess/truth.h"
 
 #include "core/log.h"
+#include "core/memory.h"
 #include "core/metrics.h"
 #include "render/dipole_cache.h"
 #include "render/framing.h"
@@ -236,19 +237,6 @@ int benchTrace(const Options& o) {
     return 0;
 }
 
-// Linux's account of this process's memory: the resident size now and its peak since
-// resetPeakRss(), in MB (/proc/self/status; 0 where absent).
-double statusMb(const char* field) {
-    std::ifstream f("/proc/self/status");
-    std::string line;
-    while (std::getline(f, line))
-        if (line.rfind(field, 0) == 0) return std::atof(line.c_str() + std::strlen(field)) / 1024;
-    return 0;
-}
-void resetPeakRss() {
-    std::ofstream("/proc/self/clear_refs") << "5"; // VmHWM back to VmRSS
-}
-
 template <int N> struct FarPrimvar {
     float v[N];
     void Clear(void* = nullptr) { std::fill(v, v + N, 0.0f); }
@@ -353,8 +341,8 @@ int benchSubdiv(const Options& o) {
             for (const MeshDesc& m : s.meshes)
                 bareTriangles += bareFarRefine(m, level);
             bare = std::min(bare, since(t0));
-            resetPeakRss();
-            const double before = statusMb("VmRSS:");
+            resetPeakResident();
+            const double before = double(residentBytes());
             t0 = Clock::now();
             triangles = 0;
             {
@@ -364,7 +352,7 @@ int benchSubdiv(const Options& o) {
                     triangles += meshes.back().triangleCount();
                 }
                 engine = std::min(engine, since(t0));
-                peakBytes = (statusMb("VmHWM:") - before) * 1024 * 1024 / double(triangles);
+                peakBytes = (double(peakResidentBytes()) - before) / double(triangles);
             }
         }
         World world;

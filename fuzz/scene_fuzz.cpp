@@ -3,8 +3,9 @@
 // subdivision), placed by arbitrary transforms, then 16 camera paths and a few rays from a light.
 //
 // Input layout (every field reads as zero past the end of the input):
-//   header   flags, subdivision scheme / level / boundary / fvar, weld, materials (and their
-//            shading modes), instance count and their transforms, lights, camera
+//   header   flags (bit 6: per-face materials, bit 7: one face material too many), subdivision
+//            scheme / level / boundary / fvar, weld, materials (and their shading modes),
+//            instance count and their transforms, lights, camera
 //   mesh     vertex count, positions, face count, face sizes, indices, optional normals, uvs,
 //            tangents, colours (per vertex, per corner, constant or a mismatched size), hole
 //            faces, crease pairs with sharpness, corners with sharpness
@@ -248,6 +249,11 @@ int dermisFuzzOneScene(const uint8_t* data, size_t size) {
 
     scene.meshes.push_back(readMesh(in, subdiv, attrSel));
     scene.meshes[0].material = int(in.u8() % 3) - 1;
+    if (flags & 64) { // per-face materials (GeomSubsets): -1, 0, 1 and out of range, by face
+        const size_t faces = scene.meshes[0].faceVertexCounts.size();
+        for (size_t f = 0; f < faces + (flags & 128 ? 1 : 0); ++f) // a face too many at times
+            scene.meshes[0].faceMaterials.push_back(int(f % 5) - 2);
+    }
     for (InstanceDesc& inst : placements)
         scene.instances.push_back(inst);
     if (flags & 4) { // a floor to cast shadows on, and to share the BVH with

@@ -6,7 +6,8 @@
 // Input layout (every field reads as zero past the end): the network (node count, then per node
 // its shader id, parameters and connections, then the surface terminal), the mesh (points,
 // counts, indices, holes, tags, creases, corners, primvars), the light (type, transform,
-// parameters), the camera (world-to-view, projection, lens).
+// parameters), the camera (world-to-view, projection, lens), then the mesh's GeomSubsets (each
+// with a material path and face indices, some outside the faces) and invisible faces.
 #include "fuzz_common.h"
 
 #include "plugin/translate.h"
@@ -232,6 +233,37 @@ MeshInput readMesh(ByteReader& in) {
     return m;
 }
 
+void readSubsets(ByteReader& in, MeshInput* m) {
+    static const char* const materials[] = {"", "/Looks/Skin", "/Looks/Lips", "/Looks/Eyes"};
+    const int faces = int(m->faceVertexCounts.size());
+    for (int s = in.u8() % 4; s > 0; --s) {
+        FaceSubsetInput subset;
+        subset.name = m->name + "/subset" + std::to_string(s);
+        subset.material = pick(in, materials);
+        for (int k = in.u8() % 8; k > 0; --k) // sometimes outside the faces
+            subset.faces.push_back(in.u8() < 240 ? in.index(faces) : int(in.u32()));
+        m->subsets.push_back(subset);
+    }
+    for (int k = in.u8() % 3; k > 0; --k)
+        m->invisibleFaces.push_back(in.index(faces));
+}
+
+// A face's subset material indexes the subsets' materials; what faceMaterials resolves is a
+// scene index or -1.
+void checkSubsets(const MeshResult& mesh, const MeshInput& in) {
+    if (!mesh.faceSubsetMaterial.empty() &&
+        mesh.faceSubsetMaterial.size() != in.faceVertexCounts.size())
+        fuzz::fail("subsets: " + std::to_string(mesh.faceSubsetMaterial.size()) +
+                   " face materials for " + std::to_string(in.faceVertexCounts.size()) + " faces");
+    for (int s : mesh.faceSubsetMaterial)
+        if (s < -1 || s >= int(mesh.subsetMaterials.size()))
+            fuzz::fail("subsets: face material " + std::to_string(s) + " outside the subsets'");
+    const std::vector<int> scene =
+        faceMaterials(mesh, [](const std::string& path) { return path == "/Looks/Lips" ? 2 : -1; });
+    for (int m : scene)
+        if (m != -1 && m != 2) fuzz::fail("faceMaterials: index " + std::to_string(m));
+}
+
 Matrix4d readMatrix(ByteReader& in) {
     Matrix4d m{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
     switch (in.u8() % 4) {
@@ -296,7 +328,31 @@ int dermisFuzzOneTranslate(const uint8_t* data, size_t size) {
     const int mi = appendMaterial(scene, mat.material, mat.textures);
     if (mi < 0 || size_t(mi) >= scene.materials.size()) fuzz::fail("appendMaterial: bad index");
 
-    const MeshResult mesh = translateMesh(readMesh(in));
+    MeshInput meshInput = readMesh(in);
+
+    const LightResult light = translateLight(readLight(in));
+    LightSet lights;
+    lights.build({light.light});
+    const Vec3 p = in.vec3();
+    LightSample ls;
+    if (isFinite(p) && lights.sample(p, in.unit(), Vec2(in.unit(), in.unit()), &ls)) {
+        if (!isFinite(ls.wi) || !isFinite(ls.radiance) || !(ls.pdf > 0) || !std::isfinite(ls.pdf) ||
+            std::isnan(ls.distance))
+            fuzz::fail("light sample: non-finite direction, radiance or pdf");
+    }
+
+    const Matrix4d worldToView = readMatrix(in), projection = readMatrix(in);
+    const float fStop = in.coord(), focus = in.coord(), focal = in.coord();
+    const CameraDesc cd = cameraFromHydra(worldToView, projection, fStop, focus, focal);
+    const Camera camera(cd, 4, 4);
+    for (int k = 0; k < 4; ++k)
+        (void)camera.generateRay(k + 0.5f, k + 0.5f, Vec2(0.5f));
+    (void)hydraDepth(projection, in.coord());
+
+    // GeomSubsets come last in the input, so that older inputs keep their meaning.
+    readSubsets(in, &meshInput);
+    const MeshResult mesh = translateMesh(meshInput);
+    checkSubsets(mesh, meshInput);
     if (mesh.renderable) {
         MeshDesc d = mesh.mesh;
         if (const UvSet* uv = chooseUvSet(mesh, "st")) {
@@ -333,24 +389,6 @@ int dermisFuzzOneTranslate(const uint8_t* data, size_t size) {
         fuzz::checkTriMesh(buildTriMesh(d), d.name);
     }
 
-    const LightResult light = translateLight(readLight(in));
-    LightSet lights;
-    lights.build({light.light});
-    const Vec3 p = in.vec3();
-    LightSample ls;
-    if (isFinite(p) && lights.sample(p, in.unit(), Vec2(in.unit(), in.unit()), &ls)) {
-        if (!isFinite(ls.wi) || !isFinite(ls.radiance) || !(ls.pdf > 0) || !std::isfinite(ls.pdf) ||
-            std::isnan(ls.distance))
-            fuzz::fail("light sample: non-finite direction, radiance or pdf");
-    }
-
-    const Matrix4d worldToView = readMatrix(in), projection = readMatrix(in);
-    const float fStop = in.coord(), focus = in.coord(), focal = in.coord();
-    const CameraDesc cd = cameraFromHydra(worldToView, projection, fStop, focus, focal);
-    const Camera camera(cd, 4, 4);
-    for (int k = 0; k < 4; ++k)
-        (void)camera.generateRay(k + 0.5f, k + 0.5f, Vec2(0.5f));
-    (void)hydraDepth(projection, in.coord());
     fuzz::endInput();
     return 0;
 }

@@ -106,6 +106,13 @@ bool HdDermisMesh::_ReadGeometry(HdSceneDelegate* delegate, HdDirtyBits bits) {
         _input.holeIndices = _Ints(topo.GetHoleIndices());
         _input.leftHanded = topo.GetOrientation() == HdTokens->leftHanded;
         _input.scheme = topo.GetScheme().GetString();
+        // Per-face materials (subsets without a material are dropped by both Hydra paths).
+        _input.subsets.clear();
+        for (const HdGeomSubset& s : topo.GetGeomSubsets())
+            if (s.type == HdGeomSubset::TypeFaceSet)
+                _input.subsets.push_back(
+                    {s.id.GetString(), s.materialId.GetString(), _Ints(s.indices)});
+        _input.invisibleFaces = _Ints(topo.GetInvisibleFaces());
         changed = true;
     }
     if (HdChangeTracker::IsSubdivTagsDirty(bits, id)) {

@@ -8,6 +8,7 @@
 #include "renderPass.h"
 
 #include "core/log.h"
+#include "core/memory.h"
 
 #include "pxr/base/tf/diagnostic.h"
 #include "pxr/base/tf/getenv.h"
@@ -218,9 +219,26 @@ VtDictionary HdDermisRenderDelegate::GetRenderStats() const {
     VtDictionary stats;
     stats[HdPerfTokens->numCompletedSamples.GetString()] = _renderer->GetCompletedSamples();
     stats["dermis:converged"] = _renderer->IsConverged();
+    // Progress under the names hosts read (Houdini's stats, Cycles' and Arnold's delegates).
     const int target = _Setting<int>(HdRenderSettingsTokens->convergedSamplesPerPixel);
-    stats["percentDone"] =
-        target > 0 ? std::min(100.0, 100.0 * _renderer->GetCompletedSamples() / target) : 0.0;
+    const double fraction = _renderer->IsConverged() ? 1.0
+                            : target > 0
+                                ? std::min(1.0, double(_renderer->GetCompletedSamples()) / target)
+                                : 0.0;
+    stats["percentDone"] = 100.0 * fraction;
+    stats["fractionDone"] = fraction;
+    stats["rendererName"] = std::string("Dermis");
+    const HdDermisRenderTimes times = _renderer->GetTimes();
+    stats["totalClockTime"] = times.total;
+    stats["peakMemory"] = int64_t(dermis::peakResidentBytes()); // the process's, in bytes
+    stats["totalMemory"] = int64_t(dermis::residentBytes());
+    // Where the time to the first image went (seconds; 0 where a step did not run).
+    stats["dermis:syncSeconds"] = times.sync;
+    stats["dermis:sceneSeconds"] = times.scene;
+    stats["dermis:worldSeconds"] = times.world;
+    stats["dermis:setupSeconds"] = times.setup;
+    stats["dermis:firstPassSeconds"] = times.firstPass;
+    stats["dermis:firstImageSeconds"] = times.firstImage;
     // Defects, counted instead of hidden (each should stay 0).
     const dermis::PathCounters counters = _renderer->GetCounters();
     stats["dermis:droppedSamples"] = int64_t(counters.nonFiniteSamples);
@@ -230,6 +248,7 @@ VtDictionary HdDermisRenderDelegate::GetRenderStats() const {
     stats["dermis:meshesBuilt"] = world.geometry.built;
     stats["dermis:meshesRefit"] = world.geometry.refit;
     stats["dermis:meshesReused"] = world.geometry.reused;
+    stats["dermis:textureSeconds"] = world.textureSeconds;
     stats["dermis:refineSeconds"] = world.refineSeconds;
     stats["dermis:bvhSeconds"] = world.bvhSeconds;
     // In-memory packed normal sets, and texture versions the last edit no longer needed.

@@ -30,7 +30,20 @@ dermis::SceneDesc HdDermisRenderParam::BuildScene(const TfTokenVector& renderTag
             std::find(renderTags.begin(), renderTags.end(), rec.renderTag) == renderTags.end())
             continue;
         dermis::MeshDesc desc = rec.mesh->mesh;
+        // GeomSubsets' materials; a subset whose material is not in the scene has the mesh's.
+        desc.faceMaterials = dh::faceMaterials(*rec.mesh, [&](const std::string& path) {
+            auto it = materialIndex.find(SdfPath(path));
+            return it != materialIndex.end() ? it->second : -1;
+        });
+        // The uv set is the mesh material's primvar, else (faces bound only through subsets)
+        // the first subset material's.
         std::string uvSet = "st";
+        for (const std::string& path : rec.mesh->subsetMaterials)
+            if (auto it = _mirror.materials.find(SdfPath(path));
+                it != _mirror.materials.end() && it->second.valid) {
+                uvSet = it->second.uvPrimvar;
+                break;
+            }
         auto mi = materialIndex.find(rec.material);
         if (mi != materialIndex.end()) {
             desc.material = mi->second;

@@ -13,9 +13,11 @@
 #include "pxr/usd/sdf/path.h"
 
 #include <atomic>
+#include <chrono>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 
 PXR_NAMESPACE_OPEN_SCOPE
 
@@ -60,8 +62,19 @@ class HdDermisRenderParam final : public HdRenderParam {
     template <class Edit> void EditScene(Edit&& edit) {
         StopRender();
         std::lock_guard<std::mutex> lock(_mutex);
+        if (!_editsSince) _editsSince = std::chrono::steady_clock::now();
         edit(_mirror);
         ++_sceneVersion;
+    }
+    // Seconds since the first edit that no render has started from yet (Hydra's sync of the
+    // prims, up to the render pass that calls this), and none again until the next edit.
+    double TakeSyncSeconds() {
+        std::lock_guard<std::mutex> lock(_mutex);
+        if (!_editsSince) return 0;
+        const double s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - *_editsSince).count();
+        _editsSince.reset();
+        return s;
     }
 
     // Stops the render thread: the engine's passes poll the cancel flag, so
@@ -90,6 +103,7 @@ class HdDermisRenderParam final : public HdRenderParam {
     HdRenderThread* _thread;
     mutable std::mutex _mutex;
     HdDermisSceneMirror _mirror;
+    std::optional<std::chrono::steady_clock::time_point> _editsSince;
     std::atomic<int> _sceneVersion{0};
     std::atomic<int> _restartVersion{0};
     std::atomic<bool> _cancel{false};

@@ -142,6 +142,7 @@ void HdDermisRenderPass::_Execute(HdRenderPassStateSharedPtr const& state,
     _sceneVersion = sceneVersion;
     _restartVersion = restartVersion;
     HdDermisRenderer* renderer = _delegate->GetRenderer();
+    _config.syncSeconds = param->TakeSyncSeconds();
     renderer->SetConfig(_config);
     renderer->MarkUnconverged();
     for (const HdRenderPassAovBinding& b : _config.bindings) {

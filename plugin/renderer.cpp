@@ -36,15 +36,29 @@ bool _AovOf(const TfToken& name, dermis::Aov* aov) {
     return true;
 }
 
+double _SecondsSince(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
 } // namespace
+
+HdDermisRenderTimes HdDermisRenderer::GetTimes() const {
+    std::lock_guard<std::mutex> lock(_statsMutex);
+    HdDermisRenderTimes t = _times;
+    if (_running) t.total = _SecondsSince(_start);
+    return t;
+}
 
 bool HdDermisRenderer::_UpdateWorld() {
     const int version = _param->GetSceneVersion();
     if (_world && version == _worldVersion && _config.renderTags == _worldTags &&
         _config.scene == _worldScene)
         return true;
+    const auto t0 = std::chrono::steady_clock::now();
     dermis::SceneDesc scene = _param->BuildScene(_config.renderTags, _config.scene);
     dermis::ensureLight(scene);
+    const double sceneSeconds = _SecondsSince(t0);
+    const auto t1 = std::chrono::steady_clock::now();
     // Release the old World first: the cache refits only meshes that no World still reads.
     _world.reset();
     auto world = std::make_unique<dermis::World>();
@@ -59,6 +73,8 @@ bool HdDermisRenderer::_UpdateWorld() {
     {
         std::lock_guard<std::mutex> lock(_statsMutex);
         _worldStats = world->stats();
+        _times.scene = sceneSeconds;
+        _times.world = _SecondsSince(t1);
     }
     _world = std::move(world);
     _worldVersion = version;
@@ -84,6 +100,22 @@ void HdDermisRenderer::_WriteAovs(const dermis::Film& film) const {
 void HdDermisRenderer::Render(HdRenderThread* thread) {
     _completedSamples = 0;
     _converged = false;
+    {
+        std::lock_guard<std::mutex> lock(_statsMutex);
+        _times = HdDermisRenderTimes();
+        _times.sync = _config.syncSeconds;
+        _start = std::chrono::steady_clock::now();
+        _running = true;
+    }
+    // However the render ends (converged, stopped, nothing to render), the clock stops.
+    struct StopClock {
+        HdDermisRenderer* r;
+        ~StopClock() {
+            std::lock_guard<std::mutex> lock(r->_statsMutex);
+            r->_times.total = _SecondsSince(r->_start);
+            r->_running = false;
+        }
+    } stopClock{this};
     const int w = _config.dataWindow.GetWidth(), h = _config.dataWindow.GetHeight();
     if (w <= 0 || h <= 0 || !_UpdateWorld()) {
         _converged = true;
@@ -101,8 +133,14 @@ void HdDermisRenderer::Render(HdRenderThread* thread) {
     }
     const std::string fixes = dermis::validateSettings(settings);
     if (!fixes.empty()) TF_WARN("Dermis: render settings: %s", fixes.c_str());
+    const auto tSetup = std::chrono::steady_clock::now();
     dermis::Renderer renderer(
         *_world, dermis::Camera(_config.camera, settings.width, settings.height), settings);
+    const auto tPass = std::chrono::steady_clock::now();
+    {
+        std::lock_guard<std::mutex> lock(_statsMutex);
+        _times.setup = std::chrono::duration<double>(tPass - tSetup).count();
+    }
     const bool finished = renderer.renderAll(
         [&](int done, int) {
             _WriteAovs(renderer.film());
@@ -110,6 +148,10 @@ void HdDermisRenderer::Render(HdRenderThread* thread) {
             {
                 std::lock_guard<std::mutex> lock(_statsMutex);
                 _counters = renderer.counters();
+                if (_times.firstImage == 0) {
+                    _times.firstPass = _SecondsSince(tPass);
+                    _times.firstImage = _SecondsSince(_start);
+                }
             }
             // Pause between passes; a stop request ends the pause.
             while (thread->IsPauseRequested() && !thread->IsStopRequested())

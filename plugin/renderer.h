@@ -15,6 +15,7 @@
 #include "pxr/pxr.h"
 
 #include <atomic>
+#include <chrono>
 #include <memory>
 #include <mutex>
 
@@ -32,6 +33,19 @@ struct HdDermisRenderConfig {
     HdRenderPassAovBindingVector bindings;
     TfTokenVector renderTags;
     HdDermisSceneOptions scene;
+    double syncSeconds = 0; // Hydra's sync of the edits this render starts from (the pass's)
+};
+
+// Where a render's time went, from the render thread's start to its first image (the stats'
+// dermis:*Seconds), and how far it is.
+struct HdDermisRenderTimes {
+    double sync = 0;       // the prims' Syncs, from the first edit to the render pass
+    double scene = 0;      // the mirror to an engine scene (0: the World was still current)
+    double world = 0;      // World::build: textures, refinement, BVH (WorldStats has each)
+    double setup = 0;      // the Renderer: the irradiance passes and tables its modes need
+    double firstPass = 0;  // the first pass of samples
+    double firstImage = 0; // from the render's start to its first image (0: none yet)
+    double total = 0;      // from the render's start to now, or to its end once finished
 };
 
 class HdDermisRenderer {
@@ -62,6 +76,7 @@ class HdDermisRenderer {
         std::lock_guard<std::mutex> lock(_statsMutex);
         return _counters;
     }
+    HdDermisRenderTimes GetTimes() const;
 
   private:
     bool _UpdateWorld();
@@ -81,6 +96,9 @@ class HdDermisRenderer {
     mutable std::mutex _statsMutex;
     dermis::WorldStats _worldStats;
     dermis::PathCounters _counters;
+    HdDermisRenderTimes _times;
+    std::chrono::steady_clock::time_point _start;
+    bool _running = false; // _times.total still grows
 };
 
 PXR_NAMESPACE_CLOSE_SCOPE

@@ -2,6 +2,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <numeric>
@@ -632,6 +633,59 @@ MaterialDesc fallbackMaterial(const RGB& displayColor, float displayOpacity) {
     return m;
 }
 
+namespace {
+
+// MeshResult's subset fields from the mesh's GeomSubsets, with a warning naming the subset for
+// each face index out of range and each face claimed twice.
+void assignSubsets(const MeshInput& in, MeshResult* r) {
+    const size_t faces = in.faceVertexCounts.size();
+    std::vector<int> assigned(faces, -1);
+    for (const FaceSubsetInput& subset : in.subsets) {
+        if (subset.material.empty()) continue; // no binding: the mesh's material
+        auto found =
+            std::find(r->subsetMaterials.begin(), r->subsetMaterials.end(), subset.material);
+        const int index = int(found - r->subsetMaterials.begin());
+        size_t outside = 0, twice = 0, used = 0;
+        for (int f : subset.faces) {
+            if (f < 0 || size_t(f) >= faces)
+                ++outside;
+            else if (assigned[size_t(f)] >= 0)
+                twice += assigned[size_t(f)] != index;
+            else {
+                assigned[size_t(f)] = index;
+                ++used;
+            }
+        }
+        const std::string here = "mesh '" + in.name + "': GeomSubset '" + subset.name + "': ";
+        if (outside)
+            r->warnings.push_back(here + std::to_string(outside) + " face index(es) outside 0.." +
+                                  std::to_string(faces == 0 ? 0 : faces - 1) + "; ignored");
+        if (twice)
+            r->warnings.push_back(
+                here + std::to_string(twice) +
+                " face(s) are in an earlier subset too, whose material they keep");
+        if (used && found == r->subsetMaterials.end())
+            r->subsetMaterials.push_back(subset.material);
+    }
+    if (!r->subsetMaterials.empty()) r->faceSubsetMaterial = std::move(assigned);
+}
+
+} // namespace
+
+std::vector<int> faceMaterials(const MeshResult& mesh,
+                               const std::function<int(const std::string&)>& sceneMaterial) {
+    std::vector<int> scene;
+    for (const std::string& path : mesh.subsetMaterials)
+        scene.push_back(sceneMaterial(path));
+    if (std::all_of(scene.begin(), scene.end(), [](int m) { return m < 0; })) return {};
+    std::vector<int> out(mesh.faceSubsetMaterial.size(), -1);
+    for (size_t f = 0; f < out.size(); ++f) {
+        const int s = mesh.faceSubsetMaterial[f];
+        if (s >= 0 && size_t(s) < scene.size()) out[f] = scene[size_t(s)];
+    }
+    return out;
+}
+
 MeshResult translateMesh(const MeshInput& in) {
     MeshResult r;
     MeshDesc& m = r.mesh;
@@ -661,6 +715,8 @@ MeshResult translateMesh(const MeshInput& in) {
     for (size_t c = 0; c < corners.source.size(); ++c)
         m.faceVertexIndices[c] = in.faceVertexIndices[size_t(corners.source[c])];
     m.holeFaces = in.holeIndices;
+    m.holeFaces.insert(m.holeFaces.end(), in.invisibleFaces.begin(), in.invisibleFaces.end());
+    assignSubsets(in, &r);
 
     m.scheme = parseScheme(in.scheme, in.name, &r.warnings);
     m.refineLevel = std::clamp(in.refineLevel, 0, 8);

@@ -9,6 +9,7 @@
 #include "render/scene.h"
 
 #include <array>
+#include <functional>
 #include <map>
 #include <string>
 #include <variant>
@@ -111,6 +112,13 @@ struct PrimvarInput {
     bool operator!=(const PrimvarInput& o) const { return !(*this == o); }
 };
 
+// A GeomSubset of a mesh's faces with the material bound to it (HdGeomSubset).
+struct FaceSubsetInput {
+    std::string name;     // the subset prim, for messages
+    std::string material; // path of the bound material; "" = none (the mesh's applies)
+    std::vector<int> faces;
+};
+
 struct MeshInput {
     std::string name; // prim path, for messages
     std::vector<Vec3> points;
@@ -125,6 +133,8 @@ struct MeshInput {
     std::vector<int> cornerIndices;
     std::vector<float> cornerSharpnesses;
     std::map<std::string, PrimvarInput> primvars; // normals, st, displayColor, ...
+    std::vector<FaceSubsetInput> subsets;
+    std::vector<int> invisibleFaces; // of invisible subsets: not rendered, like holes
 };
 
 // A 2-component primvar in MeshDesc's layout (per vertex or per corner).
@@ -139,10 +149,21 @@ struct MeshResult {
     RGB displayColor{0.18f}; // constant colour for the fallback material (mean when varying)
     float displayOpacity = 1;
     bool renderable = false; // false: nothing to render (no faces, no points)
+    // The materials of the subsets (paths, in order of first use) and, per authored face, the
+    // index into them of its subset's; -1: the face is in no subset with a material, and has
+    // the mesh's. Both empty without such subsets. A face in two subsets keeps the first's.
+    std::vector<std::string> subsetMaterials;
+    std::vector<int> faceSubsetMaterial;
     std::vector<std::string> warnings;
 };
 
 MeshResult translateMesh(const MeshInput& in);
+
+// The mesh's MeshDesc::faceMaterials: each subset material as `sceneMaterial` finds it in
+// the scene (an index, or -1 when the scene has no such material: those faces keep the mesh's
+// material, as Storm does). Empty when no face has a material of its own.
+std::vector<int> faceMaterials(const MeshResult& mesh,
+                               const std::function<int(const std::string&)>& sceneMaterial);
 
 // The uv set a mesh uses with a material that reads `primvar`: that set, else
 // "st", else none.

@@ -7,6 +7,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <unordered_set>
@@ -51,6 +52,7 @@ struct FocusGrid {
 
 std::vector<IrradianceSample> sampleInstance(const World& world, int instance, float spacing,
                                              float farSpacing, const FocusGrid& focus,
+                                             const std::function<bool(int material)>& sampled,
                                              const IrradianceFn& irradiance, uint64_t seed,
                                              PathCounters& counters, size_t* focusSamples) {
     const size_t triangles = world.triangleCount(instance);
@@ -62,6 +64,7 @@ std::vector<IrradianceSample> sampleInstance(const World& world, int instance, f
         const uint32_t t0 = uint32_t(task * kTrianglesPerTask);
         const uint32_t t1 = uint32_t(std::min<size_t>(triangles, t0 + kTrianglesPerTask));
         for (uint32_t tri = t0; tri < t1; ++tri) {
+            if (!sampled(world.triangleMaterial(instance, tri))) continue;
             // Two streams: where the samples are, and their irradiance (so that the number of
             // rays does not move the samples).
             const uint64_t triangleSeed = hashCombine(seed, (uint64_t(instance) << 32) | tri);
@@ -119,12 +122,16 @@ DipoleCache::DipoleCache(const World& world, const DipoleSettings& s,
     const auto t0 = std::chrono::steady_clock::now();
     const int n = world.instanceCount();
     trees_.resize(n);
+    scaleMaterials_.assign(n, -1);
     // Spacing per instance from its material's scale; widened together if the total is too big.
     std::vector<float> spacing(n, 0);
     double expected = 0;
     for (int i = 0; i < n; ++i) {
-        if (!sampled(i)) continue;
-        const MaterialDesc& mat = world.material(world.instanceMaterial(i));
+        const std::vector<int>& used = world.instanceMaterials(i);
+        const auto scale = std::find_if(used.begin(), used.end(), sampled);
+        if (scale == used.end()) continue;
+        scaleMaterials_[i] = *scale;
+        const MaterialDesc& mat = world.material(*scale);
         spacing[i] =
             std::max(s.sampleSpacingMm, 1e-4f) * std::max(mat.scattering.unitsPerMm, 1e-9f);
         const FocusGrid grid(focus, std::max(s.focusRadiusMm, 0.01f) *
@@ -132,6 +139,7 @@ DipoleCache::DipoleCache(const World& world, const DipoleSettings& s,
         const double far = std::max(s.farSpacingFactor, 1.0f);
         double nearArea = 0, farArea = 0;
         for (size_t t = 0; t < world.triangleCount(i); ++t) {
+            if (!sampled(world.triangleMaterial(i, uint32_t(t)))) continue;
             SurfaceHit centre;
             world.surfacePoint(i, uint32_t(t), 1.0f / 3, 1.0f / 3, &centre);
             const float area = world.triangleArea(i, uint32_t(t));
@@ -154,12 +162,12 @@ DipoleCache::DipoleCache(const World& world, const DipoleSettings& s,
         if (spacing[i] <= 0) continue;
         spacing[i] *= widen;
         stats_.spacingUsed = std::max(stats_.spacingUsed, spacing[i]);
-        const MaterialDesc& mat = world.material(world.instanceMaterial(i));
+        const MaterialDesc& mat = world.material(scaleMaterials_[i]);
         const float unitsPerMm = std::max(mat.scattering.unitsPerMm, 1e-9f);
         const FocusGrid grid(focus, std::max(s.focusRadiusMm, 0.01f) * unitsPerMm);
         std::vector<IrradianceSample> samples =
             sampleInstance(world, i, spacing[i], spacing[i] * std::max(s.farSpacingFactor, 1.0f),
-                           grid, irradiance, seed, stats_.counters, &stats_.focusSamples);
+                           grid, sampled, irradiance, seed, stats_.counters, &stats_.focusSamples);
         stats_.samples += samples.size();
         if (!samples.empty()) trees_[i] = std::make_unique<IrradianceTree>(std::move(samples));
     }

@@ -62,11 +62,12 @@ struct DipoleCacheStats {
 
 class DipoleCache {
   public:
-    // Samples every instance for which `sampled(instance)` holds (those whose material's
-    // mode is sss-dipole), densely near the `focus` points (world space; empty: densely
-    // everywhere). `seed` fixes the sample positions and the irradiance estimates.
+    // Samples the triangles whose material `sampled(material)` accepts (those whose mode is
+    // sss-dipole), densely near the `focus` points (world space; empty: densely everywhere).
+    // An instance's spacing comes from its most used accepted material (scaleMaterial).
+    // `seed` fixes the sample positions and the irradiance estimates.
     DipoleCache(const World& world, const DipoleSettings& settings, const IrradianceFn& irradiance,
-                uint64_t seed, const std::function<bool(int instance)>& sampled,
+                uint64_t seed, const std::function<bool(int material)>& sampled,
                 const std::vector<Vec3>& focus = {});
     ~DipoleCache();
 
@@ -89,9 +90,16 @@ class DipoleCache {
         return covers(instance) ? trees_[instance].get() : nullptr;
     }
     float maxSolidAngle() const { return maxSolidAngle_; }
+    // The material whose scale set `instance`'s spacing (-1: the instance is not sampled).
+    int scaleMaterial(int instance) const {
+        return instance >= 0 && size_t(instance) < scaleMaterials_.size()
+                   ? scaleMaterials_[instance]
+                   : -1;
+    }
 
   private:
     std::vector<std::unique_ptr<IrradianceTree>> trees_; // per instance, null when not skin
+    std::vector<int> scaleMaterials_;                    // per instance
     float maxSolidAngle_;
     DipoleCacheStats stats_;
 };

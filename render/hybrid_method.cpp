@@ -67,7 +67,7 @@ HybridMethod::HybridMethod(const World& world, std::unique_ptr<DipoleCache> cach
     for (int i = 0; i < world_.instanceCount(); ++i) {
         const IrradianceTree* tree = cache_->tree(i);
         if (!tree) continue;
-        const int material = world_.instanceMaterial(i);
+        const int material = cache_->scaleMaterial(i);
         const MaterialDesc& mat = world_.material(material);
         const float radius = nearRadius(mat);
         const size_t slot = tableSlot(material);

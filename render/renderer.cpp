@@ -147,9 +147,8 @@ std::unique_ptr<DipoleCache> Renderer::buildIrradianceCache(ShadingMode mode,
             return e;
         },
         settings_.seed,
-        [this, mode](int instance) {
-            return settings_.shading.modeFor(world_.material(world_.instanceMaterial(instance))) ==
-                   mode;
+        [this, mode](int material) {
+            return settings_.shading.modeFor(world_.material(material)) == mode;
         },
         focus);
     counters_ += cache->stats().counters;

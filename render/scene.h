@@ -43,12 +43,16 @@ struct MeshDesc {
     std::vector<int> cornerIndices;
     std::vector<float> cornerSharpness;
 
-    int material = -1;       // index into SceneDesc::materials; -1 = fallback
+    int material = -1; // index into SceneDesc::materials; -1 = fallback
+    // Per authored face, its own material (GeomSubsets: skin, lips and eyes on one mesh): an
+    // index into SceneDesc::materials, or -1 for `material` (or the instance's override).
+    // Empty: every face has `material`. The mesh is refined whole, so subsets never crack.
+    std::vector<int> faceMaterials;
     bool weldUvSeams = true; // weld vertices that share a position before subdividing
 
     // For a GeometryCache (geometry_cache.h), which keeps built meshes between World builds:
     // `cacheSlot` names this mesh across builds (0: not cached) and `cacheVersion` changes
-    // whenever any field above except `material` does.
+    // whenever any field above except `material` and `faceMaterials` does.
     uint64_t cacheSlot = 0, cacheVersion = 0;
 };
 

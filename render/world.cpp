@@ -5,7 +5,9 @@
 
 #include <glm/gtc/matrix_inverse.hpp>
 
+#include <algorithm>
 #include <chrono>
+#include <map>
 
 namespace dermis {
 
@@ -16,6 +18,58 @@ constexpr float kEmbreeLarge = 1.844e18f;
 
 double secondsSince(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// A mesh's per-face materials with every index the scene has not replaced by -1 (the mesh's
+// material), warned once; an array of another length than the faces is cut or padded.
+std::vector<int> checkedFaceMaterials(const MeshDesc& mesh, size_t materialCount) {
+    if (mesh.faceMaterials.empty()) return {};
+    std::vector<int> out(mesh.faceVertexCounts.size(), -1);
+    if (mesh.faceMaterials.size() != out.size())
+        logWarning("mesh '" + mesh.name + "': " + std::to_string(mesh.faceMaterials.size()) +
+                   " face materials for " + std::to_string(out.size()) +
+                   " faces; the faces without one use the mesh's material");
+    size_t bad = 0;
+    for (size_t f = 0; f < std::min(out.size(), mesh.faceMaterials.size()); ++f) {
+        const int m = mesh.faceMaterials[f];
+        if (m >= 0 && size_t(m) < materialCount)
+            out[f] = m;
+        else
+            bad += m != -1;
+    }
+    if (bad)
+        logWarning("mesh '" + mesh.name + "': " + std::to_string(bad) +
+                   " face material(s) out of range; those faces use the mesh's material");
+    if (std::all_of(out.begin(), out.end(), [](int m) { return m < 0; })) out.clear();
+    return out;
+}
+
+// How many of a built mesh's triangles each face material has (-1: the faces without one).
+std::map<int, size_t> triangleCountByMaterial(const TriMesh& tri,
+                                              const std::vector<int>& faceMaterials) {
+    std::map<int, size_t> count;
+    if (faceMaterials.empty()) return count;
+    for (size_t t = 0; t < tri.triangleCount(); ++t) {
+        const uint32_t face = t < tri.sourceFace.size() ? tri.sourceFace[t] : uint32_t(t);
+        ++count[face < faceMaterials.size() ? faceMaterials[face] : -1];
+    }
+    return count;
+}
+
+// An instance's materials, the most used first (ties: lower index first), `base` standing for
+// the faces without their own.
+std::vector<int> materialsByUse(const std::map<int, size_t>& count, int base) {
+    if (count.empty()) return {base};
+    std::map<int, size_t> merged;
+    for (const auto& [m, n] : count)
+        merged[m >= 0 ? m : base] += n;
+    std::vector<std::pair<int, size_t>> byUse(merged.begin(), merged.end());
+    std::stable_sort(byUse.begin(), byUse.end(),
+                     [](const auto& a, const auto& b) { return a.second > b.second; });
+    std::vector<int> out;
+    for (const auto& [m, n] : byUse)
+        out.push_back(m);
+    return out;
 }
 
 } // namespace
@@ -121,6 +175,7 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
     if (!device_) return false;
     if (cache) rtcRetainDevice(device_);
 
+    const auto tTextures = std::chrono::steady_clock::now();
     if (options.textures) {
         textures_ = options.textures;
         textures_->beginBuild();
@@ -156,6 +211,7 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
     // A shared store frees the versions of files this scene no longer reads.
     if (options.textures) stats_.texturesReleased = textures_->endBuild();
     stats_.textureBytes = textures_->residentBytes();
+    stats_.textureSeconds = secondsSince(tTextures);
 
     // Validate placements first: how often each mesh is used decides instancing.
     std::vector<int> uses(scene.meshes.size(), 0);
@@ -215,6 +271,9 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
         }
         meshes_[i].material = d.material;
         meshes_[i].name = d.name;
+        meshes_[i].faceMaterials = checkedFaceMaterials(d, materials_.size());
+        meshes_[i].trianglesByMaterial = triangleCountByMaterial(
+            own[i] ? own[i]->tri : meshes_[i].built->tri, meshes_[i].faceMaterials);
         for (int c : d.faceVertexCounts)
             stats_.inputTriangles += c > 2 ? size_t(c - 2) : 0;
         const BuiltMesh& b = own[i] ? *own[i] : *meshes_[i].built;
@@ -310,7 +369,8 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
         }
         if (geomToInstance_.size() <= geomId) geomToInstance_.resize(geomId + 1, -1);
         geomToInstance_[geomId] = int(instances_.size());
-        instances_.push_back(in);
+        in.materials = materialsByUse(meshes_[inst.mesh].trianglesByMaterial, in.material);
+        instances_.push_back(std::move(in));
     }
     for (size_t i = 0; i < own.size(); ++i)
         if (own[i]) meshes_[i].built = std::move(own[i]);
@@ -329,7 +389,10 @@ std::vector<std::string> World::openSkinMeshes() const {
     std::vector<std::string> open;
     std::vector<bool> checked(meshes_.size(), false);
     for (const Instance& inst : instances_) {
-        if (checked[inst.mesh] || material(inst.material).type != MaterialType::Skin) continue;
+        const bool skin = std::any_of(inst.materials.begin(), inst.materials.end(), [&](int m) {
+            return material(m).type == MaterialType::Skin;
+        });
+        if (checked[inst.mesh] || !skin) continue;
         checked[inst.mesh] = true;
         if (!meshes_[inst.mesh].built->closed) open.push_back(meshes_[inst.mesh].name);
     }
@@ -481,7 +544,13 @@ void World::surfacePoint(int ii, uint32_t tri, float b1, float b2, SurfaceHit* h
     hit->instance = ii;
     hit->triangle = tri;
     hit->face = tri < m.sourceFace.size() ? m.sourceFace[tri] : tri;
-    hit->material = inst.material;
+    hit->material = faceMaterial(inst, hit->face);
+}
+
+int World::triangleMaterial(int instance, uint32_t tri) const {
+    const Instance& inst = instances_[instance];
+    const TriMesh& m = triangles(inst);
+    return faceMaterial(inst, tri < m.sourceFace.size() ? m.sourceFace[tri] : tri);
 }
 
 bool World::occluded(const Ray& ray, uint64_t tag) const {

@@ -10,6 +10,7 @@
 
 #include <embree3/rtcore.h>
 
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -52,7 +53,8 @@ struct MeshRefinement {
 struct WorldStats {
     size_t inputTriangles = 0, outputTriangles = 0;
     std::vector<MeshRefinement> refinements; // meshes refined or displaced by this build
-    double refineSeconds = 0, bvhSeconds = 0;
+    // Reading and packing textures and preparing materials; refining meshes; building BVHs.
+    double textureSeconds = 0, refineSeconds = 0, bvhSeconds = 0;
     int meshes = 0, instances = 0, embreeInstances = 0, lights = 0;
     GeometryCounts geometry;     // meshes built, refitted and reused (from a GeometryCache)
     size_t texturesReleased = 0; // shared store: entries this build no longer needed
@@ -122,7 +124,13 @@ class World {
     // Instances (placements of meshes) and their triangles, for passes over the
     // surface (the dipole's irradiance samples).
     int instanceCount() const { return int(instances_.size()); }
-    int instanceMaterial(int instance) const { return instances_[instance].material; }
+    // The materials an instance's faces use, the most used (by triangles) first; the first is
+    // the instance's own when no face has another.
+    const std::vector<int>& instanceMaterials(int instance) const {
+        return instances_[instance].materials;
+    }
+    // The material of one of an instance's triangles (its face's, else the instance's).
+    int triangleMaterial(int instance, uint32_t triangle) const;
     size_t triangleCount(int instance) const;
     float triangleArea(int instance, uint32_t triangle) const; // world space
     // The point at barycentrics (b1, b2) of a triangle, filled in as a hit
@@ -161,13 +169,20 @@ class World {
         // |det| of xf: an object-space cross product taken through normalXf has the world
         // direction but its area divided by this.
         float areaScale = 1;
-        int material = -1;
+        int material = -1;          // of faces without their own
+        std::vector<int> materials; // instanceMaterials()
     };
     struct Mesh {
         std::shared_ptr<const BuiltMesh> built; // null when not placed
         int material = -1;
+        std::vector<int> faceMaterials;            // MeshDesc::faceMaterials, checked
+        std::map<int, size_t> trianglesByMaterial; // of faceMaterials (-1: the rest); or empty
         std::string name;
     };
+    int faceMaterial(const Instance& inst, uint32_t face) const {
+        const std::vector<int>& own = meshes_[inst.mesh].faceMaterials;
+        return face < own.size() && own[face] >= 0 ? own[face] : inst.material;
+    }
     bool validRay(const Ray& ray, uint64_t tag) const;
     // An Embree hit as a SurfaceHit; false when there is none or it is unusable.
     bool acceptHit(const Ray& ray, float t, float u, float v, unsigned geomId, unsigned instId,

@@ -6,6 +6,9 @@
 #include <array>
 #include <mutex>
 
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 namespace dermis {
 
 constexpr float kMinAlpha = 1e-3f;
@@ -122,10 +125,14 @@ struct AlbedoTable {
     float avg0[kAlpha], avg1[kAlpha];
 };
 
+// Each roughness row draws from its own stream, so that the rows are built in parallel and the
+// table is the same for any thread count.
 void buildTable(SpecularModel model, AlbedoTable& t) {
-    constexpr int kSamples = 1024;
-    Rng rng(model == SpecularModel::GGX ? 7 : 3, 11);
-    for (int a = 0; a < kAlpha; ++a) {
+    // A jittered kGrid x kGrid grid over the sampling square: the integrand is smooth in both
+    // dimensions, so this is far more accurate than as many samples stratified in one.
+    constexpr int kGrid = 16, kSamples = kGrid * kGrid;
+    tbb::parallel_for(0, kAlpha, [&](int a) {
+        Rng rng(model == SpecularModel::GGX ? 7 : 3, 11 + uint64_t(a));
         SpecularLobe l;
         l.model = model;
         l.alpha = std::max(float(a) / (kAlpha - 1), kMinAlpha);
@@ -135,8 +142,8 @@ void buildTable(SpecularModel model, AlbedoTable& t) {
             const Vec3 wo(safeSqrt(1 - mu * mu), 0, mu);
             double s0 = 0, s1 = 0;
             for (int i = 0; i < kSamples; ++i) {
-                // Stratified in the first dimension for a smooth table.
-                const Vec3 u((i + rng.next()) / kSamples, rng.next(), rng.next());
+                const Vec3 u((float(i % kGrid) + rng.next()) / kGrid,
+                             (float(i / kGrid) + rng.next()) / kGrid, rng.next());
                 const Vec3 wi = lobeSampleLocal(l, wo, u);
                 const float p = lobePdfLocal(l, wo, wi);
                 if (!(p > 0) || wi.z <= 0) continue;
@@ -157,17 +164,23 @@ void buildTable(SpecularModel model, AlbedoTable& t) {
         }
         t.avg0[a] = float(2 * g0);
         t.avg1[a] = float(2 * g1);
-    }
+    });
 }
 
+// Built on first use, each model's own: a scene of preview surfaces (GGX) never pays for the
+// skin's (Kelemen-Beckmann) table.
 const AlbedoTable& table(SpecularModel model) {
     static AlbedoTable tables[2];
-    static std::once_flag once;
-    std::call_once(once, [] {
-        buildTable(SpecularModel::KelemenBeckmann, tables[0]);
-        buildTable(SpecularModel::GGX, tables[1]);
+    static std::once_flag once[2];
+    const int k = model == SpecularModel::GGX ? 1 : 0;
+    std::call_once(once[k], [k] {
+        // Isolated: while it waits for its rows, this thread must not take up another task of
+        // an enclosing parallel loop (a render pass's), which could come back here.
+        tbb::this_task_arena::isolate([k] {
+            buildTable(k ? SpecularModel::GGX : SpecularModel::KelemenBeckmann, tables[k]);
+        });
     });
-    return tables[model == SpecularModel::GGX ? 1 : 0];
+    return tables[k];
 }
 
 void tableCoords(float v, int n, int* i0, float* f) {
@@ -176,6 +189,10 @@ void tableCoords(float v, int n, int* i0, float* f) {
     *f = x - *i0;
 }
 } // namespace
+
+void prepareAlbedoTable(SpecularModel model) {
+    if (model != SpecularModel::None) (void)table(model);
+}
 
 RGB directionalAlbedo(SpecularModel model, float mu, float alpha, const RGB& f0, float scale) {
     if (model == SpecularModel::None) return RGB(0);

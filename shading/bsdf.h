@@ -108,6 +108,9 @@ RGB schlick(const RGB& f0, float cosTheta);
 // Directional albedo of a lobe with F0 (F90 = 1) and scale, from the tables.
 RGB directionalAlbedo(SpecularModel model, float mu, float alpha, const RGB& f0, float scale);
 RGB averageAlbedo(SpecularModel model, float alpha, const RGB& f0, float scale);
+// Builds the model's albedo table now (once per process; the two look-ups above build it on
+// first use otherwise), in parallel: before the render passes, so they never wait on it.
+void prepareAlbedoTable(SpecularModel model);
 // The bare lobe f(wo, wi) cos(theta_i) with no layering, in the lobe's frame (n = +z).
 RGB lobeEvalLocal(const SpecularLobe& lobe, const Vec3& wo, const Vec3& wi);
 float lobePdfLocal(const SpecularLobe& lobe, const Vec3& wo, const Vec3& wi);

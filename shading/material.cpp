@@ -294,6 +294,9 @@ MaterialRuntime prepareMaterial(const MaterialDesc& m, TextureStore& store,
                                 const std::vector<TextureRef>& refs,
                                 const std::vector<TextureHandle>& textures) {
     MaterialRuntime rt;
+    // The specular layer's albedo table, built here rather than inside the first pass.
+    microfacet::prepareAlbedoTable(m.type == MaterialType::Skin ? SpecularModel::KelemenBeckmann
+                                                                : SpecularModel::GGX);
     if (m.type != MaterialType::Skin || !hasDistinctChannelNormals(m)) return rt;
     std::vector<TextureRef> set;
     const bool spec = m.specularNormal.present();

@@ -15,8 +15,8 @@ add_test(NAME plugin_demo_asset COMMAND dermis demo --scene patch -o ${_demo} --
 set_tests_properties(plugin_demo_asset PROPERTIES FIXTURES_SETUP demo_asset
   ENVIRONMENT "DERMIS_TEXTURE_CACHE=${CMAKE_CURRENT_BINARY_DIR}/texture-cache")
 
-dermis_add_test(test_plugin SOURCES test_schema.cpp test_hdrender.cpp test_golden.cpp
-  LIBS dermis_core usdShade usdGeom usd sdf plug tf vt gf LABELS plugin FIXTURES demo_asset
+dermis_add_test(test_plugin SOURCES test_schema.cpp test_hdrender.cpp test_golden.cpp test_subsets.cpp
+  LIBS dermis_render usdShade usdGeom usd sdf plug tf vt gf LABELS plugin FIXTURES demo_asset
   # USD's plugin registry may start before a test body runs: the path must be there first.
   # Under the sanitizers, full stacks for allocations, so that OpenUSD's never-freed registry
   # entries (allocated inside libstdc++, whose frames have no frame pointers) match the

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <map>
 #include <set>
+#include <sstream>
 
 using namespace dermis;
 using namespace dermis::test;
@@ -159,6 +160,40 @@ TEST(HdRender, AovsFollowHydraConventions) {
     EXPECT_LT(depth.at(prim.width / 2, prim.height - 1)[0],
               depth.at(prim.width / 2, prim.height / 2)[0] + 1e-6f);
     EXPECT_GT(meanRgb(albedo).x, 0.05f);
+}
+
+// The render stats hosts read (progress, clock, memory) and where the first image's time went.
+TEST(HdRender, RenderStatsReportProgressTimesAndMemory) {
+    const std::string log = renderOk(scene("light_dome.usda") + " -o " + outPath("stats.exr") +
+                                     " --print-stats" + kQuick);
+    std::map<std::string, std::string> stats;
+    std::istringstream lines(log);
+    for (std::string line; std::getline(lines, line);) {
+        const size_t at = line.find(": stat "), eq = line.find(" = ");
+        if (at != std::string::npos && eq != std::string::npos)
+            stats[line.substr(at + 7, eq - at - 7)] = line.substr(eq + 3);
+    }
+    auto real = [&](const std::string& name) {
+        EXPECT_TRUE(stats.count(name)) << "no render stat " << name << "\n" << log;
+        return stats.count(name) ? std::stod(stats[name]) : -1.0;
+    };
+    EXPECT_EQ(stats["rendererName"], "Dermis");
+    EXPECT_EQ(real("percentDone"), 100.0) << "a converged render is done";
+    EXPECT_EQ(real("fractionDone"), 1.0);
+    EXPECT_EQ(real("numCompletedSamples"), 8.0);
+    const double first = real("dermis:firstImageSeconds"), total = real("totalClockTime");
+    EXPECT_GT(first, 0);
+    EXPECT_GE(total, first);
+    EXPECT_GT(real("dermis:syncSeconds"), 0) << "the stage's prims were synced";
+    EXPECT_GT(real("dermis:worldSeconds"), 0);
+    EXPECT_GT(real("dermis:firstPassSeconds"), 0);
+    // The steps of the first image happen one after the other, inside it.
+    EXPECT_LE(real("dermis:sceneSeconds") + real("dermis:worldSeconds") +
+                  real("dermis:setupSeconds") + real("dermis:firstPassSeconds"),
+              first + 1e-4);
+    EXPECT_LE(real("dermis:textureSeconds"), real("dermis:worldSeconds"));
+    EXPECT_GT(real("totalMemory"), 1e7);
+    EXPECT_GE(real("peakMemory"), real("totalMemory"));
 }
 
 TEST(HdRender, SameImageForOneAndTwoThreads) {

@@ -1,4 +1,5 @@
 // The loader, bad input, manifests, the content-hash skip and file outputs.
+#include "common/log_capture.h"
 #include "core/log.h"
 #include "preprocess/hashcache.h"
 #include "preprocess/jobs.h"
@@ -66,20 +67,6 @@ void expectRejected(const std::function<void(const std::string& dir)>& breakIt,
     EXPECT_EQ(countFiles(out), 0);
     EXPECT_FALSE(fs::exists(out));
 }
-
-// Captures log lines while alive.
-struct LogCapture {
-    std::vector<std::string> lines;
-    LogCapture() {
-        setLogSink([this](LogLevel, const std::string& m) { lines.push_back(m); });
-    }
-    ~LogCapture() { setLogSink({}); }
-    bool contains(const std::string& s) const {
-        for (const std::string& l : lines)
-            if (l.find(s) != std::string::npos) return true;
-        return false;
-    }
-};
 
 } // namespace
 

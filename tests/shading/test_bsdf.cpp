@@ -280,3 +280,37 @@ TEST(Bsdf, ZeroAndFullRoughnessStayFinite) {
             EXPECT_TRUE(isFinite(c));
         }
 }
+
+// The albedo tables (directionalAlbedo) against a dense stratified estimate of the same
+// integral, at table nodes (no interpolation): E(mu) = int f cos dwi with F = 1. (Tables of
+// 1024 samples stratified in one dimension were up to 0.022 off; a jittered 16 x 16 grid is
+// within 0.0085.)
+TEST(Bsdf, AlbedoTablesMatchADenseEstimate) {
+    double worst = 0;
+    for (const SpecularModel model : {SpecularModel::GGX, SpecularModel::KelemenBeckmann})
+        for (const int a : {2, 9, 19, 31})
+            for (const int m : {3, 15, 31}) {
+                SpecularLobe l;
+                l.model = model;
+                l.alpha = std::max(float(a) / 31, 1e-3f);
+                l.f0 = RGB(1);
+                const float mu = float(m) / 31;
+                const Vec3 wo(std::sqrt(1 - mu * mu), 0, mu);
+                constexpr int kGrid = 384;
+                double sum = 0;
+                for (int i = 0; i < kGrid; ++i)
+                    for (int j = 0; j < kGrid; ++j) {
+                        const Vec3 u((i + 0.5f) / kGrid, (j + 0.5f) / kGrid, 0.5f);
+                        const Vec3 wi = microfacet::lobeSampleLocal(l, wo, u);
+                        const float p = microfacet::lobePdfLocal(l, wo, wi);
+                        if (p > 0 && wi.z > 0) sum += microfacet::lobeEvalLocal(l, wo, wi).x / p;
+                    }
+                const double reference = std::min(sum / (kGrid * kGrid), 1.0);
+                const double table = microfacet::directionalAlbedo(model, mu, l.alpha, RGB(1), 1).x;
+                worst = std::max(worst, std::abs(table - reference));
+                EXPECT_NEAR(table, reference, 0.01)
+                    << (model == SpecularModel::GGX ? "GGX" : "Beckmann") << " alpha " << l.alpha
+                    << " mu " << mu;
+            }
+    std::printf("largest difference from the dense estimate: %.5f\n", worst);
+}

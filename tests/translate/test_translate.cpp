@@ -435,6 +435,59 @@ TEST(TranslateMesh, NanPointsAndBadCountsWarn) {
     EXPECT_TRUE(anyWarningHas(r.warnings, "exceed"));
 }
 
+// A strip of six quads, as a head mesh's skin, lips and eyes share one mesh.
+MeshInput strip() {
+    MeshInput in;
+    in.name = "/Head/Mesh";
+    for (int i = 0; i <= 6; ++i) {
+        in.points.push_back(Vec3(float(i), 0, 0));
+        in.points.push_back(Vec3(float(i), 1, 0));
+    }
+    for (int f = 0; f < 6; ++f) {
+        in.faceVertexCounts.push_back(4);
+        for (int v : {2 * f, 2 * f + 2, 2 * f + 3, 2 * f + 1})
+            in.faceVertexIndices.push_back(v);
+    }
+    return in;
+}
+
+TEST(TranslateMesh, GeomSubsetsGiveFacesTheirMaterials) {
+    MeshInput in = strip();
+    in.subsets = {{"/Head/Mesh/lips", "/Looks/Lips", {1, 2}},
+                  {"/Head/Mesh/unbound", "", {3}}, // no binding: the mesh's material
+                  {"/Head/Mesh/eyes", "/Looks/Eyes", {4}},
+                  {"/Head/Mesh/moreLips", "/Looks/Lips", {5}}}; // same material: same index
+    in.invisibleFaces = {0};
+    const MeshResult r = translateMesh(in);
+    EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
+    EXPECT_EQ(r.subsetMaterials, (std::vector<std::string>{"/Looks/Lips", "/Looks/Eyes"}));
+    EXPECT_EQ(r.faceSubsetMaterial, (std::vector<int>{-1, 0, 0, -1, 1, 0}));
+    EXPECT_EQ(r.mesh.holeFaces, (std::vector<int>{0})); // an invisible subset is not rendered
+
+    // Scene indices: the eyes' material is not in the scene (invalid): the mesh's applies.
+    const auto scene = [](const std::string& path) { return path == "/Looks/Lips" ? 7 : -1; };
+    EXPECT_EQ(faceMaterials(r, scene), (std::vector<int>{-1, 7, 7, -1, -1, 7}));
+    EXPECT_TRUE(faceMaterials(r, [](const std::string&) { return -1; }).empty());
+    EXPECT_TRUE(faceMaterials(translateMesh(strip()), scene).empty()); // no subsets
+}
+
+TEST(TranslateMesh, BadGeomSubsetsWarnNamingTheSubsetAndNeverCrash) {
+    MeshInput in = strip();
+    in.subsets = {{"/Head/Mesh/lips", "/Looks/Lips", {1, 6, -3, 2}},
+                  {"/Head/Mesh/eyes", "/Looks/Eyes", {2, 3}}};
+    const MeshResult r = translateMesh(in);
+    EXPECT_TRUE(anyWarningHas(r.warnings, "mesh '/Head/Mesh': GeomSubset '/Head/Mesh/lips': 2 "
+                                          "face index(es) outside 0..5; ignored"));
+    EXPECT_TRUE(anyWarningHas(r.warnings, "GeomSubset '/Head/Mesh/eyes': 1 face(s) are in an "
+                                          "earlier subset too"));
+    EXPECT_EQ(r.faceSubsetMaterial, (std::vector<int>{-1, 0, 0, 1, -1, -1})); // first wins
+    // A subset with nothing in range adds no material.
+    in.subsets = {{"/Head/Mesh/lost", "/Looks/Lost", {99}}};
+    const MeshResult lost = translateMesh(in);
+    EXPECT_TRUE(lost.subsetMaterials.empty());
+    EXPECT_TRUE(lost.faceSubsetMaterial.empty());
+}
+
 TEST(TranslateCamera, ReproducesHydraProjection) {
     // A Hydra perspective frustum (Gf row-vector matrices), off-centre.
     const double n = 0.1, f = 100, l = -0.06, r = 0.1, b = -0.05, t = 0.05;
