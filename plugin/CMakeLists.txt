@@ -15,10 +15,10 @@ set(_plugin_install_dir plugin/usd)
 set(_pxr_lib_dir ${pxr_DIR}/lib)
 
 add_library(hdDermis SHARED
-  convert.cpp instancer.cpp light.cpp material.cpp mesh.cpp renderBuffer.cpp renderDelegate.cpp
+  assetFile.cpp convert.cpp instancer.cpp light.cpp material.cpp mesh.cpp renderBuffer.cpp renderDelegate.cpp
   renderer.cpp rendererPlugin.cpp renderParam.cpp renderPass.cpp sceneIndexPlugins.cpp)
 target_link_libraries(hdDermis PRIVATE dermis_translate dermis_render dermis_shading dermis_core
-  hd hdsi hf cameraUtil pxOsd sdf tf vt gf plug work)
+  hd hdsi hf cameraUtil pxOsd ar sdf tf vt gf plug work)
 # TF_REGISTRY_FUNCTION and PLUG_THIS_PLUGIN use these; they must match plugInfo's "Name".
 target_compile_definitions(hdDermis PRIVATE
   MFB_PACKAGE_NAME=hdDermis MFB_ALT_PACKAGE_NAME=hdDermis MFB_PACKAGE_MODULE=HdDermis)

@@ -1,5 +1,7 @@
 #include "convert.h"
 
+#include "assetFile.h"
+
 #include "pxr/base/gf/half.h"
 #include "pxr/base/gf/vec2d.h"
 #include "pxr/base/gf/vec2f.h"
@@ -105,8 +107,14 @@ dh::ParamValue ToParamValue(const VtValue& v) {
     if (v.IsHolding<TfToken>()) return v.UncheckedGet<TfToken>().GetString();
     if (v.IsHolding<std::string>()) return v.UncheckedGet<std::string>();
     if (v.IsHolding<SdfAssetPath>()) {
+        // Packaged and resolver-only assets become local files: the engine reads files.
         const SdfAssetPath& a = v.UncheckedGet<SdfAssetPath>();
-        return dh::AssetPath{a.GetAssetPath(), a.GetResolvedPath()};
+        std::string error;
+        const std::string file = LocalAssetFile(a.GetAssetPath(), a.GetResolvedPath(), &error);
+        if (!error.empty())
+            TF_WARN("Dermis: asset '%s' (resolved '%s'): %s", a.GetAssetPath().c_str(),
+                    a.GetResolvedPath().c_str(), error.c_str());
+        return dh::AssetPath{a.GetAssetPath(), file};
     }
     return dh::UnsupportedValue{v.GetTypeName()};
 }

@@ -127,6 +127,7 @@ class NetworkTranslator {
         MaterialDesc& m = out_.material;
         m = MaterialDesc::fallback();
         m.name = net_.name;
+        m.tintByVertexColor = false; // a bound material ignores displayColor
         auto it = net_.nodes.find(net_.surface);
         if (net_.surface.empty() || it == net_.nodes.end()) {
             warn("no surface shader; using the fallback material");
@@ -786,11 +787,19 @@ MeshResult translateMesh(const MeshInput& in) {
         } else if (name == "displayColor") {
             if (pv.components != 3)
                 why = "is not a color3f";
-            else {
-                const Vec3 mean = meanOf<3>(pv);
-                if (mean.x >= 0) r.displayColor = mean;
-                if (pv.values.size() > 3 && pv.interpolation != Interpolation::Constant)
-                    warn("varying displayColor is rendered with its mean colour");
+            else if (pv.values.size() > 3 && pv.interpolation != Interpolation::Constant) {
+                why = layoutPrimvar<3>(pv, in, corners, &m.displayColor, &m.colorsFaceVarying);
+                if (why.empty()) {
+                    for (RGB& c : m.displayColor)
+                        c = isFinite(c) ? glm::clamp(c, RGB(0), RGB(1)) : RGB(0.18f);
+                    r.displayColor = RGB(1);
+                } else if (const Vec3 mean = meanOf<3>(pv); mean.x >= 0) {
+                    warn("primvar 'displayColor' " + why + "; its mean colour is used");
+                    why.clear();
+                    r.displayColor = mean;
+                }
+            } else if (const Vec3 mean = meanOf<3>(pv); mean.x >= 0) {
+                r.displayColor = mean;
             }
         } else if (name == "displayOpacity") {
             if (pv.components != 1)

@@ -146,8 +146,10 @@ struct UvSet {
 struct MeshResult {
     MeshDesc mesh;                       // uvs left empty: see uvSets
     std::map<std::string, UvSet> uvSets; // candidate uv sets by primvar name
-    RGB displayColor{0.18f}; // constant colour for the fallback material (mean when varying)
-    float displayOpacity = 1;
+    // The fallback material's colour: a constant displayColor, else white, and a varying one is
+    // the mesh's vertex colours (MeshDesc::displayColor), which only that material applies.
+    RGB displayColor{0.18f};
+    float displayOpacity = 1; // the mean when varying
     bool renderable = false; // false: nothing to render (no faces, no points)
     // The materials of the subsets (paths, in order of first use) and, per authored face, the
     // index into them of its subset's; -1: the face is in no subset with a material, and has

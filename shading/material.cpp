@@ -134,7 +134,7 @@ RGB clampColor(const RGB& c);
 RGB baseColorAt(const MaterialDesc& m, const TextureStore& store,
                 const std::vector<TextureHandle>& tex, const ShadingContext& ctx) {
     const RGB c = evalColor(m.diffuseColor, store, tex, ctx);
-    return clampColor(m.diffuseColor.texture < 0 ? c * ctx.vertexColor : c);
+    return clampColor(m.diffuseColor.texture < 0 && m.tintByVertexColor ? c * ctx.vertexColor : c);
 }
 
 float clampFinite(float v, float lo, float hi, float fallback) {

@@ -121,6 +121,9 @@ struct MaterialDesc {
     MaterialType type = MaterialType::PreviewSurface;
 
     ColorInput diffuseColor{RGB(0.18f)}; // skin: diffuse albedo
+    // An untextured diffuseColor is multiplied by the mesh's vertex colours (glTF's COLOR_0,
+    // USD's displayColor on the fallback material); UsdPreviewSurface ignores displayColor.
+    bool tintByVertexColor = true;
     ColorInput emissiveColor{RGB(0)};
     FloatInput roughness{0.5f};
     FloatInput ior{1.5f};

@@ -15,6 +15,19 @@ add_test(NAME plugin_demo_asset COMMAND dermis demo --scene patch -o ${_demo} --
 set_tests_properties(plugin_demo_asset PROPERTIES FIXTURES_SETUP demo_asset
   ENVIRONMENT "DERMIS_TEXTURE_CACHE=${CMAKE_CURRENT_BINARY_DIR}/texture-cache")
 
+# A URI resolver (dermistest:NAME) as a pipeline's own is, for the tests of textures read
+# through Ar: a plugin of its own, found through PXR_PLUGINPATH_NAME beside the delegate's.
+set(_resolver_dir ${CMAKE_CURRENT_BINARY_DIR}/test-resolver)
+add_library(dermisTestUriResolver SHARED resolver/uriResolver.cpp)
+target_link_libraries(dermisTestUriResolver PRIVATE ar tf)
+target_compile_definitions(dermisTestUriResolver PRIVATE MFB_PACKAGE_NAME=dermisTestUriResolver
+  MFB_ALT_PACKAGE_NAME=dermisTestUriResolver)
+target_compile_options(dermisTestUriResolver PRIVATE -Wno-deprecated)
+set_target_properties(dermisTestUriResolver PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${_resolver_dir}
+  BUILD_RPATH "${pxr_DIR}/lib")
+set(_resolver_lib dermisTestUriResolver.so)
+configure_file(resolver/plugInfo.json.in ${_resolver_dir}/plugInfo.json @ONLY)
+
 dermis_add_test(test_plugin SOURCES test_schema.cpp test_hdrender.cpp test_golden.cpp test_subsets.cpp
   LIBS dermis_render usdShade usdGeom usd sdf plug tf vt gf LABELS plugin FIXTURES demo_asset
   # USD's plugin registry may start before a test body runs: the path must be there first.
@@ -34,13 +47,14 @@ target_compile_definitions(test_plugin PRIVATE
   DERMIS_TEST_OUT="${CMAKE_CURRENT_BINARY_DIR}/out"
   DERMIS_PLUGIN_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden"
   DERMIS_USDRECORD="${_usdrecord}"
-  DERMIS_USD_PYTHONPATH="${pxr_DIR}/lib/python")
+  DERMIS_USD_PYTHONPATH="${pxr_DIR}/lib/python"
+  DERMIS_TEST_RESOLVER_DIR="${_resolver_dir}")
 if(DERMIS_SANITIZE)
   target_compile_definitions(test_plugin PRIVATE DERMIS_SANITIZED=1)
 endif()
 target_compile_options(test_plugin PRIVATE -Wno-deprecated) # pxr's <ext/hash_map>, as in plugin/
 set_target_properties(test_plugin PROPERTIES BUILD_RPATH "${pxr_DIR}/lib")
-add_dependencies(test_plugin hdDermis dermis-hdrender dermis)
+add_dependencies(test_plugin hdDermis dermis-hdrender dermis dermisTestUriResolver)
 
 # usdview with the plugin under Xvfb: a screenshot of its viewport, checked by the script.
 find_program(DERMIS_XVFB_RUN xvfb-run)

@@ -45,11 +45,12 @@ struct RunResult {
     std::string output; // stdout and stderr
 };
 
-inline RunResult hdrender(const std::string& args) {
+// `environment`: NAME=VALUE words the run gets on top of the test's own environment.
+inline RunResult hdrender(const std::string& args, const std::string& environment = "") {
     static int counter = 0;
     const std::string log = outPath("run" + std::to_string(counter++) + ".log");
-    const std::string cmd =
-        std::string("\"") + DERMIS_HDRENDER + "\" " + args + " > \"" + log + "\" 2>&1";
+    const std::string cmd = (environment.empty() ? "" : "env " + environment + " ") + "\"" +
+                            DERMIS_HDRENDER + "\" " + args + " > \"" + log + "\" 2>&1";
     const int status = std::system(cmd.c_str());
     RunResult r;
     r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

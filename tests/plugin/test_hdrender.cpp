@@ -6,6 +6,8 @@
 
 #include "core/metrics.h"
 
+#include "pxr/usd/usd/zipFile.h"
+
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -14,6 +16,7 @@
 
 using namespace dermis;
 using namespace dermis::test;
+PXR_NAMESPACE_USING_DIRECTIVE
 namespace fs = std::filesystem;
 
 namespace {
@@ -361,6 +364,126 @@ TEST(HdRender, TexturedMaterial) {
     const int n = a.width * a.height;
     EXPECT_GT(dark, n / 8) << "the checker's dark squares are missing";
     EXPECT_GT(bright, n / 8) << "the checker's bright squares are missing";
+}
+
+// A USDZ package's textures are read through the asset resolver: the packaged stage renders as
+// the same stage with its texture beside it on disk does.
+TEST(HdRender, TexturesInsideAUsdzPackageAreRead) {
+    const std::string dir = copyScene("textured.usda", "usdz");
+    writeChecker(dir + "/checker.png");
+    const std::string plain = outPath("plain.exr"), packaged = outPath("packaged.exr");
+    renderOk(dir + "/textured.usda -o " + plain + " --aov albedo" + kQuick);
+    {
+        UsdZipFileWriter zip = UsdZipFileWriter::CreateNew(dir + "/textured.usdz");
+        ASSERT_TRUE(zip);
+        ASSERT_FALSE(zip.AddFile(dir + "/textured.usda", "textured.usda").empty());
+        ASSERT_FALSE(zip.AddFile(dir + "/checker.png", "checker.png").empty());
+        ASSERT_TRUE(zip.Save());
+    }
+    fs::remove(dir + "/checker.png"); // only the package holds it now
+    const std::string log =
+        renderOk(dir + "/textured.usdz -o " + packaged + " --aov albedo" + kQuick);
+    EXPECT_EQ(log.find("not found"), std::string::npos) << log;
+    EXPECT_EQ(rmse(readExr(packaged), readExr(plain)), 0.0)
+        << "the packaged texture did not reach the material";
+}
+
+// A texture named by a URI that only a pipeline's resolver understands (the test resolver's
+// dermistest:, which gives neither a buffer nor a timestamp) renders as the file itself does.
+TEST(HdRender, TexturesThroughAUriResolverAreRead) {
+    const std::string dir = copyScene("textured.usda", "uri");
+    writeChecker(dir + "/checker.png");
+    const std::string plain = outPath("plain.exr"), uri = outPath("uri.exr");
+    renderOk(dir + "/textured.usda -o " + plain + " --aov albedo" + kQuick);
+    {
+        std::ifstream in(dir + "/textured.usda");
+        std::stringstream text;
+        text << in.rdbuf();
+        std::string usda = text.str();
+        const size_t at = usda.find("@./checker.png@");
+        ASSERT_NE(at, std::string::npos);
+        usda.replace(at, 15, "@dermistest:checker.png@");
+        std::ofstream(dir + "/uri.usda") << usda;
+    }
+    const RunResult r = hdrender(dir + "/uri.usda -o " + uri + " --aov albedo" + kQuick,
+                                 std::string("PXR_PLUGINPATH_NAME=") + DERMIS_PLUGIN_DIR + ":" +
+                                     DERMIS_TEST_RESOLVER_DIR + " DERMIS_TEST_ASSET_DIR=" + dir);
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    EXPECT_EQ(r.output.find("not found"), std::string::npos) << r.output;
+    EXPECT_EQ(rmse(readExr(uri), readExr(plain)), 0.0)
+        << "the resolver's texture did not reach the material";
+}
+
+// displayColor per vertex colours the fallback material of a mesh with no material, and not a
+// bound material (UsdPreviewSurface ignores it, as Storm does).
+TEST(HdRender, VertexDisplayColorTintsOnlyTheFallbackMaterial) {
+    const std::string stage = outPath("display_color.usda");
+    std::ofstream(stage) << R"(#usda 1.0
+(
+    defaultPrim = "World"
+    upAxis = "Y"
+)
+def Xform "World"
+{
+    def Camera "Cam"
+    {
+        float focalLength = 30
+        float horizontalAperture = 24
+        float verticalAperture = 16
+        double3 xformOp:translate = (0, 0, 3)
+        uniform token[] xformOpOrder = ["xformOp:translate"]
+    }
+    def DomeLight "Sky"
+    {
+    }
+    def Mesh "Painted"
+    {
+        int[] faceVertexCounts = [4]
+        int[] faceVertexIndices = [0, 1, 2, 3]
+        point3f[] points = [(-1.1, -0.5, 0), (-0.1, -0.5, 0), (-0.1, 0.5, 0), (-1.1, 0.5, 0)]
+        color3f[] primvars:displayColor = [(1, 0, 0), (0, 0, 1), (0, 0, 1), (1, 0, 0)] (
+            interpolation = "vertex"
+        )
+    }
+    def Mesh "Bound" (
+        prepend apiSchemas = ["MaterialBindingAPI"]
+    )
+    {
+        int[] faceVertexCounts = [4]
+        int[] faceVertexIndices = [0, 1, 2, 3]
+        point3f[] points = [(0.1, -0.5, 0), (1.1, -0.5, 0), (1.1, 0.5, 0), (0.1, 0.5, 0)]
+        color3f[] primvars:displayColor = [(1, 0, 0), (0, 0, 1), (0, 0, 1), (1, 0, 0)] (
+            interpolation = "vertex"
+        )
+        rel material:binding = </World/Grey>
+    }
+    def Material "Grey"
+    {
+        token outputs:surface.connect = </World/Grey/Surface.outputs:surface>
+        def Shader "Surface"
+        {
+            uniform token info:id = "UsdPreviewSurface"
+            color3f inputs:diffuseColor = (0.5, 0.5, 0.5)
+            token outputs:surface
+        }
+    }
+}
+)";
+    const std::string out = outPath("display_color.exr");
+    renderOk(stage + " -o " + out + " --aov albedo --width 96 --height 64 --spp 1");
+    const Image a = readExr(out);
+    // Columns a tenth of each quad in from its left and right edges, on the middle row.
+    auto at = [&](float x) {
+        const int px = int((x / 1.2f * 0.5f + 0.5f) * float(a.width)); // 1.2: the half width
+        return a.rgb(px, a.height / 2);
+    };
+    const Vec3 left = at(-1.0f), right = at(-0.2f), boundLeft = at(0.2f), boundRight = at(1.0f);
+    EXPECT_GT(left.x, 3 * left.z) << "the red vertices' side is not red";
+    EXPECT_GT(right.z, 3 * right.x) << "the blue vertices' side is not blue";
+    for (const Vec3& c : {boundLeft, boundRight}) {
+        EXPECT_GT(c.x, 0.2f);
+        EXPECT_NEAR(c.x, c.z, 0.01f) << "the bound material took the displayColor";
+    }
 }
 
 TEST(HdRender, SkinNormalMapsChangeTheImageByShadingMode) {

@@ -374,8 +374,38 @@ TEST(TranslateMesh, UniformAndConstantPrimvarsBecomePerCorner) {
     EXPECT_TRUE(r.mesh.normalsFaceVarying);
     EXPECT_EQ(r.mesh.normals[5], Vec3(0, 0, -1));
     EXPECT_EQ(r.uvSets.count("st"), 0u); // a constant st is no uv set
+    // A uniform displayColor: each face's corners carry its colour, the fallback is white.
+    ASSERT_EQ(r.mesh.displayColor.size(), 7u);
+    EXPECT_TRUE(r.mesh.colorsFaceVarying);
+    EXPECT_EQ(r.mesh.displayColor[0], Vec3(1, 0, 0));
+    EXPECT_EQ(r.mesh.displayColor[6], Vec3(0, 0, 1));
+    EXPECT_EQ(r.displayColor, Vec3(1));
+    EXPECT_FALSE(anyWarningHas(r.warnings, "displayColor"));
+}
+
+TEST(TranslateMesh, DisplayColorAtEveryInterpolationTintsOnlyTheFallback) {
+    MeshInput in = quad();
+    in.primvars["displayColor"] =
+        primvar(Interpolation::Vertex, 3, {1, 0, 0, 0, 1, 0, 0, 0, 1, 2, 2, NAN});
+    MeshResult r = translateMesh(in);
+    ASSERT_EQ(r.mesh.displayColor.size(), 4u);
+    EXPECT_FALSE(r.mesh.colorsFaceVarying);
+    EXPECT_EQ(r.mesh.displayColor[1], Vec3(0, 1, 0));
+    EXPECT_EQ(r.mesh.displayColor[3], Vec3(0.18f)) << "a NaN colour is replaced, others clamped";
+    in.primvars["displayColor"] =
+        primvar(Interpolation::FaceVarying, 3, {1, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 1});
+    r = translateMesh(in);
+    EXPECT_TRUE(r.mesh.colorsFaceVarying);
+    EXPECT_EQ(r.mesh.displayColor[2], Vec3(0, 0, 1));
+    // The wrong count: a warning naming the primvar, and its mean on the fallback material.
+    in.primvars["displayColor"] = primvar(Interpolation::Vertex, 3, {1, 0, 0, 0, 0, 1});
+    r = translateMesh(in);
+    EXPECT_TRUE(r.mesh.displayColor.empty());
     EXPECT_EQ(r.displayColor, Vec3(0.5f, 0, 0.5f));
-    EXPECT_TRUE(anyWarningHas(r.warnings, "mean colour"));
+    EXPECT_TRUE(anyWarningHas(r.warnings, "primvar 'displayColor' vertex primvar has 2 values"));
+    // The fallback material takes the vertex colours; a material network does not.
+    EXPECT_TRUE(fallbackMaterial(RGB(1), 1).tintByVertexColor);
+    EXPECT_FALSE(translateMaterialNetwork(network(surface())).material.tintByVertexColor);
 }
 
 TEST(TranslateMesh, BadPrimvarsWarnNamingThePrimAndAreIgnored) {
