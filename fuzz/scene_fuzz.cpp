@@ -5,7 +5,8 @@
 // Input layout (every field reads as zero past the end of the input):
 //   header   flags (bit 6: per-face materials, bit 7: one face material too many), subdivision
 //            scheme / level / boundary / fvar, weld, materials (and their shading modes),
-//            instance count and their transforms, lights, camera
+//            instance count and their transforms (the selector's bits 2 to 4: light-linking
+//            groups), lights, camera (the selector's high bits: the lights' link groups)
 //   mesh     vertex count, positions, face count, face sizes, indices, optional normals, uvs,
 //            tangents, colours (per vertex, per corner, constant or a mismatched size), hole
 //            faces, crease pairs with sharpness, corners with sharpness
@@ -218,6 +219,7 @@ int dermisFuzzOneScene(const uint8_t* data, size_t size) {
         inst.primId = uint32_t(i);
         inst.instanceId = uint32_t(i);
         inst.visibleToCamera = !(sel & 0x80);
+        inst.lightGroups = (sel >> 2) & 7u; // light-linking groups 0 to 2
         placements.push_back(inst);
     }
     // Lights: a sphere (a point when its radius is 0) at a fuzzed place, a distant light, and
@@ -244,6 +246,12 @@ int dermisFuzzOneScene(const uint8_t* data, size_t size) {
         scene.lights.push_back(dome);
     }
     const uint8_t cameraSel = in.u8();
+    // Light linking from the camera byte's high bits: groups -1 (all) to 2, or out of range.
+    auto linkGroup = [](int v) { return v == 4 ? kMaxLightGroups + 9 : v - 1; };
+    for (LightDesc& l : scene.lights) {
+        l.lightLinkGroup = linkGroup((cameraSel >> 2) % 5);
+        l.shadowLinkGroup = linkGroup((cameraSel >> 5) % 5);
+    }
     const Vec3 eye = in.vec3(), target = in.vec3();
     const float fov = in.coord();
 

@@ -7,7 +7,8 @@
 // its shader id, parameters and connections, then the surface terminal), the mesh (points,
 // counts, indices, holes, tags, creases, corners, primvars), the light (type, transform,
 // parameters), the camera (world-to-view, projection, lens), then the mesh's GeomSubsets (each
-// with a material path and face indices, some outside the faces) and invisible faces.
+// with a material path and face indices, some outside the faces) and invisible faces, then
+// light-linking collection ids and a prim's categories.
 #include "fuzz_common.h"
 
 #include "plugin/translate.h"
@@ -264,6 +265,26 @@ void checkSubsets(const MeshResult& mesh, const MeshInput& in) {
         if (m != -1 && m != 2) fuzz::fail("faceMaterials: index " + std::to_string(m));
 }
 
+// Light-linking ids (some empty, some repeated, more than there are groups) and a prim's
+// categories: every group in range, every prim's groups among them.
+void checkLightLinks(ByteReader& in) {
+    std::set<std::string> ids;
+    for (int k = in.u8() % 48; k > 0; --k)
+        ids.insert(in.u8() < 16 ? std::string()
+                                : "/Light" + std::to_string(in.u8()) + ".collection");
+    std::vector<std::string> warnings;
+    const LightLinkGroups groups(ids, &warnings);
+    std::vector<std::string> categories;
+    for (int k = in.u8() % 6; k > 0; --k)
+        categories.push_back("/Light" + std::to_string(in.u8()) + ".collection");
+    for (const std::string& id : ids)
+        if (const int g = groups.group(id);
+            g < -1 || g >= kMaxLightGroups || (id.empty() && g != -1))
+            fuzz::fail("light linking: group " + std::to_string(g) + " for '" + id + "'");
+    if (groups.groupsOf(categories) >> kMaxLightGroups)
+        fuzz::fail("light linking: a prim's groups exceed the ray mask");
+}
+
 Matrix4d readMatrix(ByteReader& in) {
     Matrix4d m{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
     switch (in.u8() % 4) {
@@ -351,6 +372,7 @@ int dermisFuzzOneTranslate(const uint8_t* data, size_t size) {
 
     // GeomSubsets come last in the input, so that older inputs keep their meaning.
     readSubsets(in, &meshInput);
+    checkLightLinks(in);
     const MeshResult mesh = translateMesh(meshInput);
     checkSubsets(mesh, meshInput);
     if (mesh.renderable) {

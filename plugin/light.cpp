@@ -4,13 +4,14 @@
 #include "renderParam.h"
 
 #include "pxr/imaging/hd/sceneDelegate.h"
+#include "pxr/imaging/hd/tokens.h"
 
 PXR_NAMESPACE_OPEN_SCOPE
 
 void HdDermisLight::Sync(HdSceneDelegate* sceneDelegate, HdRenderParam* renderParam,
                          HdDirtyBits* dirtyBits) {
     const SdfPath& id = GetId();
-    if (!(*dirtyBits & (DirtyTransform | DirtyParams | DirtyInstancer))) {
+    if (!(*dirtyBits & (DirtyTransform | DirtyParams | DirtyInstancer | DirtyCollection))) {
         *dirtyBits = Clean;
         return;
     }
@@ -38,9 +39,19 @@ void HdDermisLight::Sync(HdSceneDelegate* sceneDelegate, HdRenderParam* renderPa
     }
     dermis::hydra::LightResult result = dermis::hydra::translateLight(in);
     if (visible) HdDermis::Warn(result.warnings);
+    HdDermisLightRecord rec;
+    rec.light = result.light;
+    // Light linking: the ids of the light's collections (empty: every prim), as the scene
+    // delegate or the light-linking scene index names them.
+    auto collection = [&](const TfToken& name) {
+        const VtValue v = sceneDelegate->GetLightParamValue(id, name);
+        return v.IsHolding<TfToken>() ? v.UncheckedGet<TfToken>().GetString() : std::string();
+    };
+    rec.lightLink = collection(HdTokens->lightLink);
+    rec.shadowLink = collection(HdTokens->shadowLink);
     static_cast<HdDermisRenderParam*>(renderParam)->EditScene([&](HdDermisSceneMirror& scene) {
         if (visible)
-            scene.lights[id] = result.light;
+            scene.lights[id] = std::move(rec);
         else
             scene.lights.erase(id); // invisible lights are not in the scene
     });

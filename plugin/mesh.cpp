@@ -41,7 +41,8 @@ HdDirtyBits HdDermisMesh::GetInitialDirtyBitsMask() const {
            HdChangeTracker::DirtyDoubleSided | HdChangeTracker::DirtyDisplayStyle |
            HdChangeTracker::DirtySubdivTags | HdChangeTracker::DirtyPrimvar |
            HdChangeTracker::DirtyNormals | HdChangeTracker::DirtyInstancer |
-           HdChangeTracker::DirtyInstanceIndex | HdChangeTracker::DirtyMaterialId;
+           HdChangeTracker::DirtyInstanceIndex | HdChangeTracker::DirtyMaterialId |
+           HdChangeTracker::DirtyCategories;
 }
 
 void HdDermisMesh::_InitRepr(TfToken const& reprToken, HdDirtyBits*) {
@@ -175,6 +176,11 @@ void HdDermisMesh::Sync(HdSceneDelegate* delegate, HdRenderParam* renderParam,
     if (HdChangeTracker::IsVisibilityDirty(bits, id)) _UpdateVisibility(delegate, dirtyBits);
     if (HdChangeTracker::IsDoubleSidedDirty(bits, id)) _doubleSided = IsDoubleSided(delegate);
     if (bits & HdChangeTracker::DirtyMaterialId) SetMaterialId(delegate->GetMaterialId(id));
+    if (bits & HdChangeTracker::DirtyCategories) {
+        _categories.clear();
+        for (const TfToken& c : delegate->GetCategories(id))
+            _categories.push_back(c.GetString());
+    }
 
     _UpdateInstancer(delegate, dirtyBits);
     HdInstancer::_SyncInstancerAndParents(delegate->GetRenderIndex(), GetInstancerId());
@@ -199,6 +205,7 @@ void HdDermisMesh::Sync(HdSceneDelegate* delegate, HdRenderParam* renderParam,
         rec.renderTag = GetRenderTag();
         rec.visible = IsVisible();
         rec.doubleSided = _doubleSided;
+        rec.categories = _categories;
         rec.transforms.reserve(_instanceTransforms.size());
         for (const GfMatrix4d& inst :
              _instanceTransforms) // row vectors: the prim's own transform first

@@ -37,6 +37,7 @@ class HdDermisMesh final : public HdMesh {
     GfMatrix4d _transform{1.0};
     VtMatrix4dArray _instanceTransforms{1, GfMatrix4d(1.0)};
     bool _doubleSided = false;
+    std::vector<std::string> _categories; // light linking (GetCategories)
 };
 
 PXR_NAMESPACE_CLOSE_SCOPE

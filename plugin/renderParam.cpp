@@ -1,9 +1,12 @@
 #include "renderParam.h"
 
+#include "convert.h"
+
 #include "core/rng.h"
 
 #include <algorithm>
 #include <functional>
+#include <set>
 #include <tuple>
 
 PXR_NAMESPACE_OPEN_SCOPE
@@ -23,6 +26,12 @@ dermis::SceneDesc HdDermisRenderParam::BuildScene(const TfTokenVector& renderTag
         if (!m.unitsPerMmAuthored) material.scattering.unitsPerMm = options.unitsPerMm;
         materialIndex[path] = dh::appendMaterial(scene, material, m.textures);
     }
+    std::set<std::string> linkIds;
+    for (const auto& [path, light] : _mirror.lights)
+        linkIds.insert({light.lightLink, light.shadowLink});
+    std::vector<std::string> linkWarnings;
+    const dh::LightLinkGroups groups(linkIds, &linkWarnings);
+    HdDermis::Warn(linkWarnings);
     std::map<std::tuple<float, float, float, float>, int> fallbacks;
     for (const auto& [path, rec] : _mirror.meshes) {
         if (!rec.visible || !rec.mesh || !rec.mesh->renderable || rec.transforms.empty()) continue;
@@ -74,12 +83,15 @@ dermis::SceneDesc HdDermisRenderParam::BuildScene(const TfTokenVector& renderTag
             inst.doubleSided = rec.doubleSided;
             inst.primId = rec.primId;
             inst.instanceId = uint32_t(i);
+            inst.lightGroups = groups.groupsOf(rec.categories);
             scene.instances.push_back(inst);
         }
     }
     for (const auto& [path, light] : _mirror.lights) {
-        scene.lights.push_back(light);
-        if (light.type == dermis::LightType::Dome)
+        scene.lights.push_back(light.light);
+        scene.lights.back().lightLinkGroup = groups.group(light.lightLink);
+        scene.lights.back().shadowLinkGroup = groups.group(light.shadowLink);
+        if (light.light.type == dermis::LightType::Dome)
             scene.lights.back().visibleToCamera = options.domeVisibleToCamera;
     }
     return scene;

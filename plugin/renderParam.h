@@ -32,12 +32,18 @@ struct HdDermisMeshRecord {
     TfToken renderTag;
     bool visible = true;
     bool doubleSided = false;
+    std::vector<std::string> categories; // light linking: the collections the prim is in
+};
+
+struct HdDermisLightRecord {
+    dermis::LightDesc light;
+    std::string lightLink, shadowLink; // collection ids; "": every prim
 };
 
 struct HdDermisSceneMirror {
     std::map<SdfPath, HdDermisMeshRecord> meshes;
     std::map<SdfPath, dermis::hydra::MaterialResult> materials;
-    std::map<SdfPath, dermis::LightDesc> lights;
+    std::map<SdfPath, HdDermisLightRecord> lights;
 };
 
 // What render settings change in the scene itself (not in how it is rendered).

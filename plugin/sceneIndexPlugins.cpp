@@ -4,13 +4,17 @@
 //    meshes, which the legacy UsdImagingDelegate path does by itself;
 //  - material bindings: the "full" purpose falls back to allPurpose, which is
 //    the only one HdSceneIndexAdapterSceneDelegate reads (Storm does the same
-//    for "preview").
+//    for "preview");
+//  - light linking: UsdImaging only carries the lights' collections on this
+//    path; the light-linking scene index turns them into the lights' lightLink
+//    and shadowLink ids and the prims' categories, as the legacy delegate does.
 #include "pxr/imaging/hd/materialBindingsSchema.h"
 #include "pxr/imaging/hd/retainedDataSource.h"
 #include "pxr/imaging/hd/sceneIndexPlugin.h"
 #include "pxr/imaging/hd/sceneIndexPluginRegistry.h"
 #include "pxr/imaging/hd/tokens.h"
 #include "pxr/imaging/hdsi/implicitSurfaceSceneIndex.h"
+#include "pxr/imaging/hdsi/lightLinkingSceneIndex.h"
 #include "pxr/imaging/hdsi/materialBindingResolvingSceneIndex.h"
 #include "pxr/pxr.h"
 
@@ -38,8 +42,17 @@ class HdDermis_MaterialBindingResolvingSceneIndexPlugin final : public HdSceneIn
     }
 };
 
+class HdDermis_LightLinkingSceneIndexPlugin final : public HdSceneIndexPlugin {
+  protected:
+    HdSceneIndexBaseRefPtr _AppendSceneIndex(const HdSceneIndexBaseRefPtr& input,
+                                             const HdContainerDataSourceHandle& args) override {
+        return HdsiLightLinkingSceneIndex::New(input, args);
+    }
+};
+
 TF_REGISTRY_FUNCTION(TfType) {
     HdSceneIndexPluginRegistry::Define<HdDermis_ImplicitSurfaceSceneIndexPlugin>();
+    HdSceneIndexPluginRegistry::Define<HdDermis_LightLinkingSceneIndexPlugin>();
     HdSceneIndexPluginRegistry::Define<HdDermis_MaterialBindingResolvingSceneIndexPlugin>();
 }
 
@@ -57,6 +70,10 @@ TF_REGISTRY_FUNCTION(HdSceneIndexPlugin) {
     registry.RegisterSceneIndexForRenderer(
         kRendererDisplayName, TfToken("HdDermis_MaterialBindingResolvingSceneIndexPlugin"), nullptr,
         0, HdSceneIndexPluginRegistry::InsertionOrderAtStart);
+    // Late (phase 4, as hdPrman registers it), after the prims and lights are final.
+    registry.RegisterSceneIndexForRenderer(
+        kRendererDisplayName, TfToken("HdDermis_LightLinkingSceneIndexPlugin"), nullptr, 4,
+        HdSceneIndexPluginRegistry::InsertionOrderAtStart);
 }
 
 PXR_NAMESPACE_CLOSE_SCOPE

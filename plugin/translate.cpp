@@ -896,6 +896,35 @@ float hydraDepth(const Matrix4d& p, float eyeDepth) {
     return std::isfinite(ndc) ? float(std::clamp(0.5 * ndc + 0.5, 0.0, 1.0)) : 1.0f;
 }
 
+LightLinkGroups::LightLinkGroups(const std::set<std::string>& ids,
+                                 std::vector<std::string>* warnings) {
+    size_t dropped = 0;
+    for (const std::string& id : ids) {
+        if (id.empty()) continue;
+        if (int(groups_.size()) < kMaxLightGroups)
+            groups_.emplace(id, int(groups_.size()));
+        else
+            ++dropped;
+    }
+    if (dropped)
+        warnings->push_back("light linking: " + std::to_string(ids.size()) +
+                            " collections, more than the " + std::to_string(kMaxLightGroups) +
+                            " the renderer links; the last " + std::to_string(dropped) +
+                            " in name order link every prim");
+}
+
+int LightLinkGroups::group(const std::string& id) const {
+    auto it = groups_.find(id);
+    return it == groups_.end() ? -1 : it->second;
+}
+
+uint32_t LightLinkGroups::groupsOf(const std::vector<std::string>& categories) const {
+    uint32_t bits = 0;
+    for (const std::string& c : categories)
+        if (const int g = group(c); g >= 0) bits |= 1u << g;
+    return bits;
+}
+
 LightResult translateLight(const LightInput& in) {
     LightResult r;
     LightDesc& l = r.light;

@@ -11,6 +11,7 @@
 #include <array>
 #include <functional>
 #include <map>
+#include <set>
 #include <string>
 #include <variant>
 #include <vector>
@@ -150,7 +151,7 @@ struct MeshResult {
     // the mesh's vertex colours (MeshDesc::displayColor), which only that material applies.
     RGB displayColor{0.18f};
     float displayOpacity = 1; // the mean when varying
-    bool renderable = false; // false: nothing to render (no faces, no points)
+    bool renderable = false;  // false: nothing to render (no faces, no points)
     // The materials of the subsets (paths, in order of first use) and, per authored face, the
     // index into them of its subset's; -1: the face is in no subset with a material, and has
     // the mesh's. Both empty without such subsets. A face in two subsets keeps the first's.
@@ -209,5 +210,19 @@ struct LightResult {
 };
 
 LightResult translateLight(const LightInput& in);
+
+// Light linking as Hydra delivers it: each light's lightLink and shadowLink collection ids (""
+// for everything) and each prim's categories (the ids of the collections it is in). Each id
+// some light names becomes a group (a bit of InstanceDesc::lightGroups), in sorted order, up to
+// kMaxLightGroups; the ids past that link everything, with a warning.
+class LightLinkGroups {
+  public:
+    LightLinkGroups(const std::set<std::string>& ids, std::vector<std::string>* warnings);
+    int group(const std::string& id) const; // -1: "" or an id without a group
+    uint32_t groupsOf(const std::vector<std::string>& categories) const;
+
+  private:
+    std::map<std::string, int> groups_;
+};
 
 } // namespace dermis::hydra

@@ -26,14 +26,14 @@ ShadingMode PathTracer::modeFor(const MaterialDesc& m) const {
     return modes_.shadeAs[int(settings_.shading.modeFor(m))];
 }
 
-RGB PathTracer::emitted(const Ray& ray, bool hitSurface, float tHit, bool fromCamera,
-                        float bsdfPdf) const {
+RGB PathTracer::emitted(const Ray& ray, bool hitSurface, float tHit, bool fromCamera, float bsdfPdf,
+                        uint32_t receiverGroups) const {
     const LightSet& lights = world_.lights();
     RGB L(0);
     // Area lights in front of the surface, then the environment.
     for (size_t li = 0; li < lights.size(); ++li) {
         const Light& light = lights[li];
-        if (fromCamera && !light.visibleToCamera()) continue;
+        if (fromCamera ? !light.visibleToCamera() : !light.illuminates(receiverGroups)) continue;
         float t, pdf;
         RGB Le;
         if (light.isEnvironment()) {
@@ -59,6 +59,9 @@ RGB PathTracer::nextEvent(const Bsdf& bsdf, const SurfaceHit& at, uint64_t sourc
     LightSample ls;
     if (!lights.sample(at.p, ul, u, &ls)) return RGB(0);
     DERMIS_DCHECK(isFinite(ls.radiance) && std::isfinite(ls.pdf) && isFinite(ls.wi));
+    // An unlinked light contributes nothing here, nor through emitted(): still unbiased.
+    const Light& light = lights[size_t(ls.light)];
+    if (!light.illuminates(world_.instance(at.instance).lightGroups)) return RGB(0);
     float bsdfPdf = 0;
     const RGB f = bsdf.eval(ls.wi, &bsdfPdf);
     if (maxComponent(f) <= 0) return RGB(0);
@@ -67,6 +70,7 @@ RGB PathTracer::nextEvent(const Bsdf& bsdf, const SurfaceHit& at, uint64_t sourc
     shadow.d = ls.wi;
     // Stop short of the light's own surface.
     shadow.tMax = std::isfinite(ls.distance) ? ls.distance * (1 - 1e-4f) : kInfinity;
+    shadow.mask = light.shadowRayMask();
     ++counters.shadowRays;
     if (world_.occluded(shadow, sourceTag)) return RGB(0);
     const float w = ls.delta ? 1.0f : powerHeuristic(ls.pdf, bsdfPdf);
@@ -102,8 +106,8 @@ RGB PathTracer::trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& c
         } else {
             found = world_.intersect(ray, &hit, st.sourceTag);
         }
-        const RGB le =
-            emitted(ray, found, found ? hit.t : kInfinity, st.fromCamera, st.prevBsdfPdf);
+        const RGB le = emitted(ray, found, found ? hit.t : kInfinity, st.fromCamera, st.prevBsdfPdf,
+                               st.receiverGroups);
         DERMIS_DCHECK(isFinite(le));
         L += beta * le;
         if (log && maxComponent(le) > 0)
@@ -195,6 +199,7 @@ RGB PathTracer::trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& c
             }
         }
         // Continue the path.
+        st.receiverGroups = world_.instance(hit.instance).lightGroups;
         BsdfSample bs;
         const Vec3 u(rng.next(), rng.next(), rng.next());
         if (!bsdf->sample(u, &bs)) break;
@@ -237,6 +242,7 @@ RGB PathTracer::layerIrradiance(const SurfaceHit& at, Rng& rng, int lightRays, i
     if (albedo) *albedo = surf.baseColor;
     const Bsdf& layer = surf.bsdf;
     const uint64_t tag = world_.instance(at.instance).primId;
+    const uint32_t groups = world_.instance(at.instance).lightGroups;
     const float nl = float(lightRays), nc = float(cosineRays);
     RGB fromLights(0), fromCosine(0);
     for (int k = 0; k < lightRays; ++k) {
@@ -245,6 +251,8 @@ RGB PathTracer::layerIrradiance(const SurfaceHit& at, Rng& rng, int lightRays, i
         const Vec2 u(rng.next(), rng.next());
         LightSample ls;
         if (!lights.sample(at.p, ul, u, &ls)) continue;
+        const Light& light = lights[size_t(ls.light)];
+        if (!light.illuminates(groups)) continue;
         const float cosT = glm::dot(n, ls.wi);
         const RGB passes = layer.layerTransmittanceIn(ls.wi);
         if (!(cosT > 0 && ls.pdf > 0 && maxComponent(passes) > 0)) continue;
@@ -252,6 +260,7 @@ RGB PathTracer::layerIrradiance(const SurfaceHit& at, Rng& rng, int lightRays, i
         shadow.o = offsetRayOrigin(at.p, at.pError, ctx.ng, ls.wi);
         shadow.d = ls.wi;
         shadow.tMax = std::isfinite(ls.distance) ? ls.distance * (1 - 1e-4f) : kInfinity;
+        shadow.mask = light.shadowRayMask();
         ++counters.shadowRays;
         if (world_.occluded(shadow, tag)) continue;
         const float w = ls.delta ? 1.0f : powerHeuristic(nl * ls.pdf, nc * cosT / kPi);
@@ -277,11 +286,12 @@ RGB PathTracer::layerIrradiance(const SurfaceHit& at, Rng& rng, int lightRays, i
             st.prevBsdfPdf = misPdf;
             st.depth = 1;
             st.sourceTag = tag;
+            st.receiverGroups = groups;
             Li = trace(r, st, RGB(1), rng, counters, nullptr, nullptr, nullptr);
         } else {
             SurfaceHit h;
             const bool found = world_.intersect(r, &h, tag);
-            Li = emitted(r, found, found ? h.t : kInfinity, false, misPdf);
+            Li = emitted(r, found, found ? h.t : kInfinity, false, misPdf, groups);
         }
         fromCosine += kPi * passes * Li;
     }

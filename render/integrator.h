@@ -70,15 +70,20 @@ class PathTracer {
         int transparentSteps = 0, culledSteps = 0;
         float coneWidth = 0, coneSpread = 0;
         uint64_t sourceTag = ~0ull;
+        uint32_t receiverGroups = 0;      // light linking: the groups of the surface the ray left
         const TracedHit* given = nullptr; // the first ray's hit, when already traced
     };
     RGB trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& counters,
               PixelFirstHit* first, RGB* albedo, std::string* log) const;
     // Light emitted towards ray.o along the ray by every emitter in front of the hit (at tHit;
     // the environment when nothing was hit), MIS-weighted against a BSDF sample of
-    // solid-angle pdf `bsdfPdf` unless the ray comes from the camera.
-    RGB emitted(const Ray& ray, bool hitSurface, float tHit, bool fromCamera, float bsdfPdf) const;
-    // Next-event estimation from a point with a Bsdf: one light sample, shadowed, MIS-weighted.
+    // solid-angle pdf `bsdfPdf` unless the ray comes from the camera; from the lights that
+    // light the light-linking groups `receiverGroups` of the surface at ray.o.
+    RGB emitted(const Ray& ray, bool hitSurface, float tHit, bool fromCamera, float bsdfPdf,
+                uint32_t receiverGroups) const;
+    // Next-event estimation from a point with a Bsdf: one light sample, shadowed, MIS-weighted
+    // (zero for a light not linked to the point's placement; its shadow rays see only the
+    // light's shadow group).
     RGB nextEvent(const Bsdf& bsdf, const SurfaceHit& at, uint64_t sourceTag, Rng& rng,
                   PathCounters& counters) const;
 

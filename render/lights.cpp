@@ -44,6 +44,15 @@ Vec3 latLongToDir(Vec2 uv) {
 bool Light::init(const LightDesc& d, std::string* why) {
     type_ = d.type;
     visibleToCamera_ = d.visibleToCamera;
+    auto group = [&](int g, const char* what) {
+        if (g >= -1 && g < kMaxLightGroups) return g;
+        logWarning("light '" + d.name + "': " + what + " group " + std::to_string(g) +
+                   " is not one of 0.." + std::to_string(kMaxLightGroups - 1) +
+                   "; it links every placement");
+        return -1;
+    };
+    lightGroup_ = group(d.lightLinkGroup, "light-link");
+    shadowGroup_ = group(d.shadowLinkGroup, "shadow-link");
     if (!isFinite(d.transform) || !isAffine(d.transform)) {
         *why = "light '" + d.name + "': non-finite or projective transform; light ignored";
         return false;
@@ -384,6 +393,7 @@ bool LightSet::sample(const Vec3& p, float uLight, Vec2 u, LightSample* out) con
         ++i;
     if (!lights_[i].sample(p, u, out)) return false;
     out->pdf *= prob_[i];
+    out->light = int(i);
     return out->pdf > 0 && isFinite(out->radiance);
 }
 

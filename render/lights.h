@@ -22,6 +22,7 @@ struct LightSample {
     RGB radiance;   // arriving along -wi
     float pdf;      // solid angle, including the light selection probability
     bool delta = false;
+    int light = -1; // which light of the set
 };
 
 class Light {
@@ -42,6 +43,13 @@ class Light {
     bool isDelta() const { return delta_; }
     LightType type() const { return type_; }
     bool visibleToCamera() const { return visibleToCamera_; }
+    // Light linking: whether it lights a surface in the groups `receiverGroups`, and the ray
+    // mask of its shadow rays (World::build gives every geometry bit 0 and bit k + 1 for each
+    // group k it is in).
+    bool illuminates(uint32_t receiverGroups) const {
+        return lightGroup_ < 0 || ((receiverGroups >> lightGroup_) & 1u);
+    }
+    uint32_t shadowRayMask() const { return shadowGroup_ < 0 ? 1u : 1u << (shadowGroup_ + 1); }
     float power() const { return power_; }
 
   private:
@@ -53,6 +61,7 @@ class Light {
     RGB radiance_{0};
     bool delta_ = false;
     bool visibleToCamera_ = true;
+    int lightGroup_ = -1, shadowGroup_ = -1;
     float power_ = 0;
     // distant
     Vec3 dir_{0, 0, 1}; // towards the light

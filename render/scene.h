@@ -68,7 +68,13 @@ struct InstanceDesc {
     // False: the camera does not see the back of its faces (UsdGeom's doubleSided, false by
     // default, as Storm culls them; glTF's is the material's). Other rays see both sides.
     bool doubleSided = true;
+    // The light-linking groups this placement is in (bit k: group k < kMaxLightGroups): the
+    // lights linked to a group light it, and cast shadows from it, only within the group.
+    uint32_t lightGroups = 0;
 };
+
+// Light-linking groups (UsdLux light and shadow link collections): each is a bit of a ray mask.
+inline constexpr int kMaxLightGroups = 31;
 
 enum class LightType { Dome, Distant, Sphere, Rect, Disk, Cylinder };
 
@@ -88,6 +94,9 @@ struct LightDesc {
     float length = 1;            // cylinder
     TextureRef texture;          // dome: lat-long image; empty path = constant colour
     bool visibleToCamera = true;
+    // Light linking: the group of placements this light lights (InstanceDesc::lightGroups), and
+    // the group of those that cast its shadows; -1: every placement.
+    int lightLinkGroup = -1, shadowLinkGroup = -1;
 
     // Emitted radiance scale: intensity * 2^exposure * color * temperature.
     RGB radianceScale() const;

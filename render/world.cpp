@@ -20,6 +20,13 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// Every geometry answers rays of mask bit 0 (all but shadow rays of linked lights), and those of
+// bit k + 1 when it is in light-linking group k (Light::shadowRayMask).
+unsigned geometryMask(const InstanceDesc& inst) {
+    constexpr uint32_t groups = (1u << kMaxLightGroups) - 1;
+    return 1u | ((inst.lightGroups & groups) << 1);
+}
+
 // A mesh's per-face materials with every index the scene has not replaced by -1 (the mesh's
 // material), warned once; an array of another length than the faces is cut or padded.
 std::vector<int> checkedFaceMaterials(const MeshDesc& mesh, size_t materialCount) {
@@ -312,6 +319,8 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
             for (Vec4& tg : t.tangents)
                 tg = Vec4(safeNormalize(Mat3(in.xf) * Vec3(tg), Vec3(1, 0, 0)), tg.w);
             RTCGeometry g = makeTriangleGeometry(device_, t);
+            rtcSetGeometryMask(g, geometryMask(inst));
+            rtcCommitGeometry(g);
             geomId = rtcAttachGeometry(top_, g);
             rtcReleaseGeometry(g);
             for (const Vec3& p : t.positions) {
@@ -357,6 +366,7 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
             RTCGeometry g = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_INSTANCE);
             rtcSetGeometryInstancedScene(g, mesh.scene);
             rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, &in.xf[0][0]);
+            rtcSetGeometryMask(g, geometryMask(inst));
             rtcCommitGeometry(g);
             geomId = rtcAttachGeometry(top_, g);
             rtcReleaseGeometry(g);
@@ -428,7 +438,7 @@ bool World::intersect(const Ray& ray, SurfaceHit* hit, uint64_t tag) const {
     rh.ray.dir_z = ray.d.z;
     rh.ray.tnear = ray.tMin;
     rh.ray.tfar = std::isfinite(ray.tMax) ? ray.tMax : std::numeric_limits<float>::max();
-    rh.ray.mask = 0xFFFFFFFF;
+    rh.ray.mask = ray.mask;
     rh.ray.time = 0;
     rh.ray.flags = 0;
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
@@ -475,7 +485,7 @@ void World::intersectCoherent(const Ray* rays, int count, SurfaceHit* hits, bool
             rh.ray.dir_z[k] = r.d.z;
             rh.ray.tnear[k] = r.tMin;
             rh.ray.tfar[k] = std::isfinite(r.tMax) ? r.tMax : std::numeric_limits<float>::max();
-            rh.ray.mask[k] = 0xFFFFFFFF;
+            rh.ray.mask[k] = r.mask;
             rh.ray.time[k] = 0;
             rh.ray.flags[k] = 0;
             rh.ray.id[k] = unsigned(k);
@@ -566,7 +576,7 @@ bool World::occluded(const Ray& ray, uint64_t tag) const {
     r.dir_z = ray.d.z;
     r.tnear = ray.tMin;
     r.tfar = std::isfinite(ray.tMax) ? ray.tMax : std::numeric_limits<float>::max();
-    r.mask = 0xFFFFFFFF;
+    r.mask = ray.mask;
     r.time = 0;
     r.flags = 0;
     rtcOccluded1(top_, &ctx, &r);

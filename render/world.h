@@ -20,6 +20,7 @@ namespace dermis {
 struct Ray {
     Vec3 o, d;
     float tMin = 0, tMax = kInfinity;
+    uint32_t mask = ~0u; // Embree's ray mask: a light's shadow rays see only its shadow group
 };
 
 // What a ray hit, with everything shading needs and the error bound of p.

@@ -486,6 +486,120 @@ def Xform "World"
     }
 }
 
+namespace {
+
+// A face (sphere), a hair cap (cube) above it and a floor, lit by one distant light from
+// `towards`, with that light's UsdLux collections authored as given ("" for none).
+std::string linkingStage(const std::string& name, const char* towards,
+                         const std::string& collections) {
+    const std::string path = outPath(name + ".usda");
+    std::ofstream(path) << R"(#usda 1.0
+(
+    defaultPrim = "World"
+    upAxis = "Y"
+)
+def Xform "World"
+{
+    def Camera "Cam"
+    {
+        float focalLength = 35
+        float horizontalAperture = 24
+        float verticalAperture = 18
+        double3 xformOp:translate = (0, 1.2, 6)
+        uniform token[] xformOpOrder = ["xformOp:translate"]
+    }
+    def Sphere "Face"
+    {
+        double radius = 1
+    }
+    def Cube "Cap"
+    {
+        double size = 1.2
+        double3 xformOp:translate = (0, 2.2, 0)
+        uniform token[] xformOpOrder = ["xformOp:translate"]
+    }
+    def Mesh "Floor"
+    {
+        int[] faceVertexCounts = [4]
+        int[] faceVertexIndices = [0, 1, 2, 3]
+        point3f[] points = [(-6, -1, 6), (6, -1, 6), (6, -1, -6), (-6, -1, -6)]
+    }
+    def DistantLight "Light"
+    {
+        bool inputs:normalize = true
+        float inputs:intensity = 3
+        float inputs:angle = 0.5
+)"
+                        << "        float3 xformOp:rotateXYZ = " << towards << "\n"
+                        << "        uniform token[] xformOpOrder = [\"xformOp:rotateXYZ\"]\n"
+                        << collections << "    }\n}\n";
+    return path;
+}
+
+// Mean colour of each prim's pixels (by primId), as dermis-hdrender renders the stage.
+std::map<int, Vec3> primMeans(const std::string& stage, bool sceneIndex) {
+    const std::string out = stage.substr(0, stage.size() - 5) + (sceneIndex ? ".si" : "") + ".exr";
+    renderOk(stage + " -o " + out + " --aov color,primId --width 96 --height 72 --spp 16 --seed 1" +
+             (sceneIndex ? " --scene-index" : ""));
+    const Image color = readExr(out), prim = readExr(out.substr(0, out.size() - 4) + ".primId.exr");
+    std::map<int, std::pair<Vec3, int>> sum;
+    for (int y = 0; y < color.height; ++y)
+        for (int x = 0; x < color.width; ++x)
+            if (const int p = id(prim, x, y); p >= 0) {
+                sum[p].first += color.rgb(x, y);
+                ++sum[p].second;
+            }
+    std::map<int, Vec3> mean;
+    for (const auto& [p, s] : sum)
+        mean[p] = s.first / float(s.second);
+    return mean;
+}
+
+} // namespace
+
+// UsdLux light linking through both Hydra paths: a rim light whose lightLink collection holds
+// the face lights nothing else, and a key light whose shadowLink collection leaves out the cap
+// casts no shadow from it.
+TEST(HdRender, LightAndShadowLinkingFromUsdLuxCollections) {
+    const char* rim = "(-35, 75, 0)"; // from the side (+x) and above
+    const char* key = "(-90, 0, 0)";  // straight down: the cap shades the face's top
+    const std::string rimAll = linkingStage("rim_all", rim, "");
+    const std::string rimFace =
+        linkingStage("rim_face", rim,
+                     "        uniform bool collection:lightLink:includeRoot = 0\n"
+                     "        rel collection:lightLink:includes = </World/Face>\n");
+    const std::string keyAll = linkingStage("key_all", key, "");
+    const std::string keyNoCap = linkingStage(
+        "key_nocap", key, "        rel collection:shadowLink:excludes = </World/Cap>\n");
+    for (const bool sceneIndex : {false, true}) {
+        SCOPED_TRACE(sceneIndex ? "scene-index path" : "scene-delegate path");
+        const std::map<int, Vec3> all = primMeans(rimAll, sceneIndex),
+                                  face = primMeans(rimFace, sceneIndex);
+        ASSERT_EQ(all.size(), 3u) << "face, cap and floor should each have a primId";
+        for (const auto& [p, c] : all)
+            ASSERT_GT(c.x, 0.02f) << "the unlinked rim light should light prim " << p;
+        // The face is the one prim the linked rim light still lights.
+        int lit = 0;
+        for (const auto& [p, c] : face) {
+            if (c.x > 0.5f * all.at(p).x) {
+                ++lit;
+                EXPECT_GT(c.x, 0.01f);
+            } else {
+                EXPECT_LT(c.x, 0.1f * all.at(p).x) << "prim " << p << " is lit by the rim light";
+            }
+        }
+        EXPECT_EQ(lit, 1) << "the rim light should light the face only";
+        const std::map<int, Vec3> shaded = primMeans(keyAll, sceneIndex),
+                                  unshaded = primMeans(keyNoCap, sceneIndex);
+        int brighter = 0;
+        for (const auto& [p, c] : unshaded) {
+            EXPECT_GE(c.x, 0.98f * shaded.at(p).x) << "prim " << p;
+            brighter += c.x > 1.05f * shaded.at(p).x;
+        }
+        EXPECT_GE(brighter, 1) << "the cap still shades what is under it";
+    }
+}
+
 TEST(HdRender, SkinNormalMapsChangeTheImageByShadingMode) {
     const std::string dir = copyScene("skin.usda", "skin");
     writeBumpMaps(dir);

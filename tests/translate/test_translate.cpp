@@ -518,6 +518,27 @@ TEST(TranslateMesh, BadGeomSubsetsWarnNamingTheSubsetAndNeverCrash) {
     EXPECT_TRUE(lost.faceSubsetMaterial.empty());
 }
 
+TEST(TranslateLight, LightLinkCollectionsBecomeGroupsOfPrims) {
+    std::vector<std::string> warnings;
+    const LightLinkGroups groups({"", "/Rim.collection:lightLink", "/Key.collection:shadowLink"},
+                                 &warnings);
+    EXPECT_TRUE(warnings.empty());
+    EXPECT_EQ(groups.group(""), -1) << "no collection: every prim";
+    EXPECT_EQ(groups.group("/Key.collection:shadowLink"), 0); // in name order
+    EXPECT_EQ(groups.group("/Rim.collection:lightLink"), 1);
+    EXPECT_EQ(groups.group("/Other.collection:lightLink"), -1);
+    EXPECT_EQ(groups.groupsOf({"/Rim.collection:lightLink", "/Unknown"}), 2u);
+    EXPECT_EQ(groups.groupsOf({}), 0u);
+    // More collections than groups: the last in name order link everything, with a warning.
+    std::set<std::string> many;
+    for (int i = 0; i < kMaxLightGroups + 3; ++i)
+        many.insert("/L" + std::to_string(100 + i));
+    const LightLinkGroups capped(many, &warnings);
+    EXPECT_TRUE(anyWarningHas(warnings, "the last 3 in name order link every prim"));
+    EXPECT_EQ(capped.group("/L100"), 0);
+    EXPECT_EQ(capped.group("/L" + std::to_string(100 + kMaxLightGroups)), -1);
+}
+
 TEST(TranslateCamera, ReproducesHydraProjection) {
     // A Hydra perspective frustum (Gf row-vector matrices), off-centre.
     const double n = 0.1, f = 100, l = -0.06, r = 0.1, b = -0.05, t = 0.05;
