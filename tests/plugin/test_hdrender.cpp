@@ -93,6 +93,20 @@ std::string copyScene(const std::string& name, const std::string& folder) {
     return dir;
 }
 
+// The start of a stage: /World (y up) with a camera /World/Cam of a 24 mm wide aperture at
+// `translate`, looking down -z; the caller closes /World.
+std::string stageWithCamera(float focalLength, float verticalAperture, const char* translate) {
+    std::ostringstream o;
+    o << "#usda 1.0\n(\n    defaultPrim = \"World\"\n    upAxis = \"Y\"\n)\n"
+      << "def Xform \"World\"\n{\n    def Camera \"Cam\"\n    {\n"
+      << "        float focalLength = " << focalLength << "\n"
+      << "        float horizontalAperture = 24\n"
+      << "        float verticalAperture = " << verticalAperture << "\n"
+      << "        double3 xformOp:translate = " << translate << "\n"
+      << "        uniform token[] xformOpOrder = [\"xformOp:translate\"]\n    }";
+    return o.str();
+}
+
 } // namespace
 
 class EveryLightType : public ::testing::TestWithParam<std::string> {};
@@ -418,21 +432,7 @@ TEST(HdRender, TexturesThroughAUriResolverAreRead) {
 // bound material (UsdPreviewSurface ignores it, as Storm does).
 TEST(HdRender, VertexDisplayColorTintsOnlyTheFallbackMaterial) {
     const std::string stage = outPath("display_color.usda");
-    std::ofstream(stage) << R"(#usda 1.0
-(
-    defaultPrim = "World"
-    upAxis = "Y"
-)
-def Xform "World"
-{
-    def Camera "Cam"
-    {
-        float focalLength = 30
-        float horizontalAperture = 24
-        float verticalAperture = 16
-        double3 xformOp:translate = (0, 0, 3)
-        uniform token[] xformOpOrder = ["xformOp:translate"]
-    }
+    std::ofstream(stage) << stageWithCamera(30, 16, "(0, 0, 3)") << R"(
     def DomeLight "Sky"
     {
     }
@@ -493,21 +493,7 @@ namespace {
 std::string linkingStage(const std::string& name, const char* towards,
                          const std::string& collections) {
     const std::string path = outPath(name + ".usda");
-    std::ofstream(path) << R"(#usda 1.0
-(
-    defaultPrim = "World"
-    upAxis = "Y"
-)
-def Xform "World"
-{
-    def Camera "Cam"
-    {
-        float focalLength = 35
-        float horizontalAperture = 24
-        float verticalAperture = 18
-        double3 xformOp:translate = (0, 1.2, 6)
-        uniform token[] xformOpOrder = ["xformOp:translate"]
-    }
+    std::ofstream(path) << stageWithCamera(35, 18, "(0, 1.2, 6)") << R"(
     def Sphere "Face"
     {
         double radius = 1
