@@ -251,6 +251,18 @@ ImageReadResult readImage(const std::string& path, Image& out) {
     if (r.error = checkImageSize(path, spec.width, spec.height, spec.nchannels, 2.0);
         !r.error.empty())
         return r;
+    // OpenImageIO 2.4 sizes a TIFF's strip buffers (two of them) by its RowsPerStrip as the file
+    // says, even past the image's height, where libtiff would stop (found by fuzz_imageset).
+    if (const int rows = spec.get_int_attribute("tiff:RowsPerStrip", 0); rows > spec.height) {
+        const double bytes = 2.0 * double(spec.scanline_bytes(true)) * rows;
+        if (bytes > double(imageMemoryLimit())) {
+            r.error = "image '" + path + "': TIFF strips of " + std::to_string(rows) +
+                      " rows (RowsPerStrip, past its height of " + std::to_string(spec.height) +
+                      ") would need " + std::to_string(int64_t(bytes / (1 << 20))) +
+                      " MB, over the limit of " + std::to_string(imageMemoryLimit() >> 20) + " MB";
+            return r;
+        }
+    }
     Image img(spec.width, spec.height, spec.nchannels);
     // Read in the file's own format (TypeUnknown) into a buffer of the image's size, then
     // convert: asked for a conversion, OIIO 2.4 allocates a working buffer of about 64 MB
