@@ -7,6 +7,8 @@
 
 #include "translate.h"
 
+#include "core/clock.h"
+
 #include "pxr/imaging/hd/renderDelegate.h"
 #include "pxr/imaging/hd/renderThread.h"
 #include "pxr/pxr.h"
@@ -77,8 +79,7 @@ class HdDermisRenderParam final : public HdRenderParam {
     double TakeSyncSeconds() {
         std::lock_guard<std::mutex> lock(_mutex);
         if (!_editsSince) return 0;
-        const double s =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - *_editsSince).count();
+        const double s = dermis::secondsSince(*_editsSince);
         _editsSince.reset();
         return s;
     }

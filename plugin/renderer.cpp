@@ -2,6 +2,7 @@
 
 #include "renderBuffer.h"
 
+#include "core/clock.h"
 #include "render/framing.h"
 
 #include "pxr/base/tf/diagnostic.h"
@@ -36,16 +37,12 @@ bool _AovOf(const TfToken& name, dermis::Aov* aov) {
     return true;
 }
 
-double _SecondsSince(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 } // namespace
 
 HdDermisRenderTimes HdDermisRenderer::GetTimes() const {
     std::lock_guard<std::mutex> lock(_statsMutex);
     HdDermisRenderTimes t = _times;
-    if (_running) t.total = _SecondsSince(_start);
+    if (_running) t.total = dermis::secondsSince(_start);
     return t;
 }
 
@@ -57,7 +54,7 @@ bool HdDermisRenderer::_UpdateWorld() {
     const auto t0 = std::chrono::steady_clock::now();
     dermis::SceneDesc scene = _param->BuildScene(_config.renderTags, _config.scene);
     dermis::ensureLight(scene);
-    const double sceneSeconds = _SecondsSince(t0);
+    const double sceneSeconds = dermis::secondsSince(t0);
     const auto t1 = std::chrono::steady_clock::now();
     // Release the old World first: the cache refits only meshes that no World still reads.
     _world.reset();
@@ -74,7 +71,7 @@ bool HdDermisRenderer::_UpdateWorld() {
         std::lock_guard<std::mutex> lock(_statsMutex);
         _worldStats = world->stats();
         _times.scene = sceneSeconds;
-        _times.world = _SecondsSince(t1);
+        _times.world = dermis::secondsSince(t1);
     }
     _world = std::move(world);
     _worldVersion = version;
@@ -112,7 +109,7 @@ void HdDermisRenderer::Render(HdRenderThread* thread) {
         HdDermisRenderer* r;
         ~StopClock() {
             std::lock_guard<std::mutex> lock(r->_statsMutex);
-            r->_times.total = _SecondsSince(r->_start);
+            r->_times.total = dermis::secondsSince(r->_start);
             r->_running = false;
         }
     } stopClock{this};
@@ -133,13 +130,12 @@ void HdDermisRenderer::Render(HdRenderThread* thread) {
     }
     const std::string fixes = dermis::validateSettings(settings);
     if (!fixes.empty()) TF_WARN("Dermis: render settings: %s", fixes.c_str());
-    const auto tSetup = std::chrono::steady_clock::now();
     dermis::Renderer renderer(
         *_world, dermis::Camera(_config.camera, settings.width, settings.height), settings);
     const auto tPass = std::chrono::steady_clock::now();
     {
         std::lock_guard<std::mutex> lock(_statsMutex);
-        _times.setup = std::chrono::duration<double>(tPass - tSetup).count();
+        _times.setup = renderer.setupSeconds();
     }
     const bool finished = renderer.renderAll(
         [&](int done, int) {
@@ -149,8 +145,8 @@ void HdDermisRenderer::Render(HdRenderThread* thread) {
                 std::lock_guard<std::mutex> lock(_statsMutex);
                 _counters = renderer.counters();
                 if (_times.firstImage == 0) {
-                    _times.firstPass = _SecondsSince(tPass);
-                    _times.firstImage = _SecondsSince(_start);
+                    _times.firstPass = dermis::secondsSince(tPass);
+                    _times.firstImage = dermis::secondsSince(_start);
                 }
             }
             // Pause between passes; a stop request ends the pause.

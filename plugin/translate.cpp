@@ -907,7 +907,7 @@ LightLinkGroups::LightLinkGroups(const std::set<std::string>& ids,
             ++dropped;
     }
     if (dropped)
-        warnings->push_back("light linking: " + std::to_string(ids.size()) +
+        warnings->push_back("light linking: " + std::to_string(groups_.size() + dropped) +
                             " collections, more than the " + std::to_string(kMaxLightGroups) +
                             " the renderer links; the last " + std::to_string(dropped) +
                             " in name order link every prim");

@@ -1,5 +1,6 @@
 #include "world.h"
 
+#include "core/clock.h"
 #include "core/log.h"
 #include "core/rng.h"
 
@@ -15,10 +16,6 @@ namespace {
 // Embree refuses ray origin and direction components beyond its FLT_LARGE: an assertion in
 // Debian's build, undefined results in others (found by fuzz_scene).
 constexpr float kEmbreeLarge = 1.844e18f;
-
-double secondsSince(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // Every geometry answers rays of mask bit 0 (all but shadow rays of linked lights), and those of
 // bit k + 1 when it is in light-linking group k (Light::shadowRayMask).
@@ -278,12 +275,11 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
         }
         meshes_[i].material = d.material;
         meshes_[i].name = d.name;
-        meshes_[i].faceMaterials = checkedFaceMaterials(d, materials_.size());
-        meshes_[i].trianglesByMaterial = triangleCountByMaterial(
-            own[i] ? own[i]->tri : meshes_[i].built->tri, meshes_[i].faceMaterials);
         for (int c : d.faceVertexCounts)
             stats_.inputTriangles += c > 2 ? size_t(c - 2) : 0;
         const BuiltMesh& b = own[i] ? *own[i] : *meshes_[i].built;
+        meshes_[i].faceMaterials = checkedFaceMaterials(d, materials_.size());
+        meshes_[i].trianglesByMaterial = triangleCountByMaterial(b.tri, meshes_[i].faceMaterials);
         stats_.outputTriangles += b.tri.triangleCount() * size_t(uses[i]);
     }
     if (cache) cache->endBuild();
