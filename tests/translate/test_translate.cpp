@@ -528,6 +528,7 @@ TEST(TranslateLight, LightLinkCollectionsBecomeGroupsOfPrims) {
     EXPECT_EQ(groups.group("/Rim.collection:lightLink"), 1);
     EXPECT_EQ(groups.group("/Other.collection:lightLink"), -1);
     EXPECT_EQ(groups.groupsOf({"/Rim.collection:lightLink", "/Unknown"}), 2u);
+    EXPECT_EQ(groups.groupsOf({"/Key.collection:shadowLink", "/Rim.collection:lightLink"}), 3u);
     EXPECT_EQ(groups.groupsOf({}), 0u);
     // More collections than groups: the last in name order link everything, with a warning.
     std::set<std::string> many;
