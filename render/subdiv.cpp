@@ -3,19 +3,31 @@
 
 #include "core/log.h"
 
+#include <opensubdiv/bfr/refinerSurfaceFactory.h>
+#include <opensubdiv/bfr/surface.h>
+#include <opensubdiv/bfr/surfaceFactoryCache.h>
+#include <opensubdiv/bfr/tessellation.h>
 #include <opensubdiv/far/error.h>
 #include <opensubdiv/far/primvarRefiner.h>
 #include <opensubdiv/far/topologyDescriptor.h>
 #include <opensubdiv/far/topologyRefinerFactory.h>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <map>
+#include <shared_mutex>
 #include <unordered_map>
 
 namespace dermis {
 
 namespace Far = OpenSubdiv::Far;
 namespace Sdc = OpenSubdiv::Sdc;
+namespace Bfr = OpenSubdiv::Bfr;
 
 std::vector<Vec3> weldPositions(const std::vector<Vec3>& positions, std::vector<int>* remap) {
     struct Key {
@@ -241,8 +253,14 @@ void fillMissingNormals(TriMesh& m) {
         }
 }
 
-bool refine(const MeshDesc& d, const Polygons& p, int level, TriMesh& out) {
-    const std::string name = d.name.empty() ? std::string("<unnamed mesh>") : d.name;
+// The base level OpenSubdiv refines from: the topology, its scheme and options, and the uvs as
+// an indexed face-varying channel (identical values share an index).
+struct Topology {
+    std::unique_ptr<Far::TopologyRefiner> refiner;
+    std::vector<OsdPrimvar<2>> uvValues;
+};
+
+Topology createTopology(const MeshDesc& d, const Polygons& p, const std::string& name) {
     Sdc::SchemeType scheme = Sdc::SCHEME_CATMARK;
     if (d.scheme == SubdivScheme::Loop) {
         bool allTris = true;
@@ -317,12 +335,20 @@ bool refine(const MeshDesc& d, const Polygons& p, int level, TriMesh& out) {
     }();
     (void)quiet;
     using Factory = Far::TopologyRefinerFactory<Far::TopologyDescriptor>;
-    std::unique_ptr<Far::TopologyRefiner> refiner(
-        Factory::Create(desc, Factory::Options(scheme, opts)));
-    if (!refiner) {
+    Topology topology;
+    topology.refiner.reset(Factory::Create(desc, Factory::Options(scheme, opts)));
+    if (!topology.refiner)
         logWarning("mesh '" + name + "': OpenSubdiv rejected the topology; rendered unrefined");
-        return false;
-    }
+    topology.uvValues = std::move(uvValues);
+    return topology;
+}
+
+// Uniform refinement to `level` (Far), limit positions and normals at the last level's vertices:
+// for topologies the per-face evaluation does not take (non-manifold ones).
+bool refineUniform(Topology& topology, const Polygons& p, int level, const std::string& name,
+                   TriMesh& out) {
+    std::unique_ptr<Far::TopologyRefiner>& refiner = topology.refiner;
+    const std::vector<OsdPrimvar<2>>& uvValues = topology.uvValues;
     Far::TopologyRefiner::UniformOptions uo(level);
     uo.fullTopologyInLastLevel = true;
     refiner->RefineUniform(uo);
@@ -421,6 +447,233 @@ bool refine(const MeshDesc& d, const Polygons& p, int level, TriMesh& out) {
     out.uvs.resize(uvCorner.size());
     for (size_t c = 0; c < uvCorner.size(); ++c)
         out.uvs[c] = Vec2(limitUv[uvCorner[c]].v[0], limitUv[uvCorner[c]].v[1]);
+    return true;
+}
+
+// One primvar of a face's surface (positions, uvs) and its derivatives at a pattern's points.
+struct SurfaceSamples {
+    explicit SurfaceSamples(int size) : point(size) {}
+    Bfr::Surface<float>::PointDescriptor point;
+    std::vector<float> patchPoints, value, du, dv;
+    void evaluate(const Bfr::Surface<float>& surface, const float* meshValues,
+                  const std::vector<float>& coords) {
+        const size_t n = coords.size() / 2, size = size_t(point.size);
+        value.resize(size * n);
+        du.resize(size * n);
+        dv.resize(size * n);
+        patchPoints.resize(size * size_t(surface.GetNumPatchPoints()));
+        surface.PreparePatchPoints(meshValues, point, patchPoints.data(), point);
+        for (size_t c = 0; c < n; ++c)
+            surface.Evaluate(&coords[2 * c], patchPoints.data(), point, &value[size * c],
+                             &du[size * c], &dv[size * c]);
+    }
+    static Vec3 vec3(const std::vector<float>& a, size_t c) {
+        return Vec3(a[3 * c], a[3 * c + 1], a[3 * c + 2]);
+    }
+    static Vec2 vec2(const std::vector<float>& a, size_t c) { return Vec2(a[2 * c], a[2 * c + 1]); }
+};
+
+// The tangent along the texture's u of a surface with derivatives dpdu, dpdv over its own
+// parameters, whose uvs have derivatives duvdu, duvdv there: dp/ds, made orthogonal to the unit
+// normal n, with the handedness of (n, dp/ds, dp/dt) in w. Zero where the uvs are degenerate
+// or n is (fixTangents gives those a frame once the normals are final).
+Vec4 uvTangent(Vec3 dpdu, Vec3 dpdv, Vec2 duvdu, Vec2 duvdv, Vec3 n) {
+    const float det = duvdu.x * duvdv.y - duvdv.x * duvdu.y;
+    if (!(std::abs(det) > 1e-20f) || glm::dot(n, n) < 0.5f) return Vec4(0);
+    const Vec3 dpds = (dpdu * duvdv.y - dpdv * duvdu.y) / det;
+    const Vec3 dpdt = (dpdv * duvdu.x - dpdu * duvdv.x) / det;
+    const Vec3 t = safeNormalize(dpds - n * glm::dot(n, dpds), Vec3(0));
+    if (!isFinite(dpdt) || glm::dot(t, t) < 0.5f) return Vec4(0);
+    return Vec4(t, glm::dot(glm::cross(n, t), dpdt) < 0 ? -1.0f : 1.0f);
+}
+
+// Corners whose tangent is missing (zero) get one orthogonal to their normal.
+void fixTangents(TriMesh& m) {
+    for (size_t c = 0; c < m.tangents.size(); ++c)
+        if (glm::dot(Vec3(m.tangents[c]), Vec3(m.tangents[c])) < 0.5f)
+            m.tangents[c] = Vec4(Frame(m.normals[c]).t, 1);
+}
+
+// The limit surface tessellated face by face (OpenSubdiv's Bfr), in parallel over the faces:
+// no refined levels are held, only the base topology and the output. Each base face gets a
+// uniform pattern of 2^level segments per edge, which places the points where uniform
+// refinement's level would (dyadic parameters). Points on a base vertex or edge are shared with
+// the neighbouring faces: each is evaluated by one owner face (the first that has a limit
+// surface), so that no two faces write one point and the surface never cracks. Normals, uvs
+// and the triangles' source faces are per corner and come from each face's own evaluation, as
+// are the tangents where there are uvs: the surface's derivative along the texture's u, from the
+// derivatives of the positions and of the uvs over the face.
+// False (nothing written) where it does not apply: non-manifold topology, or a surface that
+// does not evaluate to finite points; the caller then refines uniformly.
+bool tessellateLimitSurface(const Topology& topology, const Polygons& p, int level, TriMesh& out) {
+    const Far::TopologyRefiner& refiner = *topology.refiner;
+    const Far::TopologyLevel& base = refiner.GetLevel(0);
+    for (int v = 0; v < base.GetNumVertices(); ++v)
+        if (base.IsVertexNonManifold(v)) return false;
+    for (int e = 0; e < base.GetNumEdges(); ++e)
+        if (base.IsEdgeNonManifold(e)) return false;
+
+    using Cache =
+        Bfr::SurfaceFactoryCacheThreaded<std::shared_mutex, std::shared_lock<std::shared_mutex>,
+                                         std::unique_lock<std::shared_mutex>>;
+    // Around extraordinary vertices Bfr approximates the limit by patches of a refinement to
+    // some level: to the level asked for, the points are those of uniform refinement.
+    Bfr::SurfaceFactory::Options factoryOptions;
+    factoryOptions.SetDefaultFVarID(0).SetApproxLevelSmooth(level).SetApproxLevelSharp(
+        std::max(level, 6));
+    Bfr::RefinerSurfaceFactory<Cache> factory(refiner, factoryOptions);
+    const bool withUv = !topology.uvValues.empty();
+    const int rate = 1 << level;
+
+    // One tessellation pattern per face size (the scheme fixes the parameterization).
+    struct Pattern {
+        std::vector<float> coords; // (u, v) per point: the boundary's first, then the interior's
+        std::vector<int> facets;   // 4 per facet; the 4th is -1 for a triangle
+        int boundary = 0, interior = 0;
+        size_t triangles = 0;
+    };
+    std::map<int, Pattern> patterns;
+    const bool quads = refiner.GetSchemeType() != Sdc::SCHEME_LOOP;
+    auto patternFor = [&](Far::Index f) -> const Pattern* {
+        const int size = base.GetFaceVertices(f).size();
+        auto found = patterns.find(size);
+        if (found != patterns.end()) return &found->second;
+        Bfr::Tessellation::Options options;
+        options.SetFacetSize(4).PreserveQuads(quads);
+        const Bfr::Tessellation tess(factory.GetFaceParameterization(f), rate, options);
+        if (!tess.IsValid() || tess.GetNumBoundaryCoords() != size * rate) return nullptr;
+        Pattern pattern;
+        pattern.boundary = tess.GetNumBoundaryCoords();
+        pattern.interior = tess.GetNumInteriorCoords();
+        pattern.coords.resize(2 * size_t(tess.GetNumCoords()));
+        tess.GetCoords(pattern.coords.data());
+        // The sharing below relies on the boundary running from corner i along edge i.
+        float corner[2];
+        for (int i = 0; i < size; ++i) {
+            tess.GetVertexCoord(i, corner);
+            if (corner[0] != pattern.coords[2 * i * rate] ||
+                corner[1] != pattern.coords[2 * i * rate + 1])
+                return nullptr;
+        }
+        pattern.facets.resize(4 * size_t(tess.GetNumFacets()));
+        tess.GetFacets(pattern.facets.data());
+        for (size_t k = 3; k < pattern.facets.size(); k += 4)
+            pattern.triangles += pattern.facets[k] < 0 ? 1 : 2;
+        return &patterns.emplace(size, std::move(pattern)).first->second;
+    };
+
+    // Serially: which face owns each shared point, where every point and triangle goes.
+    constexpr uint32_t kNone = ~0u;
+    const int nf = base.GetNumFaces();
+    std::vector<const Pattern*> facePattern(nf, nullptr);
+    std::vector<int> vertexOwner(base.GetNumVertices(), -1), edgeOwner(base.GetNumEdges(), -1);
+    std::vector<uint32_t> vertexPoint(base.GetNumVertices(), kNone);
+    std::vector<uint32_t> edgePoints(base.GetNumEdges(), kNone), interiorPoints(nf, 0);
+    std::vector<size_t> firstTriangle(nf, 0);
+    size_t points = 0, triangles = 0;
+    for (Far::Index f = 0; f < nf; ++f) {
+        firstTriangle[f] = triangles;
+        if (!factory.FaceHasLimitSurface(f)) continue; // a hole, or no limit (boundary "none")
+        const Pattern* pattern = patternFor(f);
+        if (!pattern) return false;
+        facePattern[f] = pattern;
+        const auto verts = base.GetFaceVertices(f);
+        const auto edges = base.GetFaceEdges(f);
+        for (int i = 0; i < verts.size(); ++i) {
+            if (vertexOwner[verts[i]] < 0) {
+                vertexOwner[verts[i]] = f;
+                vertexPoint[verts[i]] = uint32_t(points++);
+            }
+            if (edgeOwner[edges[i]] < 0) {
+                edgeOwner[edges[i]] = f;
+                edgePoints[edges[i]] = uint32_t(points);
+                points += size_t(rate - 1);
+            }
+        }
+        interiorPoints[f] = uint32_t(points);
+        points += size_t(pattern->interior);
+        triangles += pattern->triangles;
+    }
+    if (points >= kNone || 3 * triangles >= kNone) return false;
+
+    TriMesh mesh;
+    mesh.positions.resize(points);
+    mesh.indices.resize(3 * triangles);
+    mesh.normals.resize(3 * triangles);
+    if (withUv) {
+        mesh.uvs.resize(3 * triangles);
+        mesh.tangents.resize(3 * triangles);
+    }
+    mesh.sourceFace.resize(triangles);
+    const float* meshPoints = &p.positions[0].x;
+    const float* meshUvs = withUv ? topology.uvValues[0].v : nullptr;
+    std::atomic<bool> finite{true}, evaluated{true};
+    const auto tessellateFaces = [&](const tbb::blocked_range<Far::Index>& range) {
+        Bfr::Surface<float> surface, uvSurface;
+        SurfaceSamples xyz(3), uv(2);
+        std::vector<uint32_t> pointIndex;
+        for (Far::Index f = range.begin(); f != range.end(); ++f) {
+            const Pattern* pattern = facePattern[f];
+            if (!pattern) continue;
+            // Both surfaces from one gathering of the face's neighbourhood.
+            if (!factory.InitSurfaces(f, &surface, withUv ? &uvSurface : nullptr, nullptr,
+                                      withUv ? 1 : 0)) {
+                evaluated = false;
+                return;
+            }
+            const size_t n = pattern->coords.size() / 2;
+            xyz.evaluate(surface, meshPoints, pattern->coords);
+            if (withUv) uv.evaluate(uvSurface, meshUvs, pattern->coords);
+            // The pattern's points in the shared numbering; the owner writes each position.
+            const auto verts = base.GetFaceVertices(f);
+            const auto edges = base.GetFaceEdges(f);
+            pointIndex.resize(n);
+            auto place = [&](size_t c, uint32_t point, bool owned) {
+                pointIndex[c] = point;
+                if (!owned) return;
+                const Vec3 x = xyz.vec3(xyz.value, c);
+                if (!isFinite(x)) finite = false;
+                mesh.positions[point] = x;
+            };
+            for (int i = 0; i < verts.size(); ++i) {
+                const size_t corner = size_t(i) * size_t(rate);
+                place(corner, vertexPoint[verts[i]], vertexOwner[verts[i]] == f);
+                const bool forward = base.GetEdgeVertices(edges[i])[0] == verts[i];
+                for (int k = 1; k < rate; ++k)
+                    place(corner + size_t(k),
+                          edgePoints[edges[i]] + uint32_t(forward ? k - 1 : rate - 1 - k),
+                          edgeOwner[edges[i]] == f);
+            }
+            for (int k = 0; k < pattern->interior; ++k)
+                place(size_t(pattern->boundary + k), interiorPoints[f] + uint32_t(k), true);
+            // Each facet fanned from its first corner, as uniform refinement's faces are.
+            size_t t = firstTriangle[f];
+            auto triangle = [&](int a, int b, int c) {
+                for (int j = 0; j < 3; ++j) {
+                    const size_t k = size_t(j == 0 ? a : j == 1 ? b : c), corner = 3 * t + j;
+                    mesh.indices[corner] = pointIndex[k];
+                    const Vec3 tu = xyz.vec3(xyz.du, k), tv = xyz.vec3(xyz.dv, k);
+                    const Vec3 n = safeNormalize(glm::cross(tu, tv), Vec3(0));
+                    mesh.normals[corner] = n;
+                    if (!withUv) continue;
+                    mesh.uvs[corner] = uv.vec2(uv.value, k);
+                    mesh.tangents[corner] =
+                        uvTangent(tu, tv, uv.vec2(uv.du, k), uv.vec2(uv.dv, k), n);
+                }
+                mesh.sourceFace[t++] = uint32_t(p.sourceFace[f]);
+            };
+            for (size_t q = 0; q < pattern->facets.size(); q += 4) {
+                const int* facet = &pattern->facets[q];
+                triangle(facet[0], facet[1], facet[2]);
+                if (facet[3] >= 0) triangle(facet[0], facet[2], facet[3]);
+            }
+        }
+    };
+    // Isolated: a render pass's tasks must not be picked up by a thread waiting here.
+    tbb::this_task_arena::isolate(
+        [&] { tbb::parallel_for(tbb::blocked_range<Far::Index>(0, nf, 32), tessellateFaces); });
+    if (!evaluated || !finite) return false;
+    out = std::move(mesh);
     return true;
 }
 
@@ -531,7 +784,8 @@ int refineLevelForEdgeLength(const MeshDesc& d, float target) {
     return std::clamp(int(std::ceil(std::log2(median / target) - 1e-3f)), 0, 8);
 }
 
-TriMesh buildTriMesh(const MeshDesc& desc, RefineStats* stats, const DisplacementFn* displacement) {
+TriMesh buildTriMesh(const MeshDesc& desc, RefineStats* stats, const DisplacementFn* displacement,
+                     RefineMethod method) {
     const auto t0 = std::chrono::steady_clock::now();
     Polygons p = validate(desc);
     TriMesh out;
@@ -544,7 +798,11 @@ TriMesh buildTriMesh(const MeshDesc& desc, RefineStats* stats, const Displacemen
     bool done = false;
     if (desc.scheme != SubdivScheme::None && level > 0 && !p.counts.empty()) {
         if (desc.weldUvSeams || displace) weldByPosition(p);
-        done = refine(desc, p, level, out);
+        const std::string name = desc.name.empty() ? std::string("<unnamed mesh>") : desc.name;
+        Topology topology = createTopology(desc, p, name);
+        if (topology.refiner && method == RefineMethod::PerFace)
+            st.perFace = tessellateLimitSurface(topology, p, level, out);
+        done = st.perFace || (topology.refiner && refineUniform(topology, p, level, name, out));
         if (done) {
             st.refined = true;
             st.levelUsed = level;
@@ -563,7 +821,10 @@ TriMesh buildTriMesh(const MeshDesc& desc, RefineStats* stats, const Displacemen
         st.displaced = true;
         out.tangents.clear(); // authored tangents belong to the undisplaced surface
     }
-    if (out.tangents.size() != out.indices.size()) computeTangents(out);
+    if (out.tangents.size() != out.indices.size())
+        computeTangents(out);
+    else if (st.perFace)
+        fixTangents(out);
     st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (stats) *stats = st;
     return out;

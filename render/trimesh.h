@@ -27,9 +27,17 @@ struct TriMesh {
 
 struct MeshDesc;
 
+// How a subdivided mesh is tessellated. PerFace evaluates the limit surface of each base face
+// (OpenSubdiv's Bfr) in parallel, holding no refined levels; Uniform refines the whole mesh level
+// by level (Far) and takes the last level's limit points. PerFace falls back to Uniform where it
+// does not apply (non-manifold topology). Both place the same points; PerFace's normals are each
+// face's own, so an infinitely sharp crease shades as an edge.
+enum class RefineMethod { PerFace, Uniform };
+
 struct RefineStats {
     int levelUsed = 0;
     bool refined = false;  // OpenSubdiv ran
+    bool perFace = false;  // by RefineMethod::PerFace
     bool fellBack = false; // refinement was asked for but the mesh was used unrefined
     bool displaced = false;
     double seconds = 0;
@@ -49,7 +57,8 @@ using DisplacementFn = std::function<float(Vec2 uv, float footprint)>;
 // refined) by the height there, and the normals become the displaced surface's. Without it,
 // no displacement code runs.
 TriMesh buildTriMesh(const MeshDesc& desc, RefineStats* stats = nullptr,
-                     const DisplacementFn* displacement = nullptr);
+                     const DisplacementFn* displacement = nullptr,
+                     RefineMethod method = RefineMethod::PerFace);
 
 // Whether every edge of the mesh's valid faces, positions welded (UV seams split vertices
 // without opening the surface), has two faces or more. Refinement and displacement keep the

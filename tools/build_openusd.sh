@@ -6,7 +6,9 @@
 #   tools/build_openusd.sh SOURCE_TREE [PREFIX]      (PREFIX defaults to /opt/openusd)
 #
 # Environment: OPENUSD_LEAN=1 builds only what the plugin, dermis-hdrender and the C++ USD tests
-# need (no Python, no GL: so no usdview, usdrecord, Storm or hdEmbree), in about half the time.
+# need (no Python, no GL: so no usdview, usdrecord, Storm or hdEmbree), in about half the time;
+# OPENUSD_LEAN=gl keeps GL, so Storm and the hdEmbree peer are built for C++ hosts such as
+# dermis-hdrender (still no Python, usdview or usdrecord).
 # OPENUSD_BUILD_DIR (default SOURCE_TREE/../openusd-build), OPENEXR_SOURCE (a
 # Debian openexr source tree that supplies dwaLookups.h when the snapshot lacks it; without
 # one, the script fetches the source package with `apt-get source`, adding a deb-src entry).
@@ -65,8 +67,10 @@ EOF
 chmod +x "$build/bin/pyside2-uic"
 
 lean=(-DPXR_ENABLE_PYTHON_SUPPORT=ON -DPXR_BUILD_USDVIEW=ON -DPXR_ENABLE_GL_SUPPORT=ON)
-[ "${OPENUSD_LEAN:-0}" = 1 ] &&
-  lean=(-DPXR_ENABLE_PYTHON_SUPPORT=OFF -DPXR_BUILD_USDVIEW=OFF -DPXR_ENABLE_GL_SUPPORT=OFF)
+case "${OPENUSD_LEAN:-0}" in
+  1) lean=(-DPXR_ENABLE_PYTHON_SUPPORT=OFF -DPXR_BUILD_USDVIEW=OFF -DPXR_ENABLE_GL_SUPPORT=OFF) ;;
+  gl) lean=(-DPXR_ENABLE_PYTHON_SUPPORT=OFF -DPXR_BUILD_USDVIEW=OFF -DPXR_ENABLE_GL_SUPPORT=ON) ;;
+esac
 
 cmake -S "$src" -B "$build" -G Ninja \
   -DCMAKE_BUILD_TYPE=Release \

@@ -2,6 +2,9 @@
 #include "core/log.h"
 #include "render/trimesh.h"
 
+#include <algorithm>
+#include <map>
+
 using namespace dermis;
 
 namespace {
@@ -215,4 +218,175 @@ TEST(Subdiv, OpenSubdivWarningsGoToTheLogNotStdout) {
     for (const std::string& msg : messages)
         found = found || msg.find("OpenSubdiv: ") != std::string::npos;
     EXPECT_TRUE(found) << "no OpenSubdiv message in the log";
+}
+
+namespace {
+// For each vertex of `a`, the nearest vertex of `b` (brute force: test meshes are small) and the
+// largest of those distances.
+std::vector<uint32_t> nearestVertices(const TriMesh& a, const TriMesh& b, float* worst) {
+    std::vector<uint32_t> nearest(a.positions.size());
+    *worst = 0;
+    for (size_t i = 0; i < a.positions.size(); ++i) {
+        float best = 1e30f;
+        for (size_t j = 0; j < b.positions.size(); ++j) {
+            const float d = glm::length(a.positions[i] - b.positions[j]);
+            if (d < best) {
+                best = d;
+                nearest[i] = uint32_t(j);
+            }
+        }
+        *worst = std::max(*worst, best);
+    }
+    return nearest;
+}
+
+// Every undirected edge of the triangles has exactly two triangles: the tessellation of a closed
+// surface shares the points on its base edges and vertices.
+bool everyEdgeHasTwoTriangles(const TriMesh& m) {
+    std::map<std::pair<uint32_t, uint32_t>, int> uses;
+    for (size_t t = 0; t < m.triangleCount(); ++t)
+        for (int k = 0; k < 3; ++k) {
+            const uint32_t a = m.indices[3 * t + k], b = m.indices[3 * t + (k + 1) % 3];
+            ++uses[{std::min(a, b), std::max(a, b)}];
+        }
+    return std::all_of(uses.begin(), uses.end(), [](const auto& e) { return e.second == 2; });
+}
+} // namespace
+
+TEST(Subdiv, PerFaceTessellationPlacesUniformRefinementsPointsWithoutCracks) {
+    struct Case {
+        std::string name;
+        MeshDesc mesh;
+        float tolerance; // of positions, relative to the mesh's size
+        bool smooth = true;
+    };
+    std::vector<Case> cases;
+    MeshDesc box = makeBox(1);
+    box.scheme = SubdivScheme::CatmullClark;
+    cases.push_back({"catmull-clark box", box, 1e-5f});
+    // Quads and the poles' triangles (n-gons to Catmull-Clark), with face-varying uvs.
+    MeshDesc sphere = makeSphere(1, 12, 6);
+    sphere.scheme = SubdivScheme::CatmullClark;
+    cases.push_back({"catmull-clark sphere", sphere, 1e-3f});
+    // Loop needs triangles: the sphere's faces fanned.
+    MeshDesc tris = sphere;
+    tris.faceVertexCounts.clear();
+    tris.faceVertexIndices.clear();
+    size_t offset = 0;
+    for (int n : sphere.faceVertexCounts) {
+        for (int k = 1; k + 1 < n; ++k) {
+            for (int c : {0, k, k + 1})
+                tris.faceVertexIndices.push_back(sphere.faceVertexIndices[offset + c]);
+            tris.faceVertexCounts.push_back(3);
+        }
+        offset += size_t(n);
+    }
+    tris.uvs.clear();
+    tris.normals.clear();
+    tris.scheme = SubdivScheme::Loop;
+    cases.push_back({"loop sphere", tris, 1e-3f});
+    MeshDesc bilinear = box;
+    bilinear.scheme = SubdivScheme::Bilinear;
+    cases.push_back({"bilinear box", bilinear, 1e-6f, false});
+    for (const Case& c : cases)
+        for (int level : {1, 2, 3}) {
+            SCOPED_TRACE(c.name + " level " + std::to_string(level));
+            MeshDesc m = c.mesh;
+            m.refineLevel = level;
+            RefineStats perFaceStats, uniformStats;
+            const TriMesh perFace = buildTriMesh(m, &perFaceStats, nullptr, RefineMethod::PerFace);
+            const TriMesh uniform = buildTriMesh(m, &uniformStats, nullptr, RefineMethod::Uniform);
+            ASSERT_TRUE(perFaceStats.perFace);
+            ASSERT_FALSE(uniformStats.perFace);
+            ASSERT_EQ(perFace.triangleCount(), uniform.triangleCount());
+            ASSERT_EQ(perFace.positions.size(), uniform.positions.size());
+            EXPECT_TRUE(everyEdgeHasTwoTriangles(perFace));
+            float worst = 0;
+            const std::vector<uint32_t> nearest = nearestVertices(perFace, uniform, &worst);
+            EXPECT_LT(worst, c.tolerance);
+            // Each corner's normal is its face's limit normal there: uniform refinement's at the
+            // same point (the surfaces are smooth), and on the triangle's front side.
+            float worstDegrees = 0, worstFront = 1;
+            size_t tangentCorners = 0, tangentsAgreeing = 0;
+            for (size_t t = 0; t < perFace.triangleCount(); ++t) {
+                const uint32_t* i = &perFace.indices[3 * t];
+                const Vec3 ng =
+                    glm::normalize(glm::cross(perFace.positions[i[1]] - perFace.positions[i[0]],
+                                              perFace.positions[i[2]] - perFace.positions[i[0]]));
+                for (int k = 0; k < 3; ++k) {
+                    const Vec3& n = perFace.normals[3 * t + k];
+                    worstFront = std::min(worstFront, glm::dot(n, ng));
+                    // The uniform mesh's normal at the matching vertex (any of its corners).
+                    for (size_t u = 0; u < uniform.indices.size(); ++u)
+                        if (uniform.indices[u] == nearest[i[k]]) {
+                            worstDegrees =
+                                std::max(worstDegrees,
+                                         glm::degrees(safeAcos(glm::dot(n, uniform.normals[u]))));
+                            // Tangents along the texture's u, from the derivatives here and
+                            // from the triangles' uvs there: the same direction and handedness.
+                            const Vec4& a = perFace.tangents[3 * t + k];
+                            const Vec4& b = uniform.tangents[u];
+                            ASSERT_NEAR(glm::length(Vec3(a)), 1.0f, 1e-3f);
+                            ASSERT_LT(std::abs(glm::dot(Vec3(a), n)), 1e-3f);
+                            ++tangentCorners;
+                            tangentsAgreeing += a.w == b.w && glm::dot(Vec3(a), Vec3(b)) > 0.99f;
+                            break;
+                        }
+                }
+            }
+            if (c.smooth) {
+                EXPECT_LT(worstDegrees, 1.0f);
+            }
+            EXPECT_GT(worstFront, 0.5f);
+            // The triangles' estimate converges to the derivative as the triangles shrink.
+            if (!m.uvs.empty() && level == 3) {
+                EXPECT_EQ(tangentCorners, perFace.indices.size());
+                EXPECT_GT(double(tangentsAgreeing), 0.95 * double(tangentCorners));
+            }
+            // Each triangle keeps its base face (the elementId AOV).
+            std::vector<size_t> perFaceCount(m.faceVertexCounts.size()),
+                uniformCount(m.faceVertexCounts.size());
+            for (uint32_t f : perFace.sourceFace)
+                ++perFaceCount.at(f);
+            for (uint32_t f : uniform.sourceFace)
+                ++uniformCount.at(f);
+            EXPECT_EQ(perFaceCount, uniformCount);
+        }
+}
+
+TEST(Subdiv, PerFaceTessellationLeavesNonManifoldMeshesToUniformRefinement) {
+    MeshDesc fin; // three quads on one edge
+    fin.positions = {{0, 0, 0},  {0, 0, 1},  {1, 0, 0}, {1, 0, 1},
+                     {-1, 0, 0}, {-1, 0, 1}, {0, 1, 0}, {0, 1, 1}};
+    fin.faceVertexCounts = {4, 4, 4};
+    fin.faceVertexIndices = {0, 2, 3, 1, 0, 1, 5, 4, 0, 6, 7, 1};
+    fin.scheme = SubdivScheme::CatmullClark;
+    fin.refineLevel = 2;
+    RefineStats st;
+    const TriMesh m = buildTriMesh(fin, &st);
+    EXPECT_TRUE(st.refined);
+    EXPECT_FALSE(st.perFace);
+    EXPECT_EQ(m.triangleCount(), 3u * 32u);
+}
+
+TEST(Subdiv, PerFaceTangentsFollowTheTexturesU) {
+    // A plane with uvs u = x, v = y (scaled), and its mirror u = -x: the tangent along u is +x
+    // (handedness +1) and -x (handedness -1) at every corner, at every level.
+    for (float mirror : {1.0f, -1.0f})
+        for (int level : {1, 3}) {
+            MeshDesc plane = makePlane(2, 3);
+            for (size_t i = 0; i < plane.uvs.size(); ++i)
+                plane.uvs[i] =
+                    Vec2(mirror * plane.positions[i].x * 0.3f, plane.positions[i].y * 0.3f);
+            plane.scheme = SubdivScheme::CatmullClark;
+            plane.refineLevel = level;
+            RefineStats st;
+            const TriMesh m = buildTriMesh(plane, &st);
+            ASSERT_TRUE(st.perFace);
+            ASSERT_EQ(m.tangents.size(), m.indices.size());
+            for (const Vec4& t : m.tangents) {
+                EXPECT_NEAR(t.x, mirror, 1e-4f);
+                EXPECT_EQ(t.w, mirror);
+            }
+        }
 }
