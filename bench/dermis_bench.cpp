@@ -137,25 +137,35 @@ int benchTrace(const Options& o) {
     };
     // The engine as the renderer traces camera rays: 16 at a time through Embree's packets
     // (World::intersectCoherent; the renderer takes a pixel's samples, here 16 neighbours in a
-    // row), each hit's shadow ray alone.
-    auto enginePackets = [&](const World& w, size_t* hits) {
+    // row), and their hits' shadow rays together too (World::occludedCoherent), or each alone.
+    auto enginePackets = [&](const World& w, bool shadowPackets, size_t* hits, size_t* shadowed) {
         constexpr int kBatch = 16;
         SurfaceHit hs[kBatch];
-        bool found[kBatch];
-        size_t h = 0;
+        bool found[kBatch], occluded[kBatch];
+        Ray shadows[kBatch];
+        size_t h = 0, dark = 0;
         for (size_t b = 0; b < rays.size(); b += kBatch) {
             const int count = int(std::min<size_t>(kBatch, rays.size() - b));
             w.intersectCoherent(&rays[b], count, hs, found);
+            int pending = 0;
             for (int k = 0; k < count; ++k) {
                 if (!found[k]) continue;
                 ++h;
-                Ray s;
+                Ray& s = shadows[pending++];
                 s.o = offsetRayOrigin(hs[k].p, hs[k].pError, hs[k].ng, toLight);
                 s.d = toLight;
-                w.occluded(s);
+            }
+            if (shadowPackets) {
+                w.occludedCoherent(shadows, pending, occluded);
+                for (int k = 0; k < pending; ++k)
+                    dark += occluded[k];
+            } else {
+                for (int k = 0; k < pending; ++k)
+                    dark += w.occluded(shadows[k]);
             }
         }
         *hits = h;
+        *shadowed = dark;
     };
     // The Hydra delegate's World: meshes kept in a GeometryCache, each placed as an instance.
     GeometryCache cache;
@@ -170,10 +180,11 @@ int benchTrace(const Options& o) {
     const double firstBuild = since(t0);
     const WorldStats firstStats = cachedWorld->stats();
     const World& cached = *cachedWorld;
-    double tBare = 1e30, tEngine = 1e30, tCached = 1e30, tBareCached = 1e30, tPackets = 1e30;
-    size_t hb = 0, he = 0, hc = 0, hbc = 0, hp = 0;
+    double tBare = 1e30, tEngine = 1e30, tCached = 1e30, tBareCached = 1e30, tPackets = 1e30,
+           tCameraPackets = 1e30;
+    size_t hb = 0, he = 0, hc = 0, hbc = 0, hp = 0, hcp = 0, dark = 0, darkSingle = 0;
     const int reps = 5;
-    std::vector<double> cachedRatios, packetGains;
+    std::vector<double> cachedRatios, packetGains, cameraPacketGains;
     for (int rep = 0; rep < reps; ++rep) {
         t0 = Clock::now();
         bare(world.embreeScene(), &hb);
@@ -187,9 +198,13 @@ int benchTrace(const Options& o) {
         const double engineNow = since(t0);
         tEngine = std::min(tEngine, engineNow);
         t0 = Clock::now();
-        enginePackets(world, &hp);
+        enginePackets(world, true, &hp, &dark);
         tPackets = std::min(tPackets, since(t0));
         packetGains.push_back(bareNow / since(t0));
+        t0 = Clock::now();
+        enginePackets(world, false, &hcp, &darkSingle);
+        tCameraPackets = std::min(tCameraPackets, since(t0));
+        cameraPacketGains.push_back(bareNow / since(t0));
         t0 = Clock::now();
         engine(cached, &hc);
         const double cachedNow = since(t0);
@@ -201,6 +216,8 @@ int benchTrace(const Options& o) {
     const double cachedRatio = cachedRatios[cachedRatios.size() / 2];
     std::sort(packetGains.begin(), packetGains.end());
     const double packetGain = packetGains[packetGains.size() / 2];
+    std::sort(cameraPacketGains.begin(), cameraPacketGains.end());
+    const double cameraPacketGain = cameraPacketGains[cameraPacketGains.size() / 2];
     const double raysTotal = double(rays.size() + hb);
     std::printf("trace: head %zu triangles, %dx%d primary rays (%zu hits) + shadow rays, single "
                 "thread, best of %d\n",
@@ -210,9 +227,12 @@ int benchTrace(const Options& o) {
     std::printf("  overhead ratio   : %.3fx (target <= 1.3x)\n", tEngine / tBare);
     std::printf(
         "  engine, packets  : %.3f s  %.2f Mrays/s  (%.2fx the bare single-ray loop's "
-        "throughput, the median, target >= 1.2x: camera rays 16 at a time, as the renderer traces "
-        "them)\n",
+        "throughput, the median, target >= 1.2x: camera rays 16 at a time and their shadow rays "
+        "together, as the renderer traces them)\n",
         tPackets, raysTotal / tPackets * 1e-6, packetGain);
+    std::printf("  camera packets   : %.3f s  %.2f Mrays/s  (%.2fx the bare loop: the shadow rays "
+                "one at a time)\n",
+                tCameraPackets, raysTotal / tCameraPackets * 1e-6, cameraPacketGain);
     std::printf("  engine, cached   : %.3f s  %.2f Mrays/s  (%.3fx the engine, the median of "
                 "runs side by side, target <= 1.03x: the Hydra delegate's World, meshes kept in "
                 "a GeometryCache)\n",
@@ -236,6 +256,9 @@ int benchTrace(const Options& o) {
                 world.stats().bvhSeconds);
     if (hb != he) std::printf("  note: hit counts differ (bare %zu, engine %zu)\n", hb, he);
     if (hp != he) std::printf("  note: packets hit %zu, single rays %zu\n", hp, he);
+    if (dark != darkSingle)
+        std::printf("  note: %zu shadow rays occluded in packets, %zu one at a time\n", dark,
+                    darkSingle);
     return 0;
 }
 

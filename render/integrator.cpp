@@ -51,7 +51,7 @@ RGB PathTracer::emitted(const Ray& ray, bool hitSurface, float tHit, bool fromCa
 }
 
 RGB PathTracer::nextEvent(const Bsdf& bsdf, const SurfaceHit& at, uint64_t sourceTag, Rng& rng,
-                          PathCounters& counters) const {
+                          PathCounters& counters, DeferredShadow* defer) const {
     const LightSet& lights = world_.lights();
     if (lights.empty() || bsdf.isBlack()) return RGB(0);
     const float ul = rng.next();
@@ -72,8 +72,12 @@ RGB PathTracer::nextEvent(const Bsdf& bsdf, const SurfaceHit& at, uint64_t sourc
     shadow.tMax = std::isfinite(ls.distance) ? ls.distance * (1 - 1e-4f) : kInfinity;
     shadow.mask = light.shadowRayMask();
     ++counters.shadowRays;
-    if (world_.occluded(shadow, sourceTag)) return RGB(0);
     const float w = ls.delta ? 1.0f : powerHeuristic(ls.pdf, bsdfPdf);
+    if (defer) {
+        *defer = {shadow, f * ls.radiance * (w / ls.pdf), sourceTag, true};
+        return RGB(0);
+    }
+    if (world_.occluded(shadow, sourceTag)) return RGB(0);
     return f * ls.radiance * (w / ls.pdf);
 }
 
@@ -81,14 +85,20 @@ RGB PathTracer::cameraRadiance(const Ray& ray, Rng& rng, PathCounters& counters,
                                PixelFirstHit* first, RGB* albedo, std::string* log) const {
     PathState st;
     st.coneSpread = pixelSpread_;
-    return trace(ray, st, RGB(1), rng, counters, first, albedo, log);
+    DeferredShadow shadow;
+    st.deferShadow = &shadow;
+    RGB L = trace(ray, st, RGB(1), rng, counters, first, albedo, log);
+    if (shadow.pending && !world_.occluded(shadow.ray, shadow.sourceTag)) L += shadow.contribution;
+    return L;
 }
 
 RGB PathTracer::cameraRadiance(const Ray& ray, const TracedHit& firstHit, Rng& rng,
-                               PathCounters& counters, PixelFirstHit* first, RGB* albedo) const {
+                               PathCounters& counters, PixelFirstHit* first, RGB* albedo,
+                               DeferredShadow* firstShadow) const {
     PathState st;
     st.coneSpread = pixelSpread_;
     st.given = &firstHit;
+    st.deferShadow = firstShadow;
     return trace(ray, st, RGB(1), rng, counters, first, albedo, nullptr);
 }
 
@@ -175,9 +185,14 @@ RGB PathTracer::trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& c
                             str(ownLight).c_str());
         }
         const Bsdf* bsdf = &surf.bsdf;
-        const RGB direct = nextEvent(*bsdf, hit, st.sourceTag, rng, counters);
+        const RGB direct = nextEvent(*bsdf, hit, st.sourceTag, rng, counters, st.deferShadow);
         DERMIS_DCHECK(isFinite(direct));
         L += beta * direct;
+        if (st.deferShadow) { // the first light sample only: later ones are not coherent
+            st.deferShadow->contribution *= beta;
+            DERMIS_DCHECK(isFinite(st.deferShadow->contribution));
+            st.deferShadow = nullptr;
+        }
 
         SubsurfaceEvent sub;
         if (method) {

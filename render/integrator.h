@@ -41,13 +41,23 @@ class PathTracer {
     // --debug-sample).
     RGB cameraRadiance(const Ray& ray, Rng& rng, PathCounters& counters, PixelFirstHit* first,
                        RGB* albedo, std::string* log = nullptr) const;
-    // The same, with the ray's closest hit already found (World::intersectCoherent).
+    // The same, with the ray's closest hit already found (World::intersectCoherent), and the
+    // shadow ray of the first hit's light sample left to the caller, who traces a pixel's
+    // together (World::occludedCoherent): where `firstShadow` is pending and its ray is not
+    // occluded, its contribution belongs to the returned radiance. The single-ray
+    // cameraRadiance adds it last too, so that both give the same sums to the bit.
     struct TracedHit {
         bool found = false;
         const SurfaceHit* hit = nullptr; // when found
     };
+    struct DeferredShadow {
+        Ray ray;
+        RGB contribution{0}; // the light sample's, times the path's throughput
+        uint64_t sourceTag = ~0ull;
+        bool pending = false;
+    };
     RGB cameraRadiance(const Ray& ray, const TracedHit& firstHit, Rng& rng, PathCounters& counters,
-                       PixelFirstHit* first, RGB* albedo) const;
+                       PixelFirstHit* first, RGB* albedo, DeferredShadow* firstShadow) const;
 
     // Irradiance entering the medium at a surface point through its specular layer: the
     // integral of L(wi) cos(n, wi) T_in(wi) over the hemisphere of its outward shading normal
@@ -72,6 +82,7 @@ class PathTracer {
         uint64_t sourceTag = ~0ull;
         uint32_t receiverGroups = 0;      // light linking: the groups of the surface the ray left
         const TracedHit* given = nullptr; // the first ray's hit, when already traced
+        DeferredShadow* deferShadow = nullptr; // where the next light sample's shadow ray goes
     };
     RGB trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& counters,
               PixelFirstHit* first, RGB* albedo, std::string* log) const;
@@ -83,9 +94,10 @@ class PathTracer {
                 uint32_t receiverGroups) const;
     // Next-event estimation from a point with a Bsdf: one light sample, shadowed, MIS-weighted
     // (zero for a light not linked to the point's placement; its shadow rays see only the
-    // light's shadow group).
+    // light's shadow group). With `defer`, the shadow ray is not traced: it and the unshadowed
+    // contribution go there (pending), and the return is zero.
     RGB nextEvent(const Bsdf& bsdf, const SurfaceHit& at, uint64_t sourceTag, Rng& rng,
-                  PathCounters& counters) const;
+                  PathCounters& counters, DeferredShadow* defer = nullptr) const;
 
     const World& world_;
     const RenderSettings& settings_;

@@ -209,18 +209,37 @@ void Renderer::renderTile(int x0, int y0, int x1, int y1, int s0, int s1, std::v
                     rays[k] = cameraSample(x, y, b0 + k, &rngs[k]);
                 counters.cameraRays += uint64_t(n);
                 world_.intersectCoherent(rays, n, hits, found);
+                PixelFirstHit first;
+                RGB L[kBatch], a[kBatch];
+                PathTracer::DeferredShadow shadows[kBatch];
                 for (int k = 0; k < n; ++k) {
-                    const int s = b0 + k;
-                    PixelFirstHit first;
-                    RGB a(0);
+                    a[k] = RGB(0);
                     const PathTracer::TracedHit traced{found[k], &hits[k]};
-                    RGB L = tracer_->cameraRadiance(rays[k], traced, rngs[k], counters,
-                                                    s == 0 ? &first : nullptr, &a);
-                    if (s == 0) firstHits[i] = first;
+                    L[k] =
+                        tracer_->cameraRadiance(rays[k], traced, rngs[k], counters,
+                                                b0 + k == 0 ? &first : nullptr, &a[k], &shadows[k]);
+                }
+                if (b0 == 0) firstHits[i] = first;
+                // The first hits' shadow rays, together too: they leave nearby points, mostly
+                // towards the same lights.
+                Ray shadowRays[kBatch];
+                uint64_t tags[kBatch];
+                bool occluded[kBatch];
+                int shadowOf[kBatch], pending = 0;
+                for (int k = 0; k < n; ++k)
+                    if (shadows[k].pending) {
+                        shadowRays[pending] = shadows[k].ray;
+                        tags[pending] = shadows[k].sourceTag;
+                        shadowOf[pending++] = k;
+                    }
+                world_.occludedCoherent(shadowRays, pending, occluded, tags);
+                for (int j = 0; j < pending; ++j)
+                    if (!occluded[j]) L[shadowOf[j]] += shadows[shadowOf[j]].contribution;
+                for (int k = 0; k < n; ++k) {
                     // Never a NaN pixel, and never silently: both are counted and reported.
-                    if (!acceptSample(L, counters)) continue;
-                    sum += L;
-                    asum += a;
+                    if (!acceptSample(L[k], counters)) continue;
+                    sum += L[k];
+                    asum += a[k];
                 }
             }
             color[i] = sum;

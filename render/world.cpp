@@ -457,34 +457,62 @@ bool World::acceptHit(const Ray& ray, float t, float u, float v, unsigned geomId
     return true;
 }
 
-void World::intersectCoherent(const Ray* rays, int count, SurfaceHit* hits, bool* found,
-                              uint64_t tag) const {
+namespace {
+RTCIntersectContext coherentContext() {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    return ctx;
+}
+} // namespace
+
+void World::fillPacket(const Ray* rays, int lanes, uint64_t tag, const uint64_t* tags, int* valid,
+                       RTCRay8* out) const {
     Ray idle; // a well-formed ray for the lanes Embree skips
     idle.o = Vec3(0);
     idle.d = Vec3(0, 0, 1);
+    for (int k = 0; k < 8; ++k) {
+        const Ray* ray = k < lanes ? &rays[k] : nullptr;
+        valid[k] = ray && !instances_.empty() && validRay(*ray, tags ? tags[k] : tag) ? -1 : 0;
+        const Ray& r = valid[k] ? *ray : idle;
+        out->org_x[k] = r.o.x;
+        out->org_y[k] = r.o.y;
+        out->org_z[k] = r.o.z;
+        out->dir_x[k] = r.d.x;
+        out->dir_y[k] = r.d.y;
+        out->dir_z[k] = r.d.z;
+        out->tnear[k] = r.tMin;
+        out->tfar[k] = std::isfinite(r.tMax) ? r.tMax : std::numeric_limits<float>::max();
+        out->mask[k] = r.mask;
+        out->time[k] = 0;
+        out->flags[k] = 0;
+        out->id[k] = unsigned(k);
+    }
+}
+
+void World::occludedCoherent(const Ray* rays, int count, bool* occluded,
+                             const uint64_t* tags) const {
+    RTCIntersectContext ctx = coherentContext();
+    for (int first = 0; first < count; first += 8) {
+        const int lanes = std::min(8, count - first);
+        alignas(32) RTCRay8 r;
+        alignas(32) int valid[8];
+        fillPacket(rays + first, lanes, ~0ull, tags ? tags + first : nullptr, valid, &r);
+        rtcOccluded8(valid, top_, &ctx, &r);
+        for (int k = 0; k < lanes; ++k)
+            occluded[first + k] = valid[k] && r.tfar[k] < 0;
+    }
+}
+
+void World::intersectCoherent(const Ray* rays, int count, SurfaceHit* hits, bool* found,
+                              uint64_t tag) const {
+    RTCIntersectContext ctx = coherentContext();
     for (int first = 0; first < count; first += 8) {
         const int lanes = std::min(8, count - first);
         alignas(32) RTCRayHit8 rh;
         alignas(32) int valid[8];
+        fillPacket(rays + first, lanes, tag, nullptr, valid, &rh.ray);
         for (int k = 0; k < 8; ++k) {
-            const Ray* ray = k < lanes ? &rays[first + k] : nullptr;
-            valid[k] = ray && !instances_.empty() && validRay(*ray, tag) ? -1 : 0;
-            const Ray& r = valid[k] ? *ray : idle;
-            rh.ray.org_x[k] = r.o.x;
-            rh.ray.org_y[k] = r.o.y;
-            rh.ray.org_z[k] = r.o.z;
-            rh.ray.dir_x[k] = r.d.x;
-            rh.ray.dir_y[k] = r.d.y;
-            rh.ray.dir_z[k] = r.d.z;
-            rh.ray.tnear[k] = r.tMin;
-            rh.ray.tfar[k] = std::isfinite(r.tMax) ? r.tMax : std::numeric_limits<float>::max();
-            rh.ray.mask[k] = r.mask;
-            rh.ray.time[k] = 0;
-            rh.ray.flags[k] = 0;
-            rh.ray.id[k] = unsigned(k);
             rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
             rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
         }

@@ -121,6 +121,11 @@ class World {
     // Embree's 8-wide packets: found[i] and hits[i] as intersect(rays[i]) gives them.
     void intersectCoherent(const Ray* rays, int count, SurfaceHit* hits, bool* found,
                            uint64_t sourceTag = ~0ull) const;
+    // occluded() of each of a batch of rays (the shadow rays of a pixel's first hits), through
+    // Embree's 8-wide packets.
+    // `sourceTags`, when given, names each ray's source for the invalid-ray report.
+    void occludedCoherent(const Ray* rays, int count, bool* occluded,
+                          const uint64_t* sourceTags = nullptr) const;
 
     // Instances (placements of meshes) and their triangles, for passes over the
     // surface (the dipole's irradiance samples).
@@ -185,6 +190,11 @@ class World {
         return face < own.size() && own[face] >= 0 ? own[face] : inst.material;
     }
     bool validRay(const Ray& ray, uint64_t tag) const;
+    // Up to 8 rays as an Embree packet: valid[k] is -1 for a lane Embree traces (a ray that
+    // validRay accepts), 0 for the rest (which get a well-formed idle ray). The rays' sources
+    // are tags[k], or `tag` for all.
+    void fillPacket(const Ray* rays, int lanes, uint64_t tag, const uint64_t* tags, int* valid,
+                    RTCRay8* out) const;
     // An Embree hit as a SurfaceHit; false when there is none or it is unusable.
     bool acceptHit(const Ray& ray, float t, float u, float v, unsigned geomId, unsigned instId,
                    unsigned primId, SurfaceHit* hit) const;

@@ -1,6 +1,6 @@
 // Coherent rays through Embree's packets against the same rays one by one, on the shipped head
-// (Lee Perry-Smith, CC BY 3.0): the renderer traces every pixel's camera rays as packets, so a
-// packet must find exactly the hits that single rays find.
+// (Lee Perry-Smith, CC BY 3.0): the renderer traces every pixel's camera rays, and their first
+// hits' shadow rays, as packets, so a packet must find exactly what single rays find.
 #include "render/framing.h"
 #include "render/gltf_loader.h"
 #include "render/renderer.h"
@@ -36,6 +36,32 @@ void expectSameHits(const World& w, const std::vector<Ray>& rays) {
     }
     EXPECT_GT(hits, rays.size() / 4) << "the rays should mostly hit the head";
 }
+
+// Shadow rays from the rays' hits (towards a light low on one side, so that the head shadows
+// itself; every fifth stopping short, as towards an area light) in packets and one at a time.
+void expectSameOcclusion(const World& w, const std::vector<Ray>& rays) {
+    const Vec3 toLight = glm::normalize(Vec3(0.9f, 0.2f, -0.3f));
+    std::vector<Ray> shadows;
+    for (const Ray& r : rays) {
+        SurfaceHit h;
+        if (!w.intersect(r, &h)) continue;
+        Ray s;
+        s.o = offsetRayOrigin(h.p, h.pError, h.ng, toLight);
+        s.d = toLight;
+        if (shadows.size() % 5 == 0) s.tMax = 0.02f;
+        shadows.push_back(s);
+    }
+    shadows[7].d = Vec3(0); // never reaches Embree: not occluded, as occluded() says
+    std::unique_ptr<bool[]> packed(new bool[shadows.size()]);
+    w.occludedCoherent(shadows.data(), int(shadows.size()), packed.get());
+    size_t dark = 0;
+    for (size_t i = 0; i < shadows.size(); ++i) {
+        ASSERT_EQ(packed[i], w.occluded(shadows[i])) << "shadow ray " << i;
+        dark += packed[i];
+    }
+    EXPECT_GT(dark, shadows.size() / 20) << "some shadow rays should be occluded";
+    EXPECT_LT(dark, shadows.size() - shadows.size() / 20) << "and some not";
+}
 } // namespace
 
 TEST(CoherentRays, PacketsFindTheHitsOfSingleRaysOnTheHead) {
@@ -65,6 +91,7 @@ TEST(CoherentRays, PacketsFindTheHitsOfSingleRaysOnTheHead) {
     bad.d = Vec3(0);
     rays[102] = bad;
     expectSameHits(w, rays);
+    expectSameOcclusion(w, rays);
 }
 
 // The renderer with packets is the renderer with single rays: the same image to the bit as a
