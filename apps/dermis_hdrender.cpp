@@ -475,7 +475,9 @@ struct Harness {
         };
         *firstImage = -1;
         HdTaskSharedPtrVector tasks{task};
-        for (int wait = 1;; wait = std::min(wait * 2, 50)) {
+        // Polled every millisecond until the first image (its time is the figure that compares
+        // delegates), then less and less often.
+        for (int wait = 1;; wait = *firstImage < 0 ? 1 : std::min(wait * 2, 50)) {
             engine.Execute(index.get(), &tasks);
             if (*firstImage < 0) {
                 const VtDictionary stats = delegate->GetRenderStats();
