@@ -503,9 +503,13 @@ void fixTangents(TriMesh& m) {
 // and the triangles' source faces are per corner and come from each face's own evaluation, as
 // are the tangents where there are uvs: the surface's derivative along the texture's u, from the
 // derivatives of the positions and of the uvs over the face.
-// False (nothing written) where it does not apply: non-manifold topology, or a surface that
-// does not evaluate to finite points; the caller then refines uniformly.
+// False (nothing written) where it does not apply: creases or corners, non-manifold topology,
+// or a surface that does not evaluate to finite points; the caller then refines uniformly.
 bool tessellateLimitSurface(const Topology& topology, const Polygons& p, int level, TriMesh& out) {
+    // Creases and corners stay with uniform refinement: Bfr 3.5's irregular patch builder reads
+    // past its edges on some creased neighbourhoods (fuzz_translate found one, kept in
+    // fuzz/regressions/translate/bfr-crease-irregular-patch).
+    if (!p.creaseSharpness.empty() || !p.cornerSharpness.empty()) return false;
     const Far::TopologyRefiner& refiner = *topology.refiner;
     const Far::TopologyLevel& base = refiner.GetLevel(0);
     for (int v = 0; v < base.GetNumVertices(); ++v)

@@ -30,8 +30,8 @@ struct MeshDesc;
 // How a subdivided mesh is tessellated. PerFace evaluates the limit surface of each base face
 // (OpenSubdiv's Bfr) in parallel, holding no refined levels; Uniform refines the whole mesh level
 // by level (Far) and takes the last level's limit points. PerFace falls back to Uniform where it
-// does not apply (non-manifold topology). Both place the same points; PerFace's normals are each
-// face's own, so an infinitely sharp crease shades as an edge.
+// does not apply (creases or corners, non-manifold topology). Both place the same points;
+// PerFace's normals are each face's own.
 enum class RefineMethod { PerFace, Uniform };
 
 struct RefineStats {
