@@ -344,7 +344,7 @@ Topology createTopology(const MeshDesc& d, const Polygons& p, const std::string&
 }
 
 // Uniform refinement to `level` (Far), limit positions and normals at the last level's vertices:
-// for topologies the per-face evaluation does not take (non-manifold ones).
+// for meshes the per-face evaluation does not take (creases or corners, non-manifold ones).
 bool refineUniform(Topology& topology, const Polygons& p, int level, const std::string& name,
                    TriMesh& out) {
     std::unique_ptr<Far::TopologyRefiner>& refiner = topology.refiner;
@@ -616,6 +616,8 @@ bool tessellateLimitSurface(const Topology& topology, const Polygons& p, int lev
         Bfr::Surface<float> surface, uvSurface;
         SurfaceSamples xyz(3), uv(2);
         std::vector<uint32_t> pointIndex;
+        std::vector<Vec3> pointNormal;
+        std::vector<Vec4> pointTangent;
         for (Far::Index f = range.begin(); f != range.end(); ++f) {
             const Pattern* pattern = facePattern[f];
             if (!pattern) continue;
@@ -632,6 +634,16 @@ bool tessellateLimitSurface(const Topology& topology, const Polygons& p, int lev
             const auto verts = base.GetFaceVertices(f);
             const auto edges = base.GetFaceEdges(f);
             pointIndex.resize(n);
+            // Each point's normal and tangent once: several corners share a point.
+            pointNormal.resize(n);
+            if (withUv) pointTangent.resize(n);
+            for (size_t c = 0; c < n; ++c) {
+                const Vec3 tu = xyz.vec3(xyz.du, c), tv = xyz.vec3(xyz.dv, c);
+                pointNormal[c] = safeNormalize(glm::cross(tu, tv), Vec3(0));
+                if (withUv)
+                    pointTangent[c] =
+                        uvTangent(tu, tv, uv.vec2(uv.du, c), uv.vec2(uv.dv, c), pointNormal[c]);
+            }
             auto place = [&](size_t c, uint32_t point, bool owned) {
                 pointIndex[c] = point;
                 if (!owned) return;
@@ -656,13 +668,10 @@ bool tessellateLimitSurface(const Topology& topology, const Polygons& p, int lev
                 for (int j = 0; j < 3; ++j) {
                     const size_t k = size_t(j == 0 ? a : j == 1 ? b : c), corner = 3 * t + j;
                     mesh.indices[corner] = pointIndex[k];
-                    const Vec3 tu = xyz.vec3(xyz.du, k), tv = xyz.vec3(xyz.dv, k);
-                    const Vec3 n = safeNormalize(glm::cross(tu, tv), Vec3(0));
-                    mesh.normals[corner] = n;
+                    mesh.normals[corner] = pointNormal[k];
                     if (!withUv) continue;
                     mesh.uvs[corner] = uv.vec2(uv.value, k);
-                    mesh.tangents[corner] =
-                        uvTangent(tu, tv, uv.vec2(uv.du, k), uv.vec2(uv.dv, k), n);
+                    mesh.tangents[corner] = pointTangent[k];
                 }
                 mesh.sourceFace[t++] = uint32_t(p.sourceFace[f]);
             };
