@@ -8,7 +8,8 @@
 // counts, indices, holes, tags, creases, corners, primvars), the light (type, transform,
 // parameters), the camera (world-to-view, projection, lens), then the mesh's GeomSubsets (each
 // with a material path and face indices, some outside the faces) and invisible faces, then
-// light-linking collection ids and a prim's categories.
+// light-linking collection ids and a prim's categories, then whether the mesh is an implicit
+// surface and its parameters.
 #include "fuzz_common.h"
 
 #include "plugin/translate.h"
@@ -249,6 +250,25 @@ void readSubsets(ByteReader& in, MeshInput* m) {
         m->invisibleFaces.push_back(in.index(faces));
 }
 
+// Sometimes makes the mesh an implicit surface (its points and topology are then not read), with
+// parameters absent or arbitrary and a coarse tessellation (a fine one is slow to fuzz).
+void readImplicitSurface(ByteReader& in, MeshInput* m) {
+    using Kind = ImplicitSurfaceInput::Kind;
+    static const char* const axes[] = {"", "X", "Y", "Z", "z", "W"};
+    const uint8_t kind = in.u8();
+    if (kind < 200) return;
+    ImplicitSurfaceInput& s = m->implicitSurface;
+    s.kind = Kind(1 + kind % 4);
+    for (std::optional<double>* v : {&s.radius, &s.radiusTop, &s.radiusBottom, &s.height})
+        if (in.u8() & 1) *v = in.coord();
+    s.axis = pick(in, axes);
+    const float chordErrors[] = {1e-2f, 0.05f, 0.5f, 2.0f, -1.0f};
+    s.chordError = pick(in, chordErrors);
+    if (std::getenv("DERMIS_FUZZ_VERBOSE"))
+        std::fprintf(stderr, "translate: implicit surface %d, chord error %g\n", int(s.kind),
+                     s.chordError);
+}
+
 // A face's subset material indexes the subsets' materials; what faceMaterials resolves is a
 // scene index or -1.
 void checkSubsets(const MeshResult& mesh, const MeshInput& in) {
@@ -373,6 +393,7 @@ int dermisFuzzOneTranslate(const uint8_t* data, size_t size) {
     // GeomSubsets come last in the input, so that older inputs keep their meaning.
     readSubsets(in, &meshInput);
     checkLightLinks(in);
+    readImplicitSurface(in, &meshInput);
     const MeshResult mesh = translateMesh(meshInput);
     checkSubsets(mesh, meshInput);
     if (mesh.renderable) {

@@ -18,7 +18,7 @@ add_library(hdDermis SHARED
   assetFile.cpp convert.cpp instancer.cpp light.cpp material.cpp mesh.cpp renderBuffer.cpp renderDelegate.cpp
   renderer.cpp rendererPlugin.cpp renderParam.cpp renderPass.cpp sceneIndexPlugins.cpp)
 target_link_libraries(hdDermis PRIVATE dermis_translate dermis_render dermis_shading dermis_core
-  hd hdsi hf cameraUtil pxOsd ar sdf tf vt gf plug work)
+  hd hdsi hf cameraUtil geomUtil pxOsd ar sdf tf vt gf plug work)
 # TF_REGISTRY_FUNCTION and PLUG_THIS_PLUGIN use these; they must match plugInfo's "Name".
 target_compile_definitions(hdDermis PRIVATE
   MFB_PACKAGE_NAME=hdDermis MFB_ALT_PACKAGE_NAME=hdDermis MFB_PACKAGE_MODULE=HdDermis)

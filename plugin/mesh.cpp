@@ -4,6 +4,10 @@
 #include "instancer.h"
 #include "renderParam.h"
 
+#include "pxr/imaging/geomUtil/capsuleMeshGenerator.h"
+#include "pxr/imaging/geomUtil/coneMeshGenerator.h"
+#include "pxr/imaging/geomUtil/cylinderMeshGenerator.h"
+#include "pxr/imaging/geomUtil/sphereMeshGenerator.h"
 #include "pxr/imaging/hd/extComputationUtils.h"
 #include "pxr/imaging/hd/meshTopology.h"
 #include "pxr/imaging/hd/renderIndex.h"
@@ -20,6 +24,28 @@ PXR_NAMESPACE_OPEN_SCOPE
 
 namespace {
 
+using ImplicitKind = dermis::hydra::ImplicitSurfaceInput::Kind;
+
+TF_DEFINE_PRIVATE_TOKENS(_implicitTokens, (radius)(radiusTop)(radiusBottom)(height)(axis));
+
+// UsdImaging's scene delegate hands implicit surfaces to every renderer as meshes of GeomUtil's
+// coarse tessellation (UsdImagingSphereAdapter and its siblings: 10 segments around the axis, 10
+// rings on a sphere, 4 on a capsule's cap). A mesh of exactly such a topology is one of them when
+// its prim also has the shape's radius (checked by the caller).
+ImplicitKind _HostTessellatedImplicitSurface(const HdMeshTopology& topology) {
+    static const std::pair<PxOsdMeshTopology, ImplicitKind> shapes[] = {
+        {GeomUtilSphereMeshGenerator::GenerateTopology(10, 10), ImplicitKind::Sphere},
+        {GeomUtilCylinderMeshGenerator::GenerateTopology(10), ImplicitKind::Cylinder},
+        {GeomUtilConeMeshGenerator::GenerateTopology(10), ImplicitKind::Cone},
+        {GeomUtilCapsuleMeshGenerator::GenerateTopology(10, 4), ImplicitKind::Capsule}};
+    for (const auto& [shape, kind] : shapes)
+        if (topology.GetFaceVertexCounts() == shape.GetFaceVertexCounts() &&
+            topology.GetFaceVertexIndices() == shape.GetFaceVertexIndices() &&
+            topology.GetOrientation() == shape.GetOrientation())
+            return kind;
+    return ImplicitKind::None;
+}
+
 std::vector<int> _Ints(const VtIntArray& a) {
     return std::vector<int>(a.begin(), a.end());
 }
@@ -29,7 +55,8 @@ std::vector<float> _Floats(const VtFloatArray& a) {
 
 } // namespace
 
-HdDermisMesh::HdDermisMesh(SdfPath const& id) : HdMesh(id) {
+HdDermisMesh::HdDermisMesh(SdfPath const& id, ImplicitKind implicitSurface)
+    : HdMesh(id), _implicitRprim(implicitSurface) {
     static std::atomic<uint64_t> next{1};
     _cacheSlot = next++;
 }
@@ -51,10 +78,43 @@ void HdDermisMesh::_InitRepr(TfToken const& reprToken, HdDirtyBits*) {
     if (it == _reprs.end()) _reprs.emplace_back(reprToken, HdReprSharedPtr());
 }
 
+bool HdDermisMesh::_ReadImplicitSurface(HdSceneDelegate* delegate, ImplicitKind kind) {
+    const SdfPath& id = GetId();
+    dermis::hydra::ImplicitSurfaceInput shape;
+    shape.kind = kind;
+    auto length = [&](const TfToken& name) -> std::optional<double> {
+        const VtValue v = delegate->Get(id, name);
+        if (v.IsHolding<double>()) return v.UncheckedGet<double>();
+        if (v.IsHolding<float>()) return double(v.UncheckedGet<float>());
+        if (!v.IsEmpty())
+            TF_WARN("Dermis: implicit surface '%s': %s is %s, not double; the schema's fallback "
+                    "is used",
+                    id.GetText(), name.GetText(), v.GetTypeName().c_str());
+        return std::nullopt;
+    };
+    shape.radius = length(_implicitTokens->radius);
+    shape.radiusTop = length(_implicitTokens->radiusTop);
+    shape.radiusBottom = length(_implicitTokens->radiusBottom);
+    shape.height = length(_implicitTokens->height);
+    const VtValue axis = delegate->Get(id, _implicitTokens->axis);
+    if (axis.IsHolding<TfToken>())
+        shape.axis = axis.UncheckedGet<TfToken>().GetString();
+    else if (axis.IsHolding<std::string>())
+        shape.axis = axis.UncheckedGet<std::string>();
+    if (shape == _input.implicitSurface) return false;
+    _input.implicitSurface = std::move(shape);
+    return true;
+}
+
 // Reads what is dirty into _input. Returns true when the mesh must be translated again.
 bool HdDermisMesh::_ReadGeometry(HdSceneDelegate* delegate, HdDirtyBits bits) {
     const SdfPath& id = GetId();
     bool changed = false;
+    if (_implicitRprim != ImplicitKind::None) {
+        if (bits & (HdChangeTracker::DirtyPoints | HdChangeTracker::DirtyPrimvar))
+            changed |= _ReadImplicitSurface(delegate, _implicitRprim);
+        return _ReadPrimvars(delegate, bits, {}) || changed;
+    }
     auto setPoints = [&](const VtValue& v) {
         const dermis::hydra::PrimvarInput p = HdDermis::ToPrimvar(v, HdInterpolationVertex);
         std::vector<dermis::Vec3> points;
@@ -114,7 +174,20 @@ bool HdDermisMesh::_ReadGeometry(HdSceneDelegate* delegate, HdDirtyBits bits) {
                 _input.subsets.push_back(
                     {s.id.GetString(), s.materialId.GetString(), _Ints(s.indices)});
         _input.invisibleFaces = _Ints(topo.GetInvisibleFaces());
+        _hostTessellated = _HostTessellatedImplicitSurface(topo);
         changed = true;
+    }
+    // An implicit surface as UsdImaging's coarse mesh: its shape's parameters replace it (a
+    // radius edit dirties the points). A mesh without the shape's radius is only a mesh.
+    if (HdChangeTracker::IsTopologyDirty(bits, id) || (bits & HdChangeTracker::DirtyPoints)) {
+        const dermis::hydra::ImplicitSurfaceInput before = _input.implicitSurface;
+        _input.implicitSurface = {};
+        if (_hostTessellated != ImplicitKind::None) {
+            _ReadImplicitSurface(delegate, _hostTessellated);
+            if (!_input.implicitSurface.radius && !_input.implicitSurface.radiusBottom)
+                _input.implicitSurface = {};
+        }
+        changed |= _input.implicitSurface != before;
     }
     if (HdChangeTracker::IsSubdivTagsDirty(bits, id)) {
         const PxOsdSubdivTags tags = GetSubdivTags(delegate);
@@ -131,6 +204,15 @@ bool HdDermisMesh::_ReadGeometry(HdSceneDelegate* delegate, HdDirtyBits bits) {
         _input.refineLevel = GetDisplayStyle(delegate).refineLevel;
         changed = true;
     }
+    return _ReadPrimvars(delegate, bits, computedNames) || changed;
+}
+
+// Reads the dirty primvars other than points and computed ones into _input. Returns true when
+// one changed.
+bool HdDermisMesh::_ReadPrimvars(HdSceneDelegate* delegate, HdDirtyBits bits,
+                                 const std::set<TfToken>& computedNames) {
+    const SdfPath& id = GetId();
+    bool changed = false;
     if (HdChangeTracker::IsAnyPrimvarDirty(bits, id)) {
         std::set<std::string> present;
         for (size_t i = 0; i < HdInterpolationCount; ++i) {

@@ -1,6 +1,10 @@
 // Meshes: points (authored or computed), topology with holes, subdivision
 // scheme, refine level and tags, primvars, transform, visibility, material
 // and instancing, translated (translate.h) into a record of the scene mirror.
+// Implicit surfaces (sphere, cylinder, cone, capsule) are meshes of the
+// engine's fine tessellation: as their own Rprim types (the scene-index path
+// leaves them so), or recognised in the coarse meshes that UsdImaging's scene
+// delegate makes of them.
 #pragma once
 
 #include "translate.h"
@@ -10,12 +14,16 @@
 #include "pxr/pxr.h"
 
 #include <memory>
+#include <set>
 
 PXR_NAMESPACE_OPEN_SCOPE
 
 class HdDermisMesh final : public HdMesh {
   public:
-    explicit HdDermisMesh(SdfPath const& id);
+    // `implicitSurface`: the Rprim is a sphere, cylinder, cone or capsule (None: a mesh).
+    explicit HdDermisMesh(SdfPath const& id,
+                          dermis::hydra::ImplicitSurfaceInput::Kind implicitSurface =
+                              dermis::hydra::ImplicitSurfaceInput::Kind::None);
     ~HdDermisMesh() override = default;
 
     HdDirtyBits GetInitialDirtyBitsMask() const override;
@@ -29,7 +37,19 @@ class HdDermisMesh final : public HdMesh {
 
   private:
     bool _ReadGeometry(HdSceneDelegate* delegate, HdDirtyBits bits);
+    // Reads an implicit surface's parameters into _input; true when they changed.
+    bool _ReadImplicitSurface(HdSceneDelegate* delegate,
+                              dermis::hydra::ImplicitSurfaceInput::Kind kind);
 
+    // Reads the dirty primvars other than points and `computedNames` into _input; true when
+    // one changed.
+    bool _ReadPrimvars(HdSceneDelegate* delegate, HdDirtyBits bits,
+                       const std::set<TfToken>& computedNames);
+
+    const dermis::hydra::ImplicitSurfaceInput::Kind _implicitRprim; // None: a mesh Rprim
+    // A mesh Rprim whose topology is UsdImaging's tessellation of this implicit surface.
+    dermis::hydra::ImplicitSurfaceInput::Kind _hostTessellated =
+        dermis::hydra::ImplicitSurfaceInput::Kind::None;
     dermis::hydra::MeshInput _input;
     std::shared_ptr<const dermis::hydra::MeshResult> _mesh;
     uint64_t _cacheSlot;        // unique per prim object: names its BVH in the renderer's cache

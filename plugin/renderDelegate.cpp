@@ -26,7 +26,10 @@ TF_DEFINE_PUBLIC_TOKENS(HdDermisRenderSettingsTokens, HDDERMIS_RENDER_SETTINGS_T
 
 namespace {
 
-const TfTokenVector kRprimTypes = {HdPrimTypeTokens->mesh};
+// Implicit surfaces are their own Rprims on the scene-index path (sceneIndexPlugins.cpp).
+const TfTokenVector kRprimTypes = {HdPrimTypeTokens->mesh, HdPrimTypeTokens->sphere,
+                                   HdPrimTypeTokens->cylinder, HdPrimTypeTokens->cone,
+                                   HdPrimTypeTokens->capsule};
 const TfTokenVector kSprimTypes = {
     HdPrimTypeTokens->camera,         HdPrimTypeTokens->material,
     HdPrimTypeTokens->extComputation, HdPrimTypeTokens->distantLight,
@@ -317,7 +320,12 @@ void HdDermisRenderDelegate::DestroyInstancer(HdInstancer* instancer) {
 }
 
 HdRprim* HdDermisRenderDelegate::CreateRprim(TfToken const& typeId, SdfPath const& rprimId) {
+    using Kind = dermis::hydra::ImplicitSurfaceInput::Kind;
     if (typeId == HdPrimTypeTokens->mesh) return new HdDermisMesh(rprimId);
+    if (typeId == HdPrimTypeTokens->sphere) return new HdDermisMesh(rprimId, Kind::Sphere);
+    if (typeId == HdPrimTypeTokens->cylinder) return new HdDermisMesh(rprimId, Kind::Cylinder);
+    if (typeId == HdPrimTypeTokens->cone) return new HdDermisMesh(rprimId, Kind::Cone);
+    if (typeId == HdPrimTypeTokens->capsule) return new HdDermisMesh(rprimId, Kind::Capsule);
     TF_CODING_ERROR("Dermis: unknown Rprim type %s", typeId.GetText());
     return nullptr;
 }

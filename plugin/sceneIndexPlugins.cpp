@@ -1,7 +1,9 @@
 // Scene-index plugins that UsdImaging's scene-index path needs for Dermis
 // (registered with loadWithRenderer "Dermis" in plugInfo.json):
-//  - implicit surfaces (cube, sphere, cone, cylinder, capsule, plane) become
-//    meshes, which the legacy UsdImagingDelegate path does by itself;
+//  - cubes and planes become meshes (exact ones), which the legacy
+//    UsdImagingDelegate path does by itself; spheres, cylinders, cones and
+//    capsules stay as they are: the delegate tessellates them finely itself
+//    (plugin/mesh.h), where this scene index would give them 10 segments;
 //  - material bindings: the "full" purpose falls back to allPurpose, which is
 //    the only one HdSceneIndexAdapterSceneDelegate reads (Storm does the same
 //    for "preview");
@@ -60,9 +62,7 @@ TF_REGISTRY_FUNCTION(HdSceneIndexPlugin) {
     const HdDataSourceBaseHandle toMesh =
         HdRetainedTypedSampledDataSource<TfToken>::New(HdsiImplicitSurfaceSceneIndexTokens->toMesh);
     const HdContainerDataSourceHandle args = HdRetainedContainerDataSource::New(
-        HdPrimTypeTokens->sphere, toMesh, HdPrimTypeTokens->cube, toMesh, HdPrimTypeTokens->cone,
-        toMesh, HdPrimTypeTokens->cylinder, toMesh, HdPrimTypeTokens->capsule, toMesh,
-        HdPrimTypeTokens->plane, toMesh);
+        HdPrimTypeTokens->cube, toMesh, HdPrimTypeTokens->plane, toMesh);
     auto& registry = HdSceneIndexPluginRegistry::GetInstance();
     registry.RegisterSceneIndexForRenderer(
         kRendererDisplayName, TfToken("HdDermis_ImplicitSurfaceSceneIndexPlugin"), args, 0,

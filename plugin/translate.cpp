@@ -1,5 +1,7 @@
 #include "translate.h"
 
+#include "render/primitives.h"
+
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <algorithm>
@@ -671,6 +673,94 @@ void assignSubsets(const MeshInput& in, MeshResult* r) {
     if (!r->subsetMaterials.empty()) r->faceSubsetMaterial = std::move(assigned);
 }
 
+constexpr int kMaxImplicitSegments = 1024;
+
+// An implicit surface as a mesh input: the engine's tessellation of the shape, with its normals
+// and a "st" of its own, and the authored primvars that still apply (constant ones).
+MeshInput implicitSurfaceMesh(const MeshInput& in, std::vector<std::string>* warnings) {
+    using Kind = ImplicitSurfaceInput::Kind;
+    const ImplicitSurfaceInput& shape = in.implicitSurface;
+    auto warn = [&](const std::string& msg) {
+        warnings->push_back("implicit surface '" + in.name + "': " + msg);
+    };
+    // UsdGeom's fallbacks: a unit sphere; cylinders and cones of radius 1 and height 2;
+    // capsules of radius 0.5 and height 1.
+    const bool capsule = shape.kind == Kind::Capsule;
+    auto length = [&](const std::optional<double>& v, const char* name, double fallback) {
+        if (!v) return fallback;
+        // Past this a float position or its square overflows.
+        if (!std::isfinite(*v) || *v < 0 || *v > 1e18) {
+            warn(std::string(name) + " " + std::to_string(*v) +
+                 " is not a finite length >= 0; using " + std::to_string(fallback));
+            return fallback;
+        }
+        return *v;
+    };
+    const double radius = length(shape.radius, "radius", capsule ? 0.5 : 1.0);
+    RevolvedShape revolved;
+    revolved.kind = shape.kind == Kind::Sphere    ? RevolvedShape::Kind::Sphere
+                    : shape.kind == Kind::Capsule ? RevolvedShape::Kind::Capsule
+                                                  : RevolvedShape::Kind::Cylinder;
+    revolved.radiusBottom = float(length(shape.radiusBottom, "radiusBottom", radius));
+    revolved.radiusTop =
+        shape.kind == Kind::Cone ? 0.0f : float(length(shape.radiusTop, "radiusTop", radius));
+    revolved.height = float(length(shape.height, "height", capsule ? 1.0 : 2.0));
+    MeshInput out;
+    out.name = in.name;
+    if (std::max(revolved.radiusBottom, revolved.radiusTop) <= 0) {
+        warn("its radius is 0; not rendered");
+        return out;
+    }
+    const MeshDesc mesh = makeRevolvedShape(revolved, shape.chordError, kMaxImplicitSegments);
+
+    // The shape's +z becomes the axis, as UsdImaging's implicit basis turns it.
+    int spine = 2;
+    if (shape.axis == "X" || shape.axis == "x")
+        spine = 0;
+    else if (shape.axis == "Y" || shape.axis == "y")
+        spine = 1;
+    else if (!shape.axis.empty() && shape.axis != "Z" && shape.axis != "z")
+        warn("axis '" + shape.axis + "' is not X, Y or Z; using Z");
+    auto turn = [spine](const Vec3& v) {
+        Vec3 out;
+        out[spine] = v.z;
+        out[(spine + 1) % 3] = v.x;
+        out[(spine + 2) % 3] = v.y;
+        return out;
+    };
+
+    for (const Vec3& p : mesh.positions)
+        out.points.push_back(turn(p));
+    out.faceVertexCounts = mesh.faceVertexCounts;
+    out.faceVertexIndices = mesh.faceVertexIndices;
+    std::vector<std::string> dropped;
+    for (const auto& [name, pv] : in.primvars)
+        if (pv.interpolation == Interpolation::Constant)
+            out.primvars[name] = pv;
+        else if (name != "points" && name != "normals")
+            dropped.push_back("'" + name + "'");
+    if (!dropped.empty()) {
+        std::string names;
+        for (const std::string& n : dropped)
+            names += (names.empty() ? "" : ", ") + n;
+        warn("primvar(s) " + names +
+             " vary over the host's coarse tessellation, which is not rendered; ignored");
+    }
+    PrimvarInput normals{Interpolation::Vertex, 3, {}, "normal3f[]"};
+    for (const Vec3& n : mesh.normals) {
+        const Vec3 t = turn(n);
+        normals.values.insert(normals.values.end(), {t.x, t.y, t.z});
+    }
+    out.primvars["normals"] = std::move(normals);
+    if (!out.primvars.count("st")) {
+        PrimvarInput st{Interpolation::Vertex, 2, {}, "texCoord2f[]"};
+        for (const Vec2& uv : mesh.uvs)
+            st.values.insert(st.values.end(), {uv.x, uv.y});
+        out.primvars["st"] = std::move(st);
+    }
+    return out;
+}
+
 } // namespace
 
 std::vector<int> faceMaterials(const MeshResult& mesh,
@@ -688,6 +778,12 @@ std::vector<int> faceMaterials(const MeshResult& mesh,
 }
 
 MeshResult translateMesh(const MeshInput& in) {
+    if (in.implicitSurface.kind != ImplicitSurfaceInput::Kind::None) {
+        std::vector<std::string> warnings;
+        MeshResult r = translateMesh(implicitSurfaceMesh(in, &warnings));
+        r.warnings.insert(r.warnings.begin(), warnings.begin(), warnings.end());
+        return r;
+    }
     MeshResult r;
     MeshDesc& m = r.mesh;
     m.name = in.name;

@@ -11,6 +11,7 @@
 #include <array>
 #include <functional>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <variant>
@@ -120,8 +121,34 @@ struct FaceSubsetInput {
     std::vector<int> faces;
 };
 
+// The largest distance of an implicit surface from its triangles, as a fraction of its radius:
+// a silhouette 2,000 pixels across is round to 0.2 pixel. A sphere is about 50,000 triangles.
+inline constexpr float kImplicitChordError = 2e-4f;
+
+// A UsdGeom implicit surface (Sphere, Cylinder and Cylinder_1, Cone, Capsule and Capsule_1) as
+// Hydra gives it: its parameters as the host has them (absent: the schema's fallback). Its mesh is
+// the engine's own tessellation (kImplicitChordError), not the host's coarse one.
+struct ImplicitSurfaceInput {
+    enum class Kind { None, Sphere, Cylinder, Cone, Capsule };
+    Kind kind = Kind::None;
+    std::optional<double> radius, radiusTop, radiusBottom, height;
+    std::string axis; // X | Y | Z ("" = Z)
+    // The tessellation's largest distance from the surface, as a fraction of its radius
+    // (kImplicitChordError; 1,024 segments around its axis at most).
+    float chordError = kImplicitChordError;
+    bool operator==(const ImplicitSurfaceInput& o) const {
+        return kind == o.kind && radius == o.radius && radiusTop == o.radiusTop &&
+               radiusBottom == o.radiusBottom && height == o.height && axis == o.axis &&
+               chordError == o.chordError;
+    }
+    bool operator!=(const ImplicitSurfaceInput& o) const { return !(*this == o); }
+};
+
 struct MeshInput {
     std::string name; // prim path, for messages
+    // Kind::None: a mesh, from the fields below. Otherwise the shape replaces points and
+    // topology, and only constant primvars apply (the others describe the host's tessellation).
+    ImplicitSurfaceInput implicitSurface;
     std::vector<Vec3> points;
     std::vector<int> faceVertexCounts, faceVertexIndices, holeIndices;
     bool leftHanded = false;

@@ -1,5 +1,8 @@
 #include "primitives.h"
 
+#include <algorithm>
+#include <cmath>
+
 namespace dermis {
 
 MeshDesc makeSphere(float radius, int segments, int rings) {
@@ -75,6 +78,129 @@ MeshDesc makeBox(float h, bool flatNormals) {
         }
     }
     m.normalsFaceVarying = flatNormals;
+    return m;
+}
+
+namespace {
+constexpr double kHalfPiD = 1.57079632679489661923;
+} // namespace
+
+int circleSegmentsForChordError(float chordError, int maxSegments) {
+    // Sagitta of a segment spanning angle a: r (1 - cos(a / 2)).
+    const double e =
+        std::isfinite(chordError) && chordError > 0 ? std::min(chordError, 1.0f) : 1e-4f;
+    const double n = std::ceil(2 * kHalfPiD / std::acos(1.0 - e));
+    // A multiple of 4 keeps the outline symmetric about both axes of the cross section.
+    const int lo = 8, hi = std::max(lo, maxSegments - maxSegments % 4);
+    const int segments = int(std::min(n, double(hi)));
+    return std::clamp((segments + 3) / 4 * 4, lo, hi);
+}
+
+namespace {
+
+// A point of a shape's profile in the (r, z) half-plane, with the outward normal there.
+struct ProfilePoint {
+    float r, z, nr, nz;
+};
+using ProfilePiece = std::vector<ProfilePoint>; // smooth: one normal per point
+
+// An arc of the circle of `radius` about (0, zCentre) from latitude a0 to a1 (radians, -pi/2
+// at the bottom pole), in steps of at most `step`, appended to `piece` (its first point when
+// `first`).
+void appendArc(ProfilePiece& piece, float radius, float zCentre, double a0, double a1, double step,
+               bool first) {
+    const int n = std::max(1, int(std::ceil((a1 - a0) / step - 1e-9)));
+    for (int k = first ? 0 : 1; k <= n; ++k) {
+        const double a = a0 + (a1 - a0) * k / n;
+        float c = float(std::cos(a)), s = float(std::sin(a));
+        if (k == 0 && a0 <= -kHalfPiD) c = 0, s = -1; // exact poles
+        if (k == n && a1 >= kHalfPiD) c = 0, s = 1;
+        piece.push_back({radius * c, zCentre + radius * s, c, s});
+    }
+}
+
+// The profile pieces of a shape, from the bottom of the axis to its top.
+std::vector<ProfilePiece> profileOf(const RevolvedShape& shape, double step) {
+    const float rb = shape.radiusBottom, rt = shape.radiusTop, h = shape.height;
+    std::vector<ProfilePiece> pieces;
+    switch (shape.kind) {
+    case RevolvedShape::Kind::Sphere: {
+        pieces.emplace_back();
+        appendArc(pieces.back(), rb, 0, -kHalfPiD, kHalfPiD, step, true);
+        break;
+    }
+    case RevolvedShape::Kind::Cylinder: {
+        // The side's outward normal is perpendicular to its slope.
+        const float len = std::hypot(h, rb - rt);
+        const float nr = len > 0 ? h / len : 1, nz = len > 0 ? (rb - rt) / len : 0;
+        if (rb > 0) pieces.push_back({{0, -h / 2, 0, -1}, {rb, -h / 2, 0, -1}});
+        if (h > 0) pieces.push_back({{rb, -h / 2, nr, nz}, {rt, h / 2, nr, nz}});
+        if (rt > 0) pieces.push_back({{rt, h / 2, 0, 1}, {0, h / 2, 0, 1}});
+        break;
+    }
+    case RevolvedShape::Kind::Capsule: {
+        // Caps centred below and above the ends of the side, of the radii that make the side
+        // tangent to both at its ends (the latitude of the join is atan of the side's slope).
+        const float slope = h > 0 ? (rb - rt) / h : 0;
+        const float r0 = rb * std::sqrt(1 + slope * slope), r1 = rt * std::sqrt(1 + slope * slope);
+        const float z0 = -h / 2 - slope * rb, z1 = h / 2 - slope * rt;
+        const double join = std::atan(double(slope));
+        pieces.emplace_back();
+        appendArc(pieces.back(), r0, z0, -kHalfPiD, join, step, true);
+        // The side is the step from the bottom cap's last point to the top cap's first.
+        appendArc(pieces.back(), r1, z1, join, kHalfPiD, step, h > 0 || rb != rt);
+        break;
+    }
+    }
+    return pieces;
+}
+
+} // namespace
+
+MeshDesc makeRevolvedShape(const RevolvedShape& shape, float chordError, int maxSegments) {
+    MeshDesc m;
+    m.name = "revolved shape";
+    const float error =
+        std::isfinite(chordError) && chordError > 0 ? std::min(chordError, 1.0f) : 1e-4f;
+    const int segments = circleSegmentsForChordError(error / 2, maxSegments);
+    const double step = 4 * kHalfPiD / segments;
+    const std::vector<ProfilePiece> pieces = profileOf(shape, step);
+    // v is the length along the whole profile, as a fraction.
+    double total = 0;
+    for (const ProfilePiece& piece : pieces)
+        for (size_t k = 1; k < piece.size(); ++k)
+            total += std::hypot(piece[k].r - piece[k - 1].r, piece[k].z - piece[k - 1].z);
+    double along = 0;
+    for (const ProfilePiece& piece : pieces) {
+        const int base = int(m.positions.size()), row = segments + 1;
+        for (size_t k = 0; k < piece.size(); ++k) {
+            if (k > 0)
+                along += std::hypot(piece[k].r - piece[k - 1].r, piece[k].z - piece[k - 1].z);
+            const ProfilePoint& p = piece[k];
+            const float v = total > 0 ? float(along / total) : 0;
+            for (int i = 0; i <= segments; ++i) {
+                // The seam's two columns get bit-identical positions (welded before refinement).
+                const double phi = step * (i % segments);
+                const float c = float(std::cos(phi)), s = float(std::sin(phi));
+                m.positions.push_back(Vec3(p.r * c, p.r * s, p.z));
+                m.normals.push_back(Vec3(p.nr * c, p.nr * s, p.nz));
+                m.uvs.push_back(Vec2(float(i) / segments, v));
+            }
+        }
+        for (size_t k = 0; k + 1 < piece.size(); ++k) {
+            const bool lowOnAxis = piece[k].r <= 0, highOnAxis = piece[k + 1].r <= 0;
+            if (lowOnAxis && highOnAxis) continue;
+            for (int i = 0; i < segments; ++i) {
+                const int a = base + int(k) * row + i, b = a + 1, c = a + row + 1, d = a + row;
+                // Faces touching the axis are triangles (their ring there is one point).
+                const std::vector<int> face = lowOnAxis    ? std::vector<int>{a, c, d}
+                                              : highOnAxis ? std::vector<int>{a, b, d}
+                                                           : std::vector<int>{a, b, c, d};
+                m.faceVertexCounts.push_back(int(face.size()));
+                m.faceVertexIndices.insert(m.faceVertexIndices.end(), face.begin(), face.end());
+            }
+        }
+    }
     return m;
 }
 

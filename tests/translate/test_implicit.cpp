@@ -1,0 +1,316 @@
+// Implicit surfaces (UsdGeom Sphere, Cylinder, Cone, Capsule and their _1 forms) through the
+// translation layer: the engine's tessellation against the analytic shapes, and their
+// silhouettes traced through a World against the analytic outline.
+#include "plugin/translate.h"
+
+#include "render/trimesh.h"
+#include "render/world.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+using namespace dermis;
+using namespace dermis::hydra;
+
+namespace {
+
+using Kind = ImplicitSurfaceInput::Kind;
+
+bool anyWarningHas(const std::vector<std::string>& w, const std::string& s) {
+    for (const std::string& m : w)
+        if (m.find(s) != std::string::npos) return true;
+    return false;
+}
+
+// The analytic profile of a shape in the (rho, z) half-plane of its spine: segments and arcs
+// (UsdGeom's definitions; a capsule's caps are tangent to its side, as UsdGeomCapsule_1 says).
+struct Profile {
+    struct Segment {
+        Vec2 a, b;
+    };
+    struct Arc {
+        Vec2 centre;
+        float radius, from, to; // latitudes, radians
+    };
+    std::vector<Segment> segments;
+    std::vector<Arc> arcs;
+    float largestRadius = 0;
+
+    float distance(Vec2 q) const {
+        float d = kInfinity;
+        for (const Segment& s : segments) {
+            const Vec2 ab = s.b - s.a;
+            const float t = std::clamp(glm::dot(q - s.a, ab) / glm::dot(ab, ab), 0.0f, 1.0f);
+            d = std::min(d, glm::length(q - (s.a + t * ab)));
+        }
+        for (const Arc& a : arcs) {
+            const Vec2 v = q - a.centre;
+            const float lat = std::atan2(v.y, v.x);
+            if (lat >= a.from && lat <= a.to) d = std::min(d, std::abs(glm::length(v) - a.radius));
+            for (float end : {a.from, a.to})
+                d = std::min(
+                    d, glm::length(q - (a.centre + a.radius * Vec2(std::cos(end), std::sin(end)))));
+        }
+        return d;
+    }
+    // Points along the outline with their outward normals, `n` per piece.
+    std::vector<std::pair<Vec2, Vec2>> samples(int n) const {
+        std::vector<std::pair<Vec2, Vec2>> out;
+        for (const Segment& s : segments) {
+            const Vec2 t = glm::normalize(s.b - s.a), normal(t.y, -t.x);
+            for (int k = 1; k < n; ++k)
+                out.push_back({s.a + (s.b - s.a) * (float(k) / n), normal});
+        }
+        for (const Arc& a : arcs)
+            for (int k = 1; k < n; ++k) {
+                const float lat = a.from + (a.to - a.from) * float(k) / n;
+                const Vec2 dir(std::cos(lat), std::sin(lat));
+                out.push_back({a.centre + a.radius * dir, dir});
+            }
+        return out;
+    }
+};
+
+struct Shape {
+    const char* name;
+    ImplicitSurfaceInput input;
+    Profile profile;
+};
+
+std::vector<Shape> shapes() {
+    std::vector<Shape> out;
+    const float half = 1.5707963f;
+    {
+        Shape s{"sphere", {}, {}};
+        s.input.kind = Kind::Sphere;
+        s.input.radius = 1.5;
+        s.profile.arcs = {{Vec2(0), 1.5f, -half, half}};
+        s.profile.largestRadius = 1.5f;
+        out.push_back(s);
+    }
+    {
+        Shape s{"cylinder", {}, {}};
+        s.input.kind = Kind::Cylinder;
+        s.input.radius = 1;
+        s.input.height = 3;
+        s.input.axis = "X";
+        s.profile.segments = {
+            {{0, -1.5f}, {1, -1.5f}}, {{1, -1.5f}, {1, 1.5f}}, {{1, 1.5f}, {0, 1.5f}}};
+        s.profile.largestRadius = 1;
+        out.push_back(s);
+    }
+    {
+        Shape s{"Cylinder_1", {}, {}};
+        s.input.kind = Kind::Cylinder;
+        s.input.radiusBottom = 1;
+        s.input.radiusTop = 0.4;
+        s.input.height = 2;
+        s.input.axis = "Y";
+        s.profile.segments = {{{0, -1}, {1, -1}}, {{1, -1}, {0.4f, 1}}, {{0.4f, 1}, {0, 1}}};
+        s.profile.largestRadius = 1;
+        out.push_back(s);
+    }
+    {
+        Shape s{"cone", {}, {}};
+        s.input.kind = Kind::Cone;
+        s.input.radius = 1;
+        s.input.height = 2;
+        s.input.axis = "Z";
+        s.profile.segments = {{{0, -1}, {1, -1}}, {{1, -1}, {0, 1}}};
+        s.profile.largestRadius = 1;
+        out.push_back(s);
+    }
+    {
+        Shape s{"capsule", {}, {}};
+        s.input.kind = Kind::Capsule;
+        s.input.radius = 0.5;
+        s.input.height = 1;
+        s.input.axis = "Y";
+        s.profile.segments = {{{0.5f, -0.5f}, {0.5f, 0.5f}}};
+        s.profile.arcs = {{Vec2(0, -0.5f), 0.5f, -half, 0}, {Vec2(0, 0.5f), 0.5f, 0, half}};
+        s.profile.largestRadius = 0.5f;
+        out.push_back(s);
+    }
+    {
+        // Caps of different radii, tangent to the side: centres moved by the slope.
+        Shape s{"Capsule_1", {}, {}};
+        s.input.kind = Kind::Capsule;
+        s.input.radiusBottom = 0.8;
+        s.input.radiusTop = 0.3;
+        s.input.height = 2;
+        s.input.axis = "X";
+        const float slope = 0.25f, join = std::atan(slope);
+        const float r0 = 0.8f * std::sqrt(1 + slope * slope),
+                    r1 = 0.3f * std::sqrt(1 + slope * slope);
+        s.profile.segments = {{{0.8f, -1}, {0.3f, 1}}};
+        s.profile.arcs = {{Vec2(0, -1 - slope * 0.8f), r0, -half, join},
+                          {Vec2(0, 1 - slope * 0.3f), r1, join, half}};
+        s.profile.largestRadius = r0;
+        out.push_back(s);
+    }
+    return out;
+}
+
+// The index of the spine axis, and a point's (rho, z) about it.
+int spineOf(const std::string& axis) {
+    return axis == "X" ? 0 : axis == "Y" ? 1 : 2;
+}
+Vec2 profilePoint(const Vec3& p, int spine) {
+    const float a = p[(spine + 1) % 3], b = p[(spine + 2) % 3];
+    return Vec2(std::sqrt(a * a + b * b), p[spine]);
+}
+
+MeshResult translate(const ImplicitSurfaceInput& shape, const std::string& name = "/World/S") {
+    MeshInput in;
+    in.name = name;
+    in.implicitSurface = shape;
+    return translateMesh(in);
+}
+
+} // namespace
+
+TEST(ImplicitSurfaces, TrianglesStayWithinTheChordErrorOfTheAnalyticShape) {
+    for (const Shape& shape : shapes()) {
+        SCOPED_TRACE(shape.name);
+        const MeshResult r = translate(shape.input);
+        ASSERT_TRUE(r.renderable);
+        EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
+        EXPECT_TRUE(isClosedSurface(r.mesh)) << "the tessellation has a crack or a hole";
+        const TriMesh tri = buildTriMesh(r.mesh);
+        ASSERT_GT(tri.triangleCount(), 100u);
+        const int spine = spineOf(shape.input.axis);
+        const float bound = kImplicitChordError * shape.profile.largestRadius;
+        float vertexError = 0, triangleError = 0;
+        for (const Vec3& p : tri.positions)
+            vertexError = std::max(vertexError, shape.profile.distance(profilePoint(p, spine)));
+        for (size_t t = 0; t < tri.triangleCount(); ++t) {
+            const Vec3 a = tri.positions[tri.indices[3 * t]],
+                       b = tri.positions[tri.indices[3 * t + 1]],
+                       c = tri.positions[tri.indices[3 * t + 2]];
+            for (const Vec3& q :
+                 {(a + b + c) / 3.0f, (a + b) / 2.0f, (b + c) / 2.0f, (c + a) / 2.0f})
+                triangleError =
+                    std::max(triangleError, shape.profile.distance(profilePoint(q, spine)));
+            // Outward: every shape is convex about the origin.
+            ASSERT_GT(glm::dot(glm::cross(b - a, c - a), a + b + c), 0.0f)
+                << "triangle " << t << " faces inwards";
+        }
+        EXPECT_LT(vertexError, 1e-5f * shape.profile.largestRadius) << "a vertex is off the shape";
+        EXPECT_LE(triangleError, bound * 1.001f + 1e-6f)
+            << "the triangles stray " << triangleError / shape.profile.largestRadius
+            << " x the radius from the shape";
+        // Shading normals are the shape's own (on a sphere, radial).
+        if (shape.input.kind == Kind::Sphere) {
+            for (size_t k = 0; k < tri.indices.size(); k += 97)
+                ASSERT_GT(glm::dot(tri.normals[k], glm::normalize(tri.positions[tri.indices[k]])),
+                          0.99999f);
+        }
+    }
+}
+
+// The silhouette seen across the spine is the profile: rays a hair outside it miss, rays inside
+// by the chord error hit (the tessellation, inscribed in a convex shape, lies between the two).
+TEST(ImplicitSurfaces, SilhouettesFollowTheAnalyticOutline) {
+    for (const Shape& shape : shapes()) {
+        SCOPED_TRACE(shape.name);
+        const MeshResult r = translate(shape.input);
+        ASSERT_TRUE(r.renderable);
+        SceneDesc scene;
+        scene.meshes.push_back(r.mesh);
+        scene.instances.push_back(InstanceDesc{});
+        World world;
+        std::string error;
+        ASSERT_TRUE(world.build(scene, WorldOptions{}, &error)) << error;
+        const int spine = spineOf(shape.input.axis);
+        // The view: along the axis after the spine, so that the spine lies across the image.
+        const int view = (spine + 2) % 3, across = (spine + 1) % 3;
+        const float R = shape.profile.largestRadius;
+        int checked = 0;
+        for (const auto& [point, normal] : shape.profile.samples(400)) {
+            if (point.x < 1e-3f * R) continue; // on the spine: no outline there
+            for (const float side : {-1.0f, 1.0f}) {
+                for (const bool inside : {true, false}) {
+                    const Vec2 q = point + normal * (inside ? -1.05f * kImplicitChordError * R
+                                                            : 0.05f * kImplicitChordError * R);
+                    Ray ray;
+                    ray.o = ray.d = Vec3(0);
+                    ray.o[spine] = q.y;
+                    ray.o[across] = side * q.x;
+                    ray.o[view] = 10 * R;
+                    ray.d[view] = -1;
+                    SurfaceHit hit;
+                    ASSERT_EQ(world.intersect(ray, &hit), inside)
+                        << "a ray " << (inside ? "inside" : "outside") << " the outline at rho "
+                        << point.x << ", z " << point.y << " " << (inside ? "misses" : "hits");
+                    ++checked;
+                }
+            }
+        }
+        EXPECT_GT(checked, 1000);
+    }
+}
+
+TEST(ImplicitSurfaces, SchemaFallbacksAndBadParametersAreReported) {
+    ImplicitSurfaceInput sphere;
+    sphere.kind = Kind::Sphere; // radius absent: UsdGeomSphere's 1
+    MeshResult r = translate(sphere);
+    ASSERT_TRUE(r.renderable);
+    float largest = 0;
+    for (const Vec3& p : r.mesh.positions)
+        largest = std::max(largest, glm::length(p));
+    EXPECT_NEAR(largest, 1.0f, 1e-5f);
+
+    ImplicitSurfaceInput capsule;
+    capsule.kind = Kind::Capsule; // UsdGeomCapsule's radius 0.5 and height 1: 2 long on z
+    r = translate(capsule);
+    float top = 0;
+    for (const Vec3& p : r.mesh.positions)
+        top = std::max(top, p.z);
+    EXPECT_NEAR(top, 1.0f, 1e-5f);
+
+    ImplicitSurfaceInput bad = sphere;
+    bad.radius = std::nan("");
+    bad.axis = "W";
+    r = translate(bad, "/World/Bad");
+    EXPECT_TRUE(r.renderable);
+    EXPECT_TRUE(anyWarningHas(r.warnings, "implicit surface '/World/Bad': radius nan"));
+    EXPECT_TRUE(anyWarningHas(r.warnings, "axis 'W' is not X, Y or Z"));
+    for (const Vec3& p : r.mesh.positions)
+        ASSERT_TRUE(isFinite(p));
+
+    ImplicitSurfaceInput flat = sphere;
+    flat.radius = 0;
+    r = translate(flat, "/World/Flat");
+    EXPECT_FALSE(r.renderable);
+    EXPECT_TRUE(anyWarningHas(r.warnings, "its radius is 0; not rendered"));
+
+    ImplicitSurfaceInput huge = sphere;
+    huge.radius = 1e300;
+    r = translate(huge, "/World/Huge");
+    EXPECT_TRUE(anyWarningHas(r.warnings, "radius"));
+    for (const Vec3& p : r.mesh.positions)
+        ASSERT_TRUE(isFinite(p));
+}
+
+TEST(ImplicitSurfaces, OnlyConstantPrimvarsApplyAndTheShapeHasItsOwnUvs) {
+    MeshInput in;
+    in.name = "/World/Ball";
+    in.implicitSurface.kind = Kind::Sphere;
+    // What UsdImaging's scene delegate hands over for it: its coarse mesh, which is not used.
+    in.points = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+    in.faceVertexCounts = {3};
+    in.faceVertexIndices = {0, 1, 2};
+    in.primvars["displayColor"] = {Interpolation::Constant, 3, {0.2f, 0.5f, 0.8f}, "color3f[]"};
+    in.primvars["mask"] = {Interpolation::Vertex, 1, {0, 1, 0.5f}, "float[]"};
+    const MeshResult r = translateMesh(in);
+    ASSERT_TRUE(r.renderable);
+    EXPECT_GT(r.mesh.faceVertexCounts.size(), 1000u) << "the host's coarse mesh was rendered";
+    EXPECT_FLOAT_EQ(r.displayColor.y, 0.5f);
+    EXPECT_TRUE(anyWarningHas(r.warnings, "primvar(s) 'mask' vary over the host's coarse"));
+    const UvSet* st = chooseUvSet(r, "st");
+    ASSERT_NE(st, nullptr);
+    EXPECT_EQ(st->uvs.size(), r.mesh.positions.size());
+    EXPECT_EQ(r.mesh.normals.size(), r.mesh.positions.size());
+}
