@@ -45,6 +45,9 @@
 #include "pxr/usd/usdGeom/imageable.h"
 #include "pxr/usd/usdGeom/metrics.h"
 #include "pxr/usd/usdGeom/xformable.h"
+#include "pxr/usd/usdRender/settings.h"
+#include "pxr/usd/usdRender/spec.h"
+#include "pxr/usd/usdRender/tokens.h"
 #include "pxr/usdImaging/usdImaging/delegate.h"
 #include "pxr/usdImaging/usdImaging/sceneIndices.h"
 #include "pxr/usdImaging/usdImaging/stageSceneIndex.h"
@@ -69,6 +72,7 @@ namespace {
 
 struct Options {
     std::string stage, out, camera, renderer = "Dermis", edit, compare;
+    std::string renderSettings; // a UsdRenderSettings prim: render its products
     int width = 512, height = 0, refine = 0, stress = 0;
     double tolerance = 0.01, timeout = 600;
     bool sceneIndex = false, printStats = false;
@@ -78,6 +82,11 @@ struct Options {
     std::string tile;        // "I/N"
     std::vector<int> crop;   // x0, y0, x1, y1
     bool tiled() const { return !tile.empty() || !crop.empty(); }
+    // A render product's framing (--settings): its pixel aspect, its conform policy, and its
+    // data window in pixels (empty: the whole image).
+    float pixelAspect = 1;
+    CameraUtilConformWindowPolicy windowPolicy = CameraUtilFit;
+    dermis::PixelWindow productWindow;
 };
 
 int fail(const std::string& msg) {
@@ -95,7 +104,13 @@ int parseArgs(int argc, char** argv, Options* o) {
                "convention); PNG goes through the engine's display transform. The stage's "
                "metersPerUnit is passed as dermis:metersPerUnit unless --setting gives it.");
     app.add_option("stage", o->stage, "STAGE.usd, .usda or .usdc")->required();
-    app.add_option("-o,--output", o->out, "OUT.exr or OUT.png (the first AOV)")->required();
+    app.add_option("-o,--output", o->out,
+                   "OUT.exr or OUT.png (the first AOV); required unless --settings");
+    app.add_option("--settings", o->renderSettings,
+                   "a UsdRenderSettings prim (/Render/Settings): render each of its products "
+                   "with its camera, resolution, pixel aspect, data window and render vars to "
+                   "the product's file (an EXR of a layer per var); its dermis: attributes are "
+                   "render settings");
     dermis::addFramesOption(
         app, o->frames,
         "render these time codes, one image each (1-48,60); #### in -o is the frame");
@@ -114,8 +129,8 @@ int parseArgs(int argc, char** argv, Options* o) {
            "samples per pixel (convergedSamplesPerPixel)")
         ->check(CLI::Range(1, 1 << 24));
     app.add_option("--aov", o->aovs,
-                   "color, depth, normal, primId, instanceId, elementId, albedo; the first to "
-                   "OUT, others to OUT's name + .AOV")
+                   "color, depth, normal, primId, instanceId, elementId, albedo, primvars:st; "
+                   "the first to OUT, others to OUT's name + .AOV")
         ->delimiter(',');
     app.add_option("--renderer", o->renderer, "render delegate display name or plugin id");
     app.add_option_function<std::vector<std::string>>(
@@ -283,13 +298,39 @@ dermis::Image readBuffer(HdRenderBuffer* rb) {
     return img;
 }
 
+// The engine's AOV of a Hydra AOV name, for writers that treat AOVs by kind.
+bool engineAov(const std::string& name, dermis::Aov* aov) {
+    if (name == HdAovTokensMakePrimvar(TfToken("st")).GetString()) {
+        *aov = dermis::Aov::Uv;
+        return true;
+    }
+    return dermis::parseAov(name, aov);
+}
+
 // Writes an AOV: EXR as the buffer holds it; PNG and other display formats through the
 // engine's own AOV writer (display transform, id colours).
+
 std::string writeOutput(const dermis::Image& img, const std::string& aovName,
                         const std::string& path) {
     dermis::Aov aov;
-    if (!dermis::parseAov(aovName, &aov)) return dermis::writeImageAtomic(path, img, 32);
+    if (!engineAov(aovName, &aov)) return dermis::writeImageAtomic(path, img, 32);
     return dermis::writeHydraBuffer(img, aov, path);
+}
+
+// The conform policy of a render product as Hydra's camera framing applies it.
+CameraUtilConformWindowPolicy windowPolicyOf(const TfToken& policy) {
+    if (policy == UsdRenderTokens->adjustApertureWidth) return CameraUtilMatchVertically;
+    if (policy == UsdRenderTokens->adjustApertureHeight) return CameraUtilMatchHorizontally;
+    if (policy == UsdRenderTokens->cropAperture) return CameraUtilCrop;
+    if (policy == UsdRenderTokens->adjustPixelAspectRatio) return CameraUtilDontConform;
+    return CameraUtilFit; // expandAperture, UsdRender's fallback
+}
+
+// A product's data window (NDC, y up) as pixels of its image (y down), clamped to the image.
+dermis::PixelWindow pixelsOfDataWindow(const GfRange2f& ndc, int width, int height) {
+    auto px = [](float v, int size) { return std::clamp(int(std::lround(v * size)), 0, size); };
+    return {px(ndc.GetMin()[0], width), px(1 - ndc.GetMax()[1], height), px(ndc.GetMax()[0], width),
+            px(1 - ndc.GetMin()[1], height)};
 }
 
 // Camera framing the stage's bounds from the front, 24 degrees above (the up axis kept up).
@@ -326,6 +367,7 @@ struct Harness {
     HdEngine engine;
     dermis::PixelWindow window; // of the frame that this process renders (--tile, --crop)
     int tileIndex = -1, tileCount = 0;
+    UsdRenderSpec spec; // --settings: the products to render
 
     ~Harness() {
         task.reset();
@@ -365,6 +407,20 @@ struct Harness {
         // The stage's units (skin scatters in millimetres), unless the command line says.
         settings[TfToken("dermis:metersPerUnit")] =
             VtValue(double(UsdGeomGetStageMetersPerUnit(stage)));
+        if (!opt.renderSettings.empty()) {
+            const SdfPath path = SdfPath::IsValidPathString(opt.renderSettings)
+                                     ? SdfPath(opt.renderSettings)
+                                     : SdfPath();
+            const UsdRenderSettings prim(path.IsAbsolutePath() ? stage->GetPrimAtPath(path)
+                                                               : UsdPrim());
+            if (!prim) return "no UsdRenderSettings prim at '" + opt.renderSettings + "'";
+            spec = UsdRenderComputeSpec(prim, {TfToken("dermis")});
+            if (spec.products.empty())
+                return "render settings '" + opt.renderSettings + "' have no products";
+            // The prim's dermis: attributes, then the command line's settings over them.
+            for (const auto& [k, v] : spec.namespacedSettings)
+                settings[TfToken(k)] = v;
+        }
         for (const auto& [k, v] : opt.settings)
             settings[TfToken(k)] = settingValue(v);
         settings[HdRenderSettingsTokens->enableInteractive] = VtValue(false);
@@ -434,23 +490,31 @@ struct Harness {
         // The display window is the frame, the data window what this process renders: a
         // delegate that honours the data window (Dermis does) renders a tile's pixels as the
         // whole frame's.
+        if (!opt.productWindow.empty()) window = opt.productWindow;
         task->state->SetFraming(CameraUtilFraming(
             GfRange2f(GfVec2f(0), GfVec2f(float(opt.width), float(opt.height))),
-            GfRect2i(GfVec2i(window.x0, window.y0), window.width(), window.height()), 1.0f));
-        task->state->SetOverrideWindowPolicy(CameraUtilFit);
+            GfRect2i(GfVec2i(window.x0, window.y0), window.width(), window.height()),
+            opt.pixelAspect));
+        task->state->SetOverrideWindowPolicy(opt.windowPolicy);
         if (!cam) {
             task->state->freeCamera = true;
             frameStage(stage, double(opt.width) / opt.height, &task->state->view,
                        &task->state->proj);
         }
+        // Again for each render product: the last product's buffers go first.
+        for (HdRenderBuffer* b : buffers)
+            delegate->DestroyBprim(b);
+        buffers.clear();
         HdRenderPassAovBindingVector bindings;
-        for (const std::string& name : opt.aovs) {
+        for (size_t i = 0; i < opt.aovs.size(); ++i) {
+            const std::string& name = opt.aovs[i];
             const TfToken aov(name);
+            const SdfPath bufferId("/dermis_hdrender/aov_" + std::to_string(i));
             const HdAovDescriptor desc = delegate->GetDefaultAovDescriptor(aov);
             if (desc.format == HdFormatInvalid)
                 return "renderer '" + opt.renderer + "' has no AOV '" + name + "'";
-            auto* rb = static_cast<HdRenderBuffer*>(delegate->CreateBprim(
-                HdPrimTypeTokens->renderBuffer, SdfPath("/dermis_hdrender/aov_" + name)));
+            auto* rb = static_cast<HdRenderBuffer*>(
+                delegate->CreateBprim(HdPrimTypeTokens->renderBuffer, bufferId));
             if (!rb ||
                 !rb->Allocate(GfVec3i(opt.width, opt.height, 1), desc.format, desc.multiSampled))
                 return "cannot allocate the '" + name + "' render buffer";
@@ -458,7 +522,7 @@ struct Harness {
             HdRenderPassAovBinding b;
             b.aovName = aov;
             b.renderBuffer = rb;
-            b.renderBufferId = SdfPath("/dermis_hdrender/aov_" + name);
+            b.renderBufferId = bufferId;
             b.clearValue = desc.clearValue;
             b.aovSettings = desc.aovSettings;
             bindings.push_back(b);
@@ -480,9 +544,16 @@ struct Harness {
         for (int wait = 1;; wait = *firstImage < 0 ? 1 : std::min(wait * 2, 50)) {
             engine.Execute(index.get(), &tasks);
             if (*firstImage < 0) {
+                // A pass of samples done, or Dermis's preview before it: the first image a host
+                // shows.
                 const VtDictionary stats = delegate->GetRenderStats();
-                auto it = stats.find(HdPerfTokens->numCompletedSamples.GetString());
-                if (it != stats.end() && VtValue::Cast<int>(it->second).GetWithDefault<int>(0) > 0)
+                auto positive = [&](const std::string& key) {
+                    auto it = stats.find(key);
+                    return it != stats.end() &&
+                           VtValue::Cast<double>(it->second).GetWithDefault<double>(0) > 0;
+                };
+                if (positive(HdPerfTokens->numCompletedSamples.GetString()) ||
+                    positive("dermis:firstImageSeconds"))
                     *firstImage = since();
             }
             if (task->IsConverged()) break;
@@ -524,12 +595,15 @@ struct Harness {
                     real("dermis:bvhSeconds"), real("dermis:textureMegabytes"),
                     count("dermis:texturesReleased"), count64("dermis:droppedSamples"),
                     count64("dermis:negativeSamples"));
+        const int block = count("dermis:firstImageBlock");
+        const std::string firstPass = block > 1 ? "preview (a path per " + std::to_string(block) +
+                                                      "x" + std::to_string(block) + " pixels)"
+                                                : std::string("first pass");
         std::printf("%s: first image %.3f s in the delegate: sync %.3f s, scene %.3f s, World "
-                    "%.3f s (textures %.3f s), set-up %.3f s, first pass %.3f s; peak memory "
-                    "%.0f MB\n",
+                    "%.3f s (textures %.3f s), set-up %.3f s, %s %.3f s; peak memory %.0f MB\n",
                     label.c_str(), real("dermis:firstImageSeconds"), real("dermis:syncSeconds"),
                     real("dermis:sceneSeconds"), real("dermis:worldSeconds"),
-                    real("dermis:textureSeconds"), real("dermis:setupSeconds"),
+                    real("dermis:textureSeconds"), real("dermis:setupSeconds"), firstPass.c_str(),
                     real("dermis:firstPassSeconds"), double(count64("peakMemory")) / 1e6);
         const VtValue perMaterial = get("dermis:normalSetMegabytes");
         if (perMaterial.IsHolding<VtDictionary>())
@@ -555,6 +629,123 @@ struct Harness {
             std::printf("wrote %s (%s)\n", path.c_str(), opt.aovs[i].c_str());
             if (i == 0) *first = img;
         }
+        return {};
+    }
+
+    // --settings: renders each raster product of the render settings with its camera, size,
+    // pixel aspect, data window and vars, and writes it to its productName: an EXR with a layer
+    // per var (the colour var's channels are R, G, B, A, the others VAR.R... or VAR), or a PNG of
+    // its first var. Vars the renderer has no AOV for are skipped with a warning. Returns "" or
+    // an error.
+    std::string renderProducts() {
+        int written = 0;
+        for (const UsdRenderSpec::Product& product : spec.products) {
+            const std::string where = "render product '" + product.renderProductPath.GetString();
+            if (product.type != UsdRenderTokens->raster) {
+                std::fprintf(stderr, "dermis-hdrender: %s': type '%s' is not raster; skipped\n",
+                             where.c_str(), product.type.GetText());
+                continue;
+            }
+            const std::string file = product.name.GetString();
+            if (file.empty()) return where + "' has no productName";
+            std::vector<std::string> aovs, vars;
+            for (size_t v : product.renderVarIndices) {
+                const UsdRenderSpec::RenderVar& var = spec.renderVars[v];
+                std::string aov = var.sourceName;
+                if (var.sourceType == UsdRenderTokens->primvar &&
+                    !TfStringStartsWith(aov, "primvars:"))
+                    aov = HdAovTokensMakePrimvar(TfToken(aov)).GetString();
+                const bool lpe = var.sourceType == UsdRenderTokens->lpe;
+                if (lpe ||
+                    delegate->GetDefaultAovDescriptor(TfToken(aov)).format == HdFormatInvalid) {
+                    std::fprintf(stderr,
+                                 "dermis-hdrender: render var '%s': renderer '%s' has no AOV "
+                                 "'%s'%s; skipped\n",
+                                 var.renderVarPath.GetText(), opt.renderer.c_str(), aov.c_str(),
+                                 lpe ? " (light path expressions are not supported)" : "");
+                    continue;
+                }
+                aovs.push_back(aov);
+                vars.push_back(var.renderVarPath.GetName());
+            }
+            if (aovs.empty()) {
+                std::fprintf(stderr, "dermis-hdrender: %s': no render var to render; skipped\n",
+                             where.c_str());
+                continue;
+            }
+            const GfVec2i size = product.resolution;
+            if (size[0] < 1 || size[1] < 1 || size[0] > 16384 || size[1] > 16384)
+                return where + "': resolution " + std::to_string(size[0]) + "x" +
+                       std::to_string(size[1]) + " is not within 1..16384";
+            opt.aovs = aovs;
+            opt.camera = product.cameraPath.GetString();
+            opt.width = size[0];
+            opt.height = size[1];
+            opt.pixelAspect = product.pixelAspectRatio > 0 ? product.pixelAspectRatio : 1.0f;
+            opt.windowPolicy = windowPolicyOf(product.aspectRatioConformPolicy);
+            opt.productWindow = pixelsOfDataWindow(product.dataWindowNDC, size[0], size[1]);
+            if (opt.productWindow.empty()) return where + "': its data window holds no pixel";
+            for (const auto& [k, v] : product.namespacedSettings)
+                delegate->SetRenderSetting(TfToken(k), v);
+            if (const std::string e = setUpCamera(); !e.empty()) return where + "': " + e;
+            double ttfi = 0, total = 0;
+            if (!render(&ttfi, &total))
+                return "render did not converge within " + std::to_string(opt.timeout) + " s";
+            std::printf("%s': time to first image %.3f s, total %.3f s (%s, %dx%d)\n",
+                        where.c_str(), ttfi, total, opt.renderer.c_str(), opt.width, opt.height);
+            if (const std::string e = writeProduct(file, vars); !e.empty()) return e;
+            ++written;
+        }
+        if (written == 0) return "no render product was rendered";
+        return {};
+    }
+
+    // The buffers of a product's vars to `file` (see renderProducts), its data window's pixels.
+    std::string writeProduct(const std::string& file, const std::vector<std::string>& vars) {
+        std::vector<dermis::Image> images;
+        for (HdRenderBuffer* b : buffers) {
+            const dermis::Image all = readBuffer(b);
+            dermis::Image part(window.width(), window.height(), all.channels);
+            for (int y = 0; y < part.height; ++y)
+                std::copy_n(all.at(window.x0, window.y0 + y), size_t(part.width) * all.channels,
+                            part.at(0, y));
+            images.push_back(std::move(part));
+        }
+        std::string listed;
+        for (size_t i = 0; i < vars.size(); ++i)
+            listed += (i ? ", " : "") + vars[i] + " (" + opt.aovs[i] + ")";
+        if (fs::path(file).extension() != ".exr") {
+            if (vars.size() > 1)
+                std::fprintf(stderr,
+                             "dermis-hdrender: %s holds one image: only render var '%s' is "
+                             "written (an .exr product holds them all)\n",
+                             file.c_str(), vars[0].c_str());
+            if (const std::string e = writeOutput(images[0], opt.aovs[0], file); !e.empty())
+                return e;
+            std::printf("wrote %s (%s)\n", file.c_str(), vars[0].c_str());
+            return {};
+        }
+        std::vector<const dermis::Image*> layers;
+        std::vector<std::string> names;
+        bool beauty = false;
+        for (size_t i = 0; i < images.size(); ++i) {
+            layers.push_back(&images[i]);
+            // The first colour var is the image itself: R, G, B, A, as viewers expect.
+            const bool plain = !beauty && opt.aovs[i] == HdAovTokens->color.GetString();
+            beauty = beauty || plain;
+            for (int c = 0; c < images[i].channels; ++c)
+                names.push_back(plain                     ? std::string(1, "RGBA"[c])
+                                : images[i].channels == 1 ? vars[i]
+                                                          : vars[i] + "." + "RGBA"[c]);
+        }
+        dermis::ExrHeader header;
+        header.x = window.x0;
+        header.y = window.y0;
+        header.fullWidth = opt.width;
+        header.fullHeight = opt.height;
+        if (const std::string e = dermis::writeLayeredExr(file, layers, names, header); !e.empty())
+            return e;
+        std::printf("wrote %s (%s)\n", file.c_str(), listed.c_str());
         return {};
     }
 
@@ -606,7 +797,7 @@ struct Harness {
         std::vector<dermis::Image> images;
         for (size_t i = 0; i < buffers.size(); ++i) {
             dermis::Aov aov;
-            dermis::parseAov(opt.aovs[i], &aov); // checked in main
+            engineAov(opt.aovs[i], &aov); // checked in main
             tile.aovs.push_back(aov);
             const dermis::Image all = readBuffer(buffers[i]);
             dermis::Image part(window.width(), window.height(), all.channels);
@@ -759,12 +950,24 @@ int main(int argc, char** argv) {
                         h.opt.out + "'); `dermis merge` makes the images");
         for (const std::string& a : h.opt.aovs) {
             dermis::Aov aov;
-            if (!dermis::parseAov(a, &aov))
+            if (!engineAov(a, &aov))
                 return fail("--tile: AOV '" + a + "' is not one a tile holds (" +
                             dermis::aovNameList() + ")");
         }
     }
+    if (!h.opt.renderSettings.empty()) {
+        if (h.opt.tiled() || !h.opt.frames.empty() || !h.opt.edit.empty() ||
+            !h.opt.compare.empty() || h.opt.stress > 0)
+            return fail("--settings renders the products as they are: not with --tile, --crop, "
+                        "--frames, --edit, --compare or --stress");
+    } else if (h.opt.out.empty()) {
+        return fail("-o OUT is required (or --settings, whose products name their files)");
+    }
     if (const std::string e = h.setUp(); !e.empty()) return fail(e);
+    if (!h.opt.renderSettings.empty()) {
+        if (const std::string e = h.renderProducts(); !e.empty()) return fail(e);
+        return 0;
+    }
     if (h.opt.stress > 0) {
         // After the cycles, the render must be the one a fresh pipeline makes of the final
         // stage: any edit lost on the way (or a render stuck paused) shows as a difference.

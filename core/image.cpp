@@ -352,4 +352,48 @@ std::string writeImageAtomic(const std::string& path, const Image& image, int bi
     });
 }
 
+std::string writeLayeredExr(const std::string& path, const std::vector<const Image*>& images,
+                            const std::vector<std::string>& names, const ExrHeader& header) {
+    if (images.empty() || images[0]->empty())
+        return "image '" + path + "': nothing to write (no image)";
+    const int w = images[0]->width, h = images[0]->height;
+    size_t n = 0;
+    for (const Image* img : images) {
+        if (img->width != w || img->height != h)
+            return "image '" + path + "': its layers are not all " + std::to_string(w) + "x" +
+                   std::to_string(h);
+        n += size_t(img->channels);
+    }
+    if (names.size() != n)
+        return "image '" + path + "': " + std::to_string(names.size()) + " channel names for " +
+               std::to_string(n) + " channels";
+    std::vector<float> pixels(size_t(w) * h * n);
+    for (size_t i = 0; i < size_t(w) * h; ++i) {
+        size_t ch = 0;
+        for (const Image* img : images)
+            for (int c = 0; c < img->channels; ++c)
+                pixels[i * n + ch++] = img->pixels[i * size_t(img->channels) + size_t(c)];
+    }
+    return writeFileAtomic(path, [&](const std::string& tmp) -> std::string {
+        auto out = OIIO::ImageOutput::create(tmp);
+        if (!out) return "image '" + path + "': no writer for this format (it must be .exr)";
+        OIIO::ImageSpec spec(w, h, int(n), OIIO::TypeDesc::FLOAT);
+        spec.channelnames = names;
+        spec.x = header.x;
+        spec.y = header.y;
+        spec.full_x = spec.full_y = 0;
+        spec.full_width = header.fullWidth > 0 ? header.fullWidth : w;
+        spec.full_height = header.fullHeight > 0 ? header.fullHeight : h;
+        spec.attribute("compression", "zip");
+        for (const auto& [key, value] : header.strings)
+            spec.attribute(key, value);
+        for (const auto& [key, value] : header.ints)
+            spec.attribute(key, value);
+        if (!out->open(tmp, spec) || !out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) ||
+            !out->close())
+            return "image '" + path + "': write failed (" + out->geterror() + ")";
+        return {};
+    });
+}
+
 } // namespace dermis

@@ -7,6 +7,7 @@
 
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace dermis {
@@ -74,5 +75,17 @@ std::string writeFileAtomic(const std::string& path,
 // Extension picks the format; `bits` 8, 16 or 32 (float; EXR uses half for 16).
 // Returns an empty string on success, else a one-line error.
 std::string writeImageAtomic(const std::string& path, const Image& image, int bits = 32);
+
+// Several images of one size as the channels of one EXR (32-bit float, zip), written as
+// writeImageAtomic does: an AOV per layer, a render product's vars, a tile's AOVs. `names` has a
+// name for each channel of each image, in order. The header can place the pixels at (x, y)
+// inside a larger frame (fullWidth x fullHeight; 0: the image's own size) and carry attributes.
+struct ExrHeader {
+    int x = 0, y = 0, fullWidth = 0, fullHeight = 0;
+    std::vector<std::pair<std::string, std::string>> strings;
+    std::vector<std::pair<std::string, int>> ints;
+};
+std::string writeLayeredExr(const std::string& path, const std::vector<const Image*>& images,
+                            const std::vector<std::string>& names, const ExrHeader& header = {});
 
 } // namespace dermis

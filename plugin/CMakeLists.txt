@@ -57,7 +57,7 @@ install(DIRECTORY ${DERMIS_PLUGIN_DIR}/hdDermis ${DERMIS_PLUGIN_DIR}/dermisSchem
 # dermis-hdrender: headless Hydra rendering (no GL, no hdx).
 add_executable(dermis-hdrender ${CMAKE_SOURCE_DIR}/apps/dermis_hdrender.cpp)
 target_link_libraries(dermis-hdrender PRIVATE dermis_cli dermis_render
-  usdImaging usdGeom usd sdf hd hdsi hf cameraUtil tf vt gf)
+  usdImaging usdRender usdGeom usd sdf hd hdsi hf cameraUtil tf vt gf)
 target_compile_options(dermis-hdrender PRIVATE -Wno-deprecated)
 set_target_properties(dermis-hdrender PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin

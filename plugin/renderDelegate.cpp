@@ -9,6 +9,7 @@
 
 #include "core/log.h"
 #include "core/memory.h"
+#include "shading/bsdf.h"
 
 #include "pxr/base/tf/diagnostic.h"
 #include "pxr/base/tf/getenv.h"
@@ -99,6 +100,11 @@ HdDermisRenderDelegate::HdDermisRenderDelegate(HdRenderSettingsMap const& settin
 void HdDermisRenderDelegate::_Initialize() {
     _InstallLogSink();
     _resourceRegistry = _SharedResourceRegistry();
+    // Every scene has preview surfaces (at least the fallback material); a render that needs
+    // the table first waits for it (it is built once, under a once flag).
+    _tables = std::async(std::launch::async, [] {
+        dermis::microfacet::prepareAlbedoTable(dermis::SpecularModel::GGX);
+    });
     // Every setting Dermis reads: its label in hosts' dialogs, its key, its default (the
     // engine's own where it has one). ReadSettings falls back on these defaults: they are
     // written here only.
@@ -242,6 +248,7 @@ VtDictionary HdDermisRenderDelegate::GetRenderStats() const {
     stats["dermis:setupSeconds"] = times.setup;
     stats["dermis:firstPassSeconds"] = times.firstPass;
     stats["dermis:firstImageSeconds"] = times.firstImage;
+    stats["dermis:firstImageBlock"] = times.firstImageBlock;
     // Defects, counted instead of hidden (each should stay 0).
     const dermis::PathCounters counters = _renderer->GetCounters();
     stats["dermis:droppedSamples"] = int64_t(counters.nonFiniteSamples);
@@ -273,6 +280,9 @@ HdAovDescriptor HdDermisRenderDelegate::GetDefaultAovDescriptor(TfToken const& n
     if (name == HdAovTokens->primId || name == HdAovTokens->instanceId ||
         name == HdAovTokens->elementId)
         return HdAovDescriptor(HdFormatInt32, false, VtValue(-1));
+    // Primvar AOVs: the texture coordinates (the engine carries no other primvar to the film).
+    static const TfToken st = HdAovTokensMakePrimvar(TfToken("st"));
+    if (name == st) return HdAovDescriptor(HdFormatFloat32Vec2, false, VtValue(GfVec2f(0)));
     return HdAovDescriptor(); // invalid: hosts drop the AOV
 }
 

@@ -11,6 +11,7 @@
 #include "pxr/imaging/hd/resourceRegistry.h"
 #include "pxr/pxr.h"
 
+#include <future>
 #include <memory>
 
 PXR_NAMESPACE_OPEN_SCOPE
@@ -81,6 +82,9 @@ class HdDermisRenderDelegate final : public HdRenderDelegate {
     std::unique_ptr<HdDermisRenderParam> _param;
     std::unique_ptr<HdDermisRenderer> _renderer;
     bool _paused = false, _stopped = false;
+    // The preview surface's specular albedo table (once per process), built while the host
+    // populates and syncs the scene instead of inside the first World build.
+    std::future<void> _tables;
 };
 
 PXR_NAMESPACE_CLOSE_SCOPE

@@ -17,7 +17,7 @@ PXR_NAMESPACE_OPEN_SCOPE
 namespace {
 
 bool _AovOf(const TfToken& name, dermis::Aov* aov) {
-    static const TfToken albedo("albedo");
+    static const TfToken albedo("albedo"), st = HdAovTokensMakePrimvar(TfToken("st"));
     if (name == HdAovTokens->color)
         *aov = dermis::Aov::Color;
     else if (name == HdAovTokens->depth)
@@ -32,6 +32,8 @@ bool _AovOf(const TfToken& name, dermis::Aov* aov) {
         *aov = dermis::Aov::ElementId;
     else if (name == albedo)
         *aov = dermis::Aov::Albedo;
+    else if (name == st)
+        *aov = dermis::Aov::Uv;
     else
         return false;
     return true;
@@ -137,6 +139,22 @@ void HdDermisRenderer::Render(HdRenderThread* thread) {
         std::lock_guard<std::mutex> lock(_statsMutex);
         _times.setup = renderer.setupSeconds();
     }
+    auto firstImage = [&](int block) {
+        std::lock_guard<std::mutex> lock(_statsMutex);
+        if (_times.firstImage > 0) return;
+        _times.firstPass = dermis::secondsSince(tPass);
+        _times.firstImage = dermis::secondsSince(_start);
+        _times.firstImageBlock = block;
+    };
+    // Before the first pass, one path per block of pixels for hosts that show progress: the
+    // first image in a fraction of the first pass's time. The film's passes do not use it.
+    const int block = dermis::previewBlockSize(w, h);
+    if (block > 1 && settings.samplesPerPixel > 1) {
+        dermis::Film preview;
+        if (!renderer.renderPreview(block, &preview, _param->CancelFlag())) return;
+        _WriteAovs(preview);
+        firstImage(block);
+    }
     const bool finished = renderer.renderAll(
         [&](int done, int) {
             _WriteAovs(renderer.film());
@@ -144,11 +162,8 @@ void HdDermisRenderer::Render(HdRenderThread* thread) {
             {
                 std::lock_guard<std::mutex> lock(_statsMutex);
                 _counters = renderer.counters();
-                if (_times.firstImage == 0) {
-                    _times.firstPass = dermis::secondsSince(tPass);
-                    _times.firstImage = dermis::secondsSince(_start);
-                }
             }
+            firstImage(1);
             // Pause between passes; a stop request ends the pause.
             while (thread->IsPauseRequested() && !thread->IsStopRequested())
                 std::this_thread::sleep_for(std::chrono::milliseconds(10));

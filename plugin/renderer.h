@@ -43,9 +43,12 @@ struct HdDermisRenderTimes {
     double scene = 0;      // the mirror to an engine scene (0: the World was still current)
     double world = 0;      // World::build: textures, refinement, BVH (WorldStats has each)
     double setup = 0;      // the Renderer: the irradiance passes and tables its modes need
-    double firstPass = 0;  // the first pass of samples
+    double firstPass = 0;  // the pass that gave the first image
     double firstImage = 0; // from the render's start to its first image (0: none yet)
-    double total = 0;      // from the render's start to now, or to its end once finished
+    // The first image's pixels per side of a block that one path shows: 1 for a pass of samples,
+    // more for a preview (dermis::Renderer::renderPreview).
+    int firstImageBlock = 0;
+    double total = 0; // from the render's start to now, or to its end once finished
 };
 
 class HdDermisRenderer {

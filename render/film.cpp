@@ -10,7 +10,7 @@ namespace {
 const EnumName<Aov> kAovNames[] = {
     {Aov::Color, "color"},         {Aov::Albedo, "albedo"}, {Aov::Normal, "normal"},
     {Aov::Depth, "depth"},         {Aov::PrimId, "primId"}, {Aov::InstanceId, "instanceId"},
-    {Aov::ElementId, "elementId"},
+    {Aov::ElementId, "elementId"}, {Aov::Uv, "uv"},
 };
 static_assert(sizeof(kAovNames) / sizeof(kAovNames[0]) == kAovCount, "every AOV has a name");
 } // namespace
@@ -83,6 +83,10 @@ Image Film::resolve(Aov aov) const {
             break;
         case Aov::ElementId:
             px[0] = float(f.elementId);
+            break;
+        case Aov::Uv:
+            px[0] = f.uv.x;
+            px[1] = f.uv.y;
             break;
         }
     }

@@ -11,14 +11,16 @@
 
 namespace dermis {
 
-enum class Aov { Color, Albedo, Normal, Depth, PrimId, InstanceId, ElementId };
+// Uv: the texture coordinates at the first hit (the uv set its material reads; 0 where the mesh
+// has none), which Hydra hosts ask for as the "primvars:st" AOV.
+enum class Aov { Color, Albedo, Normal, Depth, PrimId, InstanceId, ElementId, Uv };
 bool parseAov(const std::string& s, Aov* out);
 const char* aovName(Aov a);
 std::string aovNameList(); // "color, albedo, ... or elementId"
-constexpr int kAovCount = 7;
-// Channels of an AOV as the film resolves it: colour, albedo and normal 3, the others 1.
+constexpr int kAovCount = 8;
+// Channels of an AOV as the film resolves it: colour, albedo and normal 3, uv 2, the others 1.
 inline int aovChannelCount(Aov a) {
-    return a == Aov::Color || a == Aov::Albedo || a == Aov::Normal ? 3 : 1;
+    return a == Aov::Color || a == Aov::Albedo || a == Aov::Normal ? 3 : a == Aov::Uv ? 2 : 1;
 }
 
 // Pixels [x0, x1) x [y0, y1) of an image (x right, y down from the top row).
@@ -42,6 +44,7 @@ PixelWindow tileWindow(int index, int count, int width, int height);
 struct PixelFirstHit {
     float depth = kInfinity; // eye-space distance along the view axis; inf = nothing hit
     Vec3 normal{0};
+    Vec2 uv{0};
     int32_t primId = -1, instanceId = -1, elementId = -1;
 };
 

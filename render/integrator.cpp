@@ -156,6 +156,7 @@ RGB PathTracer::trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& c
         if (first && st.depth == 0 && st.transparentSteps == 0) {
             first->depth = hit.t * std::abs(glm::dot(cameraDir, cameraForward_));
             first->normal = ctx.ns;
+            first->uv = hit.hasUv ? hit.uv : Vec2(0);
             first->primId = int32_t(inst.primId);
             first->instanceId = int32_t(inst.instanceId);
             first->elementId = int32_t(inst.mesh >= 0 ? hit.face : 0);

@@ -109,6 +109,14 @@ std::string writeAovImage(Image img, Aov aov, const std::string& path) {
         for (float& v : disp.pixels)
             v = clamp01(0.5f * v + 0.5f);
         break;
+    case Aov::Uv: // u red, v green, the fractional part (repeating textures)
+        disp = Image(img.width, img.height, 3);
+        for (size_t i = 0; i < size_t(img.width) * img.height; ++i)
+            for (int c = 0; c < 2; ++c) {
+                const float v = img.pixels[i * 2 + c];
+                disp.pixels[i * 3 + c] = std::isfinite(v) ? v - std::floor(v) : 0;
+            }
+        break;
     case Aov::Depth: {
         float lo = kInfinity, hi = 0;
         for (float v : img.pixels)

@@ -188,12 +188,12 @@ RGB Renderer::debugSample(int x, int y, int sample, std::string* log) const {
     return pixelSample(x, y, sample, counters, sample == 0 ? &first : nullptr, &albedo, log);
 }
 
-void Renderer::renderTile(int x0, int y0, int x1, int y1, int s0, int s1, std::vector<RGB>& color,
-                          std::vector<RGB>& albedo, PixelFirstHit* firstHits,
-                          PathCounters& counters) const {
+void Renderer::renderTile(int x0, int y0, int x1, int y1, int stride, int s0, int s1,
+                          std::vector<RGB>& color, std::vector<RGB>& albedo,
+                          PixelFirstHit* firstHits, PathCounters& counters) const {
     const int w = film_.width(), ox = film_.originX(), oy = film_.originY();
-    for (int y = y0; y < y1; ++y)
-        for (int x = x0; x < x1; ++x) {
+    for (int y = y0; y < y1; y += stride)
+        for (int x = x0; x < x1; x += stride) {
             const size_t i = size_t(y - oy) * w + size_t(x - ox);
             RGB sum(0), asum(0);
             // A pixel's camera rays are traced together (Embree's packets: they are coherent),
@@ -247,19 +247,22 @@ void Renderer::renderTile(int x0, int y0, int x1, int y1, int s0, int s1, std::v
         }
 }
 
-bool Renderer::renderPass(int samples, const std::atomic<bool>* cancel) {
-    if (samples <= 0) return true;
+bool Renderer::tracePixels(int stride, int s0, int s1, std::vector<RGB>& color,
+                           std::vector<RGB>& albedo, PixelFirstHit* firstHits,
+                           PathCounters* counters, const std::atomic<bool>* cancel) const {
     const PixelWindow& win = settings_.crop;
-    const int s0 = film_.samplesPerPixel(), s1 = s0 + samples;
-    std::vector<RGB> color(film_.pixelCount()), albedo(film_.pixelCount());
+    const int rows = (win.height() + stride - 1) / stride,
+              cols = (win.width() + stride - 1) / stride;
     tbb::enumerable_thread_specific<PathCounters> perThread;
     auto body = [&] {
-        tbb::parallel_for(tbb::blocked_range2d<int>(win.y0, win.y1, 16, win.x0, win.x1, 16),
+        tbb::parallel_for(tbb::blocked_range2d<int>(0, rows, 16, 0, cols, 16),
                           [&](const tbb::blocked_range2d<int>& r) {
                               if (cancel && cancel->load(std::memory_order_relaxed)) return;
-                              renderTile(r.cols().begin(), r.rows().begin(), r.cols().end(),
-                                         r.rows().end(), s0, s1, color, albedo, film_.firstHits(),
-                                         perThread.local());
+                              renderTile(win.x0 + r.cols().begin() * stride,
+                                         win.y0 + r.rows().begin() * stride,
+                                         std::min(win.x0 + r.cols().end() * stride, win.x1),
+                                         std::min(win.y0 + r.rows().end() * stride, win.y1), stride,
+                                         s0, s1, color, albedo, firstHits, perThread.local());
                           });
     };
     if (settings_.threads > 0) {
@@ -269,9 +272,46 @@ bool Renderer::renderPass(int samples, const std::atomic<bool>* cancel) {
         body();
     }
     if (cancel && cancel->load()) return false;
-    PathCounters pass;
     for (const PathCounters& c : perThread)
-        pass += c;
+        *counters += c;
+    return true;
+}
+
+int previewBlockSize(int width, int height) {
+    int block = 1;
+    while (block < 8 && std::max(width, height) / (2 * block) >= 128)
+        block *= 2;
+    return block;
+}
+
+bool Renderer::renderPreview(int block, Film* out, const std::atomic<bool>* cancel) const {
+    block = std::max(block, 1);
+    out->resize(film_.width(), film_.height());
+    out->setOrigin(film_.originX(), film_.originY());
+    std::vector<RGB> color(out->pixelCount()), albedo(out->pixelCount());
+    PathCounters counters; // the first pass traces these samples again, and counts them
+    if (!tracePixels(block, 0, 1, color, albedo, out->firstHits(), &counters, cancel)) return false;
+    // Every pixel shows its block's first pixel, whose own entry stays where it is.
+    const int w = out->width();
+    PixelFirstHit* first = out->firstHits();
+    for (int y = 0; y < out->height(); ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + size_t(x);
+            const size_t from = size_t(y - y % block) * w + size_t(x - x % block);
+            out->colorSum()[i] = color[from];
+            out->albedoSum()[i] = albedo[from];
+            first[i] = first[from];
+        }
+    out->setSamplesPerPixel(1);
+    return true;
+}
+
+bool Renderer::renderPass(int samples, const std::atomic<bool>* cancel) {
+    if (samples <= 0) return true;
+    const int s0 = film_.samplesPerPixel(), s1 = s0 + samples;
+    std::vector<RGB> color(film_.pixelCount()), albedo(film_.pixelCount());
+    PathCounters pass;
+    if (!tracePixels(1, s0, s1, color, albedo, film_.firstHits(), &pass, cancel)) return false;
     counters_ += pass;
     RGB* c = film_.colorSum();
     RGB* a = film_.albedoSum();

@@ -38,6 +38,10 @@ struct RenderSettings {
 // (callers decide whether that is fatal).
 std::string validateSettings(RenderSettings& s);
 
+// The block size of a preview (Renderer::renderPreview) of about 128 pixels on its longer side
+// (Cycles' viewport starts at 64): a power of two from 1 (no preview: the image is small) to 8.
+int previewBlockSize(int width, int height);
+
 class Renderer {
   public:
     // Runs the irradiance passes of the sss-dipole and hybrid methods first when a material
@@ -60,6 +64,11 @@ class Renderer {
         }
         return true;
     }
+    // A quick look before the first pass, for hosts that show progress: one path through the
+    // centre of the first pixel of each `block` x `block` block of pixels (that pixel's first
+    // sample, as the first pass traces it), shown over the whole block, in `out` (sized as the
+    // film). The film is not touched. Returns false when cancelled.
+    bool renderPreview(int block, Film* out, const std::atomic<bool>* cancel = nullptr) const;
     const Film& film() const { return film_; }
     Film& film() { return film_; }
     const RenderSettings& settings() const { return settings_; }
@@ -86,7 +95,14 @@ class Renderer {
                                                       const DipoleSettings& settings,
                                                       const ModeTable& modes);
     int passSize() const;
-    void renderTile(int x0, int y0, int x1, int y1, int sampleBegin, int sampleEnd,
+    // Samples [sampleBegin, sampleEnd) of every `stride`-th pixel of the crop window's rows and
+    // columns (1: every pixel), in parallel: their sums in `color` and `albedo`, their first
+    // hits in `firstHits` (by film pixel), what they counted added to `counters`. False when
+    // cancelled.
+    bool tracePixels(int stride, int sampleBegin, int sampleEnd, std::vector<RGB>& color,
+                     std::vector<RGB>& albedo, PixelFirstHit* firstHits, PathCounters* counters,
+                     const std::atomic<bool>* cancel) const;
+    void renderTile(int x0, int y0, int x1, int y1, int stride, int sampleBegin, int sampleEnd,
                     std::vector<RGB>& color, std::vector<RGB>& albedo, PixelFirstHit* firstHits,
                     PathCounters& counters) const;
     RGB pixelSample(int x, int y, int sample, PathCounters& counters, PixelFirstHit* first,

@@ -127,40 +127,27 @@ std::string writeTile(const std::vector<Image>& images, const TileHeader& header
             names.push_back(channelName(a, c, count));
         channelCounts += (i ? "," : "") + std::to_string(count);
     }
-    const int n = int(names.size());
-    const size_t pixelCount = size_t(w) * h;
-    std::vector<float> pixels(size_t(w) * h * n);
-    for (size_t i = 0; i < pixelCount; ++i) {
-        int ch = 0;
-        for (const Image& img : images)
-            for (int c = 0; c < img.channels; ++c)
-                pixels[i * n + ch++] = img.pixels[i * img.channels + c];
-    }
-    return writeFileAtomic(path, [&](const std::string& tmp) -> std::string {
-        auto out = OIIO::ImageOutput::create(tmp);
-        if (!out) return "tile '" + path + "': no writer for this format (a tile is .exr)";
-        OIIO::ImageSpec spec(w, h, n, OIIO::TypeDesc::FLOAT);
-        spec.channelnames = names;
-        spec.x = header.window.x0;
-        spec.y = header.window.y0;
-        spec.full_x = spec.full_y = 0;
-        spec.full_width = header.imageWidth;
-        spec.full_height = header.imageHeight;
-        spec.attribute("compression", "zip");
-        spec.attribute("dermis:tileIndex", header.tileIndex);
-        spec.attribute("dermis:tileCount", header.tileCount);
-        spec.attribute("dermis:samplesPerPixel", header.samplesPerPixel);
-        spec.attribute("dermis:seed", std::to_string(header.seed));
-        spec.attribute("dermis:jobKey", header.jobKey);
-        spec.attribute("dermis:jobText", header.jobText);
-        spec.attribute("dermis:aovs", aovList(header.aovs));
-        spec.attribute("dermis:channels", channelCounts);
-        spec.attribute("dermis:source", header.fromHydra ? "hydra" : "engine");
-        if (!out->open(tmp, spec) || !out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) ||
-            !out->close())
-            return "tile '" + path + "': write failed (" + out->geterror() + ")";
-        return {};
-    });
+    ExrHeader exr;
+    exr.x = header.window.x0;
+    exr.y = header.window.y0;
+    exr.fullWidth = header.imageWidth;
+    exr.fullHeight = header.imageHeight;
+    exr.ints = {{"dermis:tileIndex", header.tileIndex},
+                {"dermis:tileCount", header.tileCount},
+                {"dermis:samplesPerPixel", header.samplesPerPixel}};
+    exr.strings = {{"dermis:seed", std::to_string(header.seed)},
+                   {"dermis:jobKey", header.jobKey},
+                   {"dermis:jobText", header.jobText},
+                   {"dermis:aovs", aovList(header.aovs)},
+                   {"dermis:channels", channelCounts},
+                   {"dermis:source", header.fromHydra ? "hydra" : "engine"}};
+    std::vector<const Image*> layers;
+    for (const Image& img : images)
+        layers.push_back(&img);
+    layers.resize(header.aovs.size());
+    if (const std::string err = writeLayeredExr(path, layers, names, exr); !err.empty())
+        return "tile " + err.substr(err.find('\''));
+    return {};
 }
 
 std::string readTile(const std::string& path, TileHeader* header, std::vector<Image>* images) {

@@ -211,6 +211,12 @@ TEST(HdRender, RenderStatsReportProgressTimesAndMemory) {
     EXPECT_LE(real("dermis:textureSeconds"), real("dermis:worldSeconds"));
     EXPECT_GT(real("totalMemory"), 1e7);
     EXPECT_GE(real("peakMemory"), real("totalMemory"));
+    EXPECT_EQ(real("dermis:firstImageBlock"), 1.0) << "a 96-pixel image has no preview";
+
+    // A larger image shows a preview first: a path per 4x4 pixels at 512 (render/renderer.h).
+    const std::string preview = renderOk(scene("light_dome.usda") + " -o " +
+                                         outPath("preview.exr") + " --width 512 --spp 2 --seed 1");
+    EXPECT_NE(preview.find("preview (a path per 4x4 pixels)"), std::string::npos) << preview;
 }
 
 TEST(HdRender, SameImageForOneAndTwoThreads) {

@@ -18,8 +18,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::vector<Aov> kAllAovs{Aov::Color,  Aov::Albedo,     Aov::Normal,   Aov::Depth,
-                                Aov::PrimId, Aov::InstanceId, Aov::ElementId};
+const std::vector<Aov> kAllAovs{Aov::Color,  Aov::Albedo,     Aov::Normal,    Aov::Depth,
+                                Aov::PrimId, Aov::InstanceId, Aov::ElementId, Aov::Uv};
 
 // A ball of skin 10 mm across in front of a grey wall, a sun and a dome: every AOV has
 // something in it, and the wall's edge is in the picture.
@@ -237,4 +237,64 @@ TEST(Tiles, SettingsDescriptionNamesEverySettingThatChangesPixels) {
     same.threads = 7;
     same.crop = {0, 0, 5, 5};
     EXPECT_EQ(describeSettings(same), text);
+}
+
+// A preview (Renderer::renderPreview) shows over each block of pixels its first pixel's first
+// sample, the one the first pass traces there, in every AOV; the film's passes are those of a
+// render without it (cropped or not: blocks start at the window's corner).
+TEST(Preview, BlocksShowTheirFirstPixelsFirstSampleAndTheFilmIsUnchanged) {
+    World world;
+    std::string error;
+    ASSERT_TRUE(world.build(ballScene(), WorldOptions{}, &error)) << error;
+    for (const PixelWindow crop : {PixelWindow{}, PixelWindow{5, 3, 30, 20}}) {
+        SCOPED_TRACE(crop.empty() ? "whole image" : "cropped");
+        RenderSettings rs = ballSettings(ShadingMode::SssRandomWalk);
+        rs.crop = crop;
+        const Camera camera(kBallCamera, rs.width, rs.height);
+        Renderer withPreview(world, camera, rs), without(world, camera, rs);
+        const int block = 4;
+        Film preview;
+        ASSERT_TRUE(withPreview.renderPreview(block, &preview));
+        EXPECT_EQ(withPreview.film().samplesPerPixel(), 0);
+        ASSERT_TRUE(withPreview.renderPass(1));
+        ASSERT_TRUE(without.renderPass(1));
+        for (const Aov aov : kAllAovs) {
+            SCOPED_TRACE(aovName(aov));
+            const Image shown = preview.resolve(aov), pass = withPreview.film().resolve(aov);
+            EXPECT_TRUE(sameBits(pass, without.film().resolve(aov)));
+            ASSERT_EQ(shown.width, pass.width);
+            ASSERT_EQ(shown.height, pass.height);
+            for (int y = 0; y < shown.height; ++y)
+                for (int x = 0; x < shown.width; ++x)
+                    for (int c = 0; c < shown.channels; ++c)
+                        ASSERT_EQ(shown.at(x, y)[c], pass.at(x - x % block, y - y % block)[c])
+                            << "pixel " << x << "," << y;
+        }
+    }
+    EXPECT_EQ(previewBlockSize(200, 150), 1);
+    EXPECT_EQ(previewBlockSize(400, 300), 2);
+    EXPECT_EQ(previewBlockSize(512, 341), 4);
+    EXPECT_EQ(previewBlockSize(1920, 1080), 8);
+    EXPECT_EQ(previewBlockSize(16384, 16384), 8);
+}
+
+// The uv AOV is the texture coordinates at the first hit: across a plane with u = x and v = y
+// seen head-on, it runs from 0 to 1; off the plane it is 0.
+TEST(Aovs, UvIsTheFirstHitsTextureCoordinates) {
+    SceneDesc s;
+    addMesh(s, makePlane(2), Mat4(1), addMaterial(s, lambert(RGB(0.5f))));
+    s.lights.push_back(uniformDome());
+    RenderSettings rs;
+    rs.width = rs.height = 40;
+    rs.samplesPerPixel = 1;
+    // 30 degrees across from 4 units away: the plane (2 wide) covers about 37 of 40 pixels.
+    const Rendered r = render(s, lookAtCamera(Vec3(0, 0, 4), Vec3(0), 30), rs);
+    const Image uv = r.renderer->film().resolve(Aov::Uv);
+    ASSERT_EQ(uv.channels, 2);
+    EXPECT_NEAR(uv.at(20, 20)[0], 0.5f, 0.03f);
+    EXPECT_NEAR(uv.at(20, 20)[1], 0.5f, 0.03f);
+    EXPECT_LT(uv.at(10, 20)[0], 0.3f) << "u grows to the right";
+    EXPECT_GT(uv.at(30, 20)[0], 0.7f);
+    EXPECT_GT(uv.at(20, 10)[1], 0.7f) << "v grows upwards (image rows run down)";
+    EXPECT_EQ(uv.at(0, 0)[0], 0.0f) << "a miss has no uv";
 }

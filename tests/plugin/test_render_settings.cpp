@@ -1,0 +1,137 @@
+// UsdRender through dermis-hdrender --settings: a render settings prim's products, each with its
+// camera, resolution, data window and vars, written to the products' files; its dermis:
+// attributes as render settings.
+#include "plugin_test.h"
+
+#include "core/metrics.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <fstream>
+
+using namespace dermis;
+using namespace dermis::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+// light_dome.usda with a /Render scope: a beauty product through /World/Cam at 96 x 64, and a
+// passes product through /World/CamSide at 64 x 48 whose data window is its lower right quarter
+// (in NDC, y up), with colour, normal, primId, st (a primvar) and an LPE Dermis does not have.
+std::string writeStage(const std::string& dir) {
+    const std::string path = dir + "/render_settings.usda";
+    std::ofstream o(path);
+    o << "#usda 1.0\n(\n    subLayers = [@" << scene("light_dome.usda") << "@]\n)\n\n"
+      << "def Scope \"Render\"\n{\n"
+      << "    def RenderSettings \"Settings\"\n    {\n"
+      << "        rel camera = </World/Cam>\n        int2 resolution = (96, 64)\n"
+      << "        rel products = [</Render/Beauty>, </Render/Passes>]\n"
+      << "        int dermis:spp = 4\n        int dermis:seed = 1\n    }\n"
+      << "    def RenderProduct \"Beauty\"\n    {\n"
+      << "        token productName = \"" << dir << "/beauty.exr\"\n"
+      << "        rel orderedVars = </Render/Vars/color>\n    }\n"
+      << "    def RenderProduct \"Passes\"\n    {\n"
+      << "        token productName = \"" << dir << "/passes.exr\"\n"
+      << "        rel camera = </World/CamSide>\n        int2 resolution = (64, 48)\n"
+      << "        float4 dataWindowNDC = (0.5, 0, 1, 0.5)\n"
+      << "        rel orderedVars = [</Render/Vars/color>, </Render/Vars/normal>, "
+      << "</Render/Vars/primId>, </Render/Vars/st>, </Render/Vars/lpe>]\n    }\n"
+      << "    def Scope \"Vars\"\n    {\n"
+      << "        def RenderVar \"color\"\n        {\n            string sourceName = \"color\"\n"
+      << "        }\n"
+      << "        def RenderVar \"normal\"\n        {\n            uniform token dataType = "
+      << "\"normal3f\"\n            string sourceName = \"normal\"\n        }\n"
+      << "        def RenderVar \"primId\"\n        {\n            uniform token dataType = "
+      << "\"int\"\n            string sourceName = \"primId\"\n        }\n"
+      << "        def RenderVar \"st\"\n        {\n            uniform token dataType = "
+      << "\"float2\"\n            string sourceName = \"st\"\n"
+      << "            uniform token sourceType = \"primvar\"\n        }\n"
+      << "        def RenderVar \"lpe\"\n        {\n            string sourceName = \"C<RD>L\"\n"
+      << "            uniform token sourceType = \"lpe\"\n        }\n"
+      << "    }\n}\n";
+    return path;
+}
+
+} // namespace
+
+TEST(RenderSettings, ProductsAreRenderedWithTheirCamerasWindowsAndVars) {
+    const std::string dir = outPath("products");
+    fs::create_directories(dir);
+    const std::string stage = writeStage(dir);
+    const RunResult r = hdrender(stage + " --settings /Render/Settings");
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    EXPECT_NE(r.output.find("render var '/Render/Vars/lpe': renderer 'Dermis' has no AOV"),
+              std::string::npos)
+        << r.output;
+
+    // The beauty: the settings' camera, resolution and dermis: settings, as the command line
+    // would give them.
+    const std::string plain = dir + "/plain.exr";
+    ASSERT_EQ(hdrender(stage + " -o " + plain +
+                       " --camera /World/Cam --width 96 --height 64 --spp 4 --seed 1")
+                  .exitCode,
+              0);
+    const Image beauty = readExr(dir + "/beauty.exr"), reference = readExr(plain);
+    ASSERT_EQ(beauty.width, 96);
+    ASSERT_EQ(beauty.height, 64);
+    EXPECT_EQ(rmse(beauty, reference), 0.0) << "the product is not the same render";
+
+    // The passes: a layer per var, only the data window's pixels, which are the whole
+    // frame's.
+    auto in = OIIO::ImageInput::open(dir + "/passes.exr");
+    ASSERT_TRUE(in);
+    const OIIO::ImageSpec& spec = in->spec();
+    EXPECT_EQ(spec.full_width, 64);
+    EXPECT_EQ(spec.full_height, 48);
+    EXPECT_EQ(spec.x, 32);
+    EXPECT_EQ(spec.y, 24);
+    ASSERT_EQ(spec.width, 32);
+    ASSERT_EQ(spec.height, 24);
+    // EXR keeps channels in its own order: look them up by name.
+    const std::vector<std::string> expected{"R",        "G",        "B",      "A",    "normal.R",
+                                            "normal.G", "normal.B", "primId", "st.R", "st.G"};
+    std::vector<std::string> names = spec.channelnames;
+    std::sort(names.begin(), names.end());
+    std::vector<std::string> sortedExpected = expected;
+    std::sort(sortedExpected.begin(), sortedExpected.end());
+    ASSERT_EQ(names, sortedExpected);
+    auto channel = [&](const std::string& name) {
+        return int(std::find(spec.channelnames.begin(), spec.channelnames.end(), name) -
+                   spec.channelnames.begin());
+    };
+    const int n = spec.nchannels;
+    std::vector<float> pixels(size_t(spec.width) * spec.height * size_t(n));
+    ASSERT_TRUE(in->read_image(0, 0, 0, n, OIIO::TypeDesc::FLOAT, pixels.data()));
+    const std::string side = dir + "/side.exr";
+    ASSERT_EQ(hdrender(stage + " -o " + side +
+                       " --camera /World/CamSide --width 64 --height 48 --spp 4 --seed 1"
+                       " --aov color,primvars:st")
+                  .exitCode,
+              0);
+    const Image whole = readExr(side), wholeSt = readExr(dir + "/side.primvars:st.exr");
+    float stMax = 0;
+    for (int y = 0; y < spec.height; ++y)
+        for (int x = 0; x < spec.width; ++x) {
+            const float* px = &pixels[(size_t(y) * spec.width + x) * size_t(n)];
+            for (int c = 0; c < 3; ++c)
+                ASSERT_EQ(px[channel(std::string(1, "RGB"[c]))], whole.at(x + 32, y + 24)[c])
+                    << "pixel " << x << "," << y;
+            for (int c = 0; c < 2; ++c)
+                ASSERT_EQ(px[channel(std::string("st.") + "RG"[c])], wholeSt.at(x + 32, y + 24)[c])
+                    << "st at " << x << "," << y;
+        }
+    for (int i = 0; i < wholeSt.width * wholeSt.height; ++i)
+        stMax = std::max(stMax, wholeSt.pixels[size_t(i) * wholeSt.channels]);
+    EXPECT_GT(stMax, 0.05f) << "the implicit sphere's st is missing from the primvars:st AOV";
+}
+
+TEST(RenderSettings, AMissingSettingsPrimIsReported) {
+    const RunResult r = hdrender(scene("light_dome.usda") + " --settings /Render/Nope");
+    EXPECT_EQ(r.exitCode, 2) << r.output;
+    EXPECT_NE(r.output.find("no UsdRenderSettings prim at '/Render/Nope'"), std::string::npos)
+        << r.output;
+    const RunResult noOut = hdrender(scene("light_dome.usda"));
+    EXPECT_EQ(noOut.exitCode, 2);
+    EXPECT_NE(noOut.output.find("-o OUT is required"), std::string::npos) << noOut.output;
+}
