@@ -2,6 +2,7 @@
 
 #include "convert.h"
 
+#include "core/log.h"
 #include "core/rng.h"
 
 #include <algorithm>
@@ -44,19 +45,19 @@ dermis::SceneDesc HdDermisRenderParam::BuildScene(const TfTokenVector& renderTag
             auto it = materialIndex.find(SdfPath(path));
             return it != materialIndex.end() ? it->second : -1;
         });
-        // The uv set is the mesh material's primvar, else (faces bound only through subsets)
-        // the first subset material's.
-        std::string uvSet = "st";
+        // The primvars the mesh's material reads (its uv set, its colour primvar), else (faces
+        // bound only through subsets) the first subset material's.
+        const dh::MaterialResult* reads = nullptr;
         for (const std::string& path : rec.mesh->subsetMaterials)
             if (auto it = _mirror.materials.find(SdfPath(path));
                 it != _mirror.materials.end() && it->second.valid) {
-                uvSet = it->second.uvPrimvar;
+                reads = &it->second;
                 break;
             }
         auto mi = materialIndex.find(rec.material);
         if (mi != materialIndex.end()) {
             desc.material = mi->second;
-            uvSet = _mirror.materials.at(rec.material).uvPrimvar;
+            reads = &_mirror.materials.at(rec.material);
         } else {
             const dermis::RGB c = rec.mesh->displayColor;
             const auto key = std::make_tuple(c.x, c.y, c.z, rec.mesh->displayOpacity);
@@ -67,13 +68,31 @@ dermis::SceneDesc HdDermisRenderParam::BuildScene(const TfTokenVector& renderTag
             }
             desc.material = fi->second;
         }
+        const std::string uvSet = reads ? reads->uvPrimvar : "st";
         if (const dh::UvSet* uv = dh::chooseUvSet(*rec.mesh, uvSet)) {
             desc.uvs = uv->uvs;
             desc.uvsFaceVarying = uv->faceVarying;
         }
-        // The uv set is chosen here, by the material: part of the mesh's cached identity.
+        const std::string colorSet = reads ? reads->colorPrimvar : "";
+        if (!colorSet.empty()) {
+            if (const dh::ColorSet* colors = dh::chooseColorSet(*rec.mesh, colorSet)) {
+                desc.displayColor = colors->colors;
+                desc.colorsFaceVarying = colors->faceVarying;
+            } else {
+                dermis::logOnce(
+                    dermis::LogLevel::Warning, "colorset:" + path.GetString() + colorSet,
+                    "mesh '" + path.GetString() + "' has no usable primvar '" + colorSet +
+                        "' for its material's diffuseColor; the primvar "
+                        "reader's fallback is used");
+                desc.displayColor = {reads->colorFallback};
+                desc.colorsFaceVarying = false;
+            }
+        }
+        // The primvars are chosen here, by the material: part of the mesh's cached identity.
         desc.cacheSlot = rec.cacheSlot;
-        desc.cacheVersion = dermis::hashCombine(rec.cacheVersion, std::hash<std::string>{}(uvSet));
+        desc.cacheVersion = dermis::hashCombine(
+            rec.cacheVersion, dermis::hashCombine(std::hash<std::string>{}(uvSet),
+                                                  std::hash<std::string>{}(colorSet)));
         const int meshIndex = int(scene.meshes.size());
         scene.meshes.push_back(std::move(desc));
         for (size_t i = 0; i < rec.transforms.size(); ++i) {

@@ -244,6 +244,22 @@ class NetworkTranslator {
                      "'; a colour input reads rgb: using rgb");
             in.texture = texture(conn->node, *up, name);
             if (in.texture < 0) in.value = RGB(textureFallback(*up));
+        } else if (name == "diffuseColor" && up->id == "UsdPrimvarReader_float3") {
+            // The mesh's primvar at the hit is the colour: the engine's vertex colours, which
+            // multiply an untextured diffuse colour of 1.
+            const std::string here = "material '" + net_.name + "', reader '" + conn->node + "'";
+            const std::string var = lookup(up->params, "varname", std::string(), asString,
+                                           "a string or token", here, &out_.warnings);
+            out_.colorFallback =
+                lookup(up->params, "fallback", RGB(0), asColor, "a float3", here, &out_.warnings);
+            if (var.empty()) {
+                out_.warnings.push_back(here + ": no varname; diffuseColor is its fallback");
+                in.value = out_.colorFallback;
+            } else {
+                out_.colorPrimvar = var;
+                in.value = RGB(1);
+                m().tintByVertexColor = true;
+            }
         } else {
             unsupportedUpstream(name, *up);
             Vec3 c;
@@ -777,6 +793,25 @@ std::vector<int> faceMaterials(const MeshResult& mesh,
     return out;
 }
 
+namespace {
+
+// A 3-component primvar as vertex colours (MeshResult::colorSets), in [0, 1] and finite; a
+// primvar whose layout does not fit the mesh is left out (a material reading it then gets its
+// reader's fallback).
+void addColorSet(const std::string& name, const PrimvarInput& pv, const MeshInput& in,
+                 const CornerMap& corners, MeshResult* r) {
+    ColorSet set;
+    if (pv.interpolation == Interpolation::Constant && pv.values.size() >= 3)
+        set.colors = {RGB(pv.values[0], pv.values[1], pv.values[2])};
+    else if (!layoutPrimvar<3>(pv, in, corners, &set.colors, &set.faceVarying).empty())
+        return;
+    for (RGB& c : set.colors)
+        c = isFinite(c) ? glm::clamp(c, RGB(0), RGB(1)) : RGB(0.18f);
+    r->colorSets[name] = std::move(set);
+}
+
+} // namespace
+
 MeshResult translateMesh(const MeshInput& in) {
     if (in.implicitSurface.kind != ImplicitSurfaceInput::Kind::None) {
         std::vector<std::string> warnings;
@@ -876,6 +911,7 @@ MeshResult translateMesh(const MeshInput& in) {
     for (const auto& [name, pv] : in.primvars) {
         std::string why;
         if (name == "points") continue;
+        if (name != "normals" && pv.components == 3) addColorSet(name, pv, in, corners, &r);
         if (name == "normals") {
             // UsdGeomMesh: subdivision defines its own normals; authored ones are ignored.
             if (m.scheme != SubdivScheme::None) continue;
@@ -919,6 +955,11 @@ MeshResult translateMesh(const MeshInput& in) {
     }
     r.renderable = true;
     return r;
+}
+
+const ColorSet* chooseColorSet(const MeshResult& mesh, const std::string& primvar) {
+    auto it = mesh.colorSets.find(primvar);
+    return it == mesh.colorSets.end() ? nullptr : &it->second;
 }
 
 const UvSet* chooseUvSet(const MeshResult& mesh, const std::string& primvar) {

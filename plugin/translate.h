@@ -75,6 +75,10 @@ struct MaterialResult {
     MaterialDesc material = MaterialDesc::fallback();
     std::vector<TextureRef> textures; // the material's texture indices point into this list
     std::string uvPrimvar = "st";     // primvar the textures read (UsdPrimvarReader varname)
+    // A UsdPrimvarReader_float3 on diffuseColor: the primvar it reads, whose value at the hit is
+    // the diffuse colour ("" = none), and the reader's fallback for meshes without it.
+    std::string colorPrimvar;
+    RGB colorFallback{0};
     // dermis:unitsPerMm was authored; else the scene's units apply (setUnitsPerMm...).
     bool unitsPerMmAuthored = false;
     std::vector<std::string> warnings;
@@ -170,10 +174,19 @@ struct UvSet {
     std::vector<Vec2> uvs;
     bool faceVarying = false;
 };
+// A 3-component primvar as MeshDesc's vertex colours: one (constant), per vertex, or per
+// corner (uniform primvars are spread to their faces' corners).
+struct ColorSet {
+    std::vector<RGB> colors;
+    bool faceVarying = false;
+};
 
 struct MeshResult {
     MeshDesc mesh;                       // uvs left empty: see uvSets
     std::map<std::string, UvSet> uvSets; // candidate uv sets by primvar name
+    // Candidate vertex colours by primvar name: every 3-component primvar, for a material that
+    // reads one (MaterialResult::colorPrimvar).
+    std::map<std::string, ColorSet> colorSets;
     // The fallback material's colour: a constant displayColor, else white, and a varying one is
     // the mesh's vertex colours (MeshDesc::displayColor), which only that material applies.
     RGB displayColor{0.18f};
@@ -198,6 +211,8 @@ std::vector<int> faceMaterials(const MeshResult& mesh,
 // The uv set a mesh uses with a material that reads `primvar`: that set, else
 // "st", else none.
 const UvSet* chooseUvSet(const MeshResult& mesh, const std::string& primvar);
+// The vertex colours of primvar `primvar`, or null when the mesh has no such primvar.
+const ColorSet* chooseColorSet(const MeshResult& mesh, const std::string& primvar);
 
 // ---------------------------------------------------------------------------
 // Camera and AOV conventions

@@ -492,6 +492,77 @@ TEST(HdRender, VertexDisplayColorTintsOnlyTheFallbackMaterial) {
     }
 }
 
+// A UsdPrimvarReader_float3 on a bound material's diffuseColor reads the mesh's primvar of its
+// varname (here per vertex), on both Hydra paths; a mesh without it gets the reader's fallback.
+TEST(HdRender, PrimvarReaderOnDiffuseColorReadsTheMeshsPrimvar) {
+    const std::string stage = outPath("primvar_reader.usda");
+    std::ofstream(stage) << stageWithCamera(30, 16, "(0, 0, 3)") << R"(
+    def DomeLight "Sky"
+    {
+    }
+    def Mesh "Tinted" (
+        prepend apiSchemas = ["MaterialBindingAPI"]
+    )
+    {
+        int[] faceVertexCounts = [4]
+        int[] faceVertexIndices = [0, 1, 2, 3]
+        point3f[] points = [(-1.1, -0.5, 0), (-0.1, -0.5, 0), (-0.1, 0.5, 0), (-1.1, 0.5, 0)]
+        color3f[] primvars:tint = [(1, 0, 0), (0, 0, 1), (0, 0, 1), (1, 0, 0)] (
+            interpolation = "vertex"
+        )
+        rel material:binding = </World/Painted>
+    }
+    def Mesh "Untinted" (
+        prepend apiSchemas = ["MaterialBindingAPI"]
+    )
+    {
+        int[] faceVertexCounts = [4]
+        int[] faceVertexIndices = [0, 1, 2, 3]
+        point3f[] points = [(0.1, -0.5, 0), (1.1, -0.5, 0), (1.1, 0.5, 0), (0.1, 0.5, 0)]
+        rel material:binding = </World/Painted>
+    }
+    def Material "Painted"
+    {
+        token outputs:surface.connect = </World/Painted/Surface.outputs:surface>
+        def Shader "Surface"
+        {
+            uniform token info:id = "UsdPreviewSurface"
+            color3f inputs:diffuseColor.connect = </World/Painted/Tint.outputs:result>
+            token outputs:surface
+        }
+        def Shader "Tint"
+        {
+            uniform token info:id = "UsdPrimvarReader_float3"
+            string inputs:varname = "tint"
+            float3 inputs:fallback = (0.1, 0.6, 0.1)
+            float3 outputs:result
+        }
+    }
+}
+)";
+    for (const bool sceneIndex : {false, true}) {
+        SCOPED_TRACE(sceneIndex ? "scene-index path" : "scene-delegate path");
+        const std::string out =
+            outPath(sceneIndex ? "primvar_reader.si.exr" : "primvar_reader.exr");
+        const std::string log =
+            renderOk(stage + " -o " + out + " --aov albedo --width 96 --height 64 --spp 1" +
+                     (sceneIndex ? " --scene-index" : ""));
+        EXPECT_NE(log.find("mesh '/World/Untinted' has no usable primvar 'tint'"),
+                  std::string::npos)
+            << log;
+        const Image a = readExr(out);
+        auto at = [&](float x) {
+            const int px = int((x / 1.2f * 0.5f + 0.5f) * float(a.width)); // 1.2: the half width
+            return a.rgb(px, a.height / 2);
+        };
+        const Vec3 left = at(-1.0f), right = at(-0.2f), fallback = at(0.6f);
+        EXPECT_GT(left.x, 3 * left.z) << "the red vertices' side is not red";
+        EXPECT_GT(right.z, 3 * right.x) << "the blue vertices' side is not blue";
+        EXPECT_GT(fallback.y, 3 * fallback.x) << "the mesh without the primvar is not the fallback";
+        EXPECT_GT(fallback.y, 3 * fallback.z);
+    }
+}
+
 namespace {
 
 // A face (sphere), a hair cap (cube) above it and a floor, lit by one distant light from

@@ -408,6 +408,48 @@ TEST(TranslateMesh, DisplayColorAtEveryInterpolationTintsOnlyTheFallback) {
     EXPECT_FALSE(translateMaterialNetwork(network(surface())).material.tintByVertexColor);
 }
 
+// A UsdPrimvarReader_float3 on diffuseColor: the mesh's primvar of that name (any
+// interpolation) becomes the vertex colours that make the diffuse colour.
+TEST(TranslateMesh, APrimvarReaderOnDiffuseColorReadsTheMeshsColours) {
+    ShaderNode s = surface();
+    s.connections["diffuseColor"] = {"/Looks/M/Tint", "result"};
+    NetworkDesc net = network(s);
+    ShaderNode reader;
+    reader.id = "UsdPrimvarReader_float3";
+    reader.params["varname"] = std::string("tint");
+    reader.params["fallback"] = Vec3(0.2f, 0.3f, 0.4f);
+    net.nodes["/Looks/M/Tint"] = reader;
+    const MaterialResult m = translateMaterialNetwork(net);
+    ASSERT_TRUE(m.valid);
+    EXPECT_TRUE(m.warnings.empty()) << m.warnings.front();
+    EXPECT_EQ(m.colorPrimvar, "tint");
+    EXPECT_EQ(m.colorFallback, RGB(0.2f, 0.3f, 0.4f));
+    EXPECT_TRUE(m.material.tintByVertexColor);
+    EXPECT_EQ(m.material.diffuseColor.value, RGB(1)) << "the colour is the primvar's alone";
+
+    MeshInput in = quad();
+    in.primvars["tint"] = primvar(Interpolation::Vertex, 3, {1, 0, 0, 0, 1, 0, 0, 0, 1, 2, 2, NAN});
+    in.primvars["grey"] = primvar(Interpolation::Constant, 3, {0.5f, 0.5f, 0.5f});
+    in.primvars["short"] = primvar(Interpolation::Uniform, 3, {1, 1, 1, 0, 0, 0});
+    const MeshResult r = translateMesh(in);
+    const ColorSet* tint = chooseColorSet(r, "tint");
+    ASSERT_NE(tint, nullptr);
+    ASSERT_EQ(tint->colors.size(), 4u);
+    EXPECT_EQ(tint->colors[1], RGB(0, 1, 0));
+    EXPECT_EQ(tint->colors[3], RGB(0.18f)) << "a NaN colour is replaced, others clamped";
+    ASSERT_NE(chooseColorSet(r, "grey"), nullptr);
+    EXPECT_EQ(chooseColorSet(r, "grey")->colors, std::vector<RGB>{RGB(0.5f)});
+    EXPECT_EQ(chooseColorSet(r, "short"), nullptr) << "2 uniform values for 1 face";
+    EXPECT_EQ(chooseColorSet(r, "missing"), nullptr);
+
+    // Without a varname the reader has nothing to read: its fallback is the colour.
+    net.nodes["/Looks/M/Tint"].params.erase("varname");
+    const MaterialResult none = translateMaterialNetwork(net);
+    EXPECT_TRUE(none.colorPrimvar.empty());
+    EXPECT_EQ(none.material.diffuseColor.value, RGB(0.2f, 0.3f, 0.4f));
+    EXPECT_TRUE(anyWarningHas(none.warnings, "no varname"));
+}
+
 TEST(TranslateMesh, BadPrimvarsWarnNamingThePrimAndAreIgnored) {
     MeshInput in = quad();
     in.primvars["normals"] = primvar(Interpolation::Vertex, 2, {0, 0, 1, 0, 1, 1, 0, 1});
