@@ -167,11 +167,15 @@ int benchTrace(const Options& o) {
         *hits = h;
         *shadowed = dark;
     };
-    // The Hydra delegate's World: meshes kept in a GeometryCache, each placed as an instance.
+    // The Hydra delegate's World: meshes kept in a GeometryCache, each placed as an instance,
+    // here at the identity, as a USD mesh without transform ops is (the glTF head's node scales
+    // by 1.0000001); the moved row below has them away from it.
     GeometryCache cache;
     SceneDesc cachedScene = scene;
     for (size_t i = 0; i < cachedScene.meshes.size(); ++i)
         cachedScene.meshes[i].cacheSlot = uint64_t(i) + 1;
+    for (InstanceDesc& inst : cachedScene.instances)
+        inst.transform = Mat4(1);
     auto cachedWorld = std::make_unique<World>();
     WorldOptions cachedOptions;
     cachedOptions.cache = &cache;
@@ -235,7 +239,7 @@ int benchTrace(const Options& o) {
                 tCameraPackets, raysTotal / tCameraPackets * 1e-6, cameraPacketGain);
     std::printf("  engine, cached   : %.3f s  %.2f Mrays/s  (%.3fx the engine, the median of "
                 "runs side by side, target <= 1.03x: the Hydra delegate's World, meshes kept in "
-                "a GeometryCache)\n",
+                "a GeometryCache, placed at the identity)\n",
                 tCached, raysTotal / tCached * 1e-6, cachedRatio);
     std::printf("  bare loop, cached: %.3f s  %.2f Mrays/s  (%.3fx the bare loop on the "
                 "flattened World)\n",
@@ -249,6 +253,24 @@ int benchTrace(const Options& o) {
     t0 = Clock::now();
     edited.build(cachedScene, cachedOptions, &err);
     const double editBuild = since(t0);
+    // Tracing the moved meshes: instances away from the identity transform their hits.
+    double tMoved = 1e30;
+    std::vector<double> movedRatios;
+    size_t hm = 0;
+    for (int rep = 0; rep < reps; ++rep) {
+        t0 = Clock::now();
+        engine(world, &he);
+        const double engineNow = since(t0);
+        t0 = Clock::now();
+        engine(edited, &hm);
+        tMoved = std::min(tMoved, since(t0));
+        movedRatios.push_back(since(t0) / engineNow);
+    }
+    std::sort(movedRatios.begin(), movedRatios.end());
+    std::printf("  cached, moved    : %.3f s  %.2f Mrays/s  (%.3fx the engine, the median: the "
+                "cached World after the transform edit, every mesh an instance away from the "
+                "identity)\n",
+                tMoved, raysTotal / tMoved * 1e-6, movedRatios[movedRatios.size() / 2]);
     std::printf("  transform edit   : World build %.4f s (BVH %.4f s; %d meshes built, %d reused) "
                 "against the first build's %.4f s (BVH %.4f s; without a cache %.4f s)\n",
                 editBuild, edited.stats().bvhSeconds, edited.stats().geometry.built,

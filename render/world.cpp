@@ -302,6 +302,9 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
         in.xf = inst.transform;
         in.normalXf = glm::inverseTranspose(Mat3(inst.transform));
         in.areaScale = std::abs(glm::determinant(Mat3(inst.transform)));
+        // An identity placement is already in world space: its hits need no transform (the Hydra
+        // delegate places every mesh as an instance, most at the identity).
+        in.worldSpace = inst.transform == Mat4(1);
         unsigned geomId;
         if (uses[inst.mesh] == 1 && mine) {
             // Used once and not cached: bake the transform into the vertices (no instance
