@@ -106,4 +106,31 @@ VtMatrix4dArray HdDermisInstancer::ComputeInstanceTransforms(SdfPath const& prot
     return out;
 }
 
+std::vector<std::vector<std::string>>
+HdDermisInstancer::ComputeInstanceCategories(SdfPath const& prototypeId) {
+    const std::vector<VtArray<TfToken>> byInstance = GetDelegate()->GetInstanceCategories(GetId());
+    const VtIntArray indices = GetDelegate()->GetInstanceIndices(GetId(), prototypeId);
+    std::vector<std::vector<std::string>> own(indices.size());
+    for (size_t k = 0; k < indices.size(); ++k) {
+        const size_t i = size_t(std::max(indices[k], 0));
+        if (i < byInstance.size())
+            for (const TfToken& c : byInstance[i])
+                own[k].push_back(c.GetString());
+    }
+    if (GetParentId().IsEmpty()) return own;
+    auto* parent = dynamic_cast<HdDermisInstancer*>(
+        GetDelegate()->GetRenderIndex().GetInstancer(GetParentId()));
+    if (!TF_VERIFY(parent)) return own;
+    const std::vector<std::vector<std::string>> parents =
+        parent->ComputeInstanceCategories(GetId());
+    std::vector<std::vector<std::string>> out(parents.size() * own.size());
+    for (size_t p = 0; p < parents.size(); ++p)
+        for (size_t n = 0; n < own.size(); ++n) {
+            out[p * own.size() + n] = parents[p];
+            out[p * own.size() + n].insert(out[p * own.size() + n].end(), own[n].begin(),
+                                           own[n].end());
+        }
+    return out;
+}
+
 PXR_NAMESPACE_CLOSE_SCOPE

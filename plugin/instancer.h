@@ -10,6 +10,8 @@
 #include "pxr/pxr.h"
 
 #include <map>
+#include <string>
+#include <vector>
 
 PXR_NAMESPACE_OPEN_SCOPE
 
@@ -24,6 +26,10 @@ class HdDermisInstancer final : public HdInstancer {
     // of `prototypeId`, flattened over nesting levels: for a parent with P
     // instances and this level with N, entry p * N + n.
     VtMatrix4dArray ComputeInstanceTransforms(SdfPath const& prototypeId);
+    // The light-linking categories of each of those instances (the scene delegate's
+    // GetInstanceCategories at each level, a parent instance's passed on to its children), in
+    // the same order.
+    std::vector<std::vector<std::string>> ComputeInstanceCategories(SdfPath const& prototypeId);
 
   private:
     std::map<TfToken, VtValue> _primvars;

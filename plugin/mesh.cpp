@@ -266,14 +266,19 @@ void HdDermisMesh::Sync(HdSceneDelegate* delegate, HdRenderParam* renderParam,
 
     _UpdateInstancer(delegate, dirtyBits);
     HdInstancer::_SyncInstancerAndParents(delegate->GetRenderIndex(), GetInstancerId());
-    if (HdChangeTracker::IsInstancerDirty(bits, id) ||
-        HdChangeTracker::IsInstanceIndexDirty(bits, id) ||
-        HdChangeTracker::IsTransformDirty(bits, id)) {
+    const bool instancing = HdChangeTracker::IsInstancerDirty(bits, id) ||
+                            HdChangeTracker::IsInstanceIndexDirty(bits, id);
+    if (instancing || HdChangeTracker::IsTransformDirty(bits, id) ||
+        (bits & HdChangeTracker::DirtyCategories)) {
         _instanceTransforms = VtMatrix4dArray(1, GfMatrix4d(1.0));
+        _instanceCategories.clear();
         if (!GetInstancerId().IsEmpty()) {
             auto* instancer = dynamic_cast<HdDermisInstancer*>(
                 delegate->GetRenderIndex().GetInstancer(GetInstancerId()));
-            if (instancer) _instanceTransforms = instancer->ComputeInstanceTransforms(id);
+            if (instancer) {
+                _instanceTransforms = instancer->ComputeInstanceTransforms(id);
+                _instanceCategories = instancer->ComputeInstanceCategories(id);
+            }
         }
     }
 
@@ -288,6 +293,7 @@ void HdDermisMesh::Sync(HdSceneDelegate* delegate, HdRenderParam* renderParam,
         rec.visible = IsVisible();
         rec.doubleSided = _doubleSided;
         rec.categories = _categories;
+        rec.instanceCategories = _instanceCategories;
         rec.transforms.reserve(_instanceTransforms.size());
         for (const GfMatrix4d& inst :
              _instanceTransforms) // row vectors: the prim's own transform first

@@ -57,7 +57,8 @@ class HdDermisMesh final : public HdMesh {
     GfMatrix4d _transform{1.0};
     VtMatrix4dArray _instanceTransforms{1, GfMatrix4d(1.0)};
     bool _doubleSided = false;
-    std::vector<std::string> _categories; // light linking (GetCategories)
+    std::vector<std::string> _categories;                      // light linking (GetCategories)
+    std::vector<std::vector<std::string>> _instanceCategories; // per instance (instancer's)
 };
 
 PXR_NAMESPACE_CLOSE_SCOPE

@@ -103,6 +103,8 @@ dermis::SceneDesc HdDermisRenderParam::BuildScene(const TfTokenVector& renderTag
             inst.primId = rec.primId;
             inst.instanceId = uint32_t(i);
             inst.lightGroups = groups.groupsOf(rec.categories);
+            if (i < rec.instanceCategories.size())
+                inst.lightGroups |= groups.groupsOf(rec.instanceCategories[i]);
             scene.instances.push_back(inst);
         }
     }

@@ -35,6 +35,8 @@ struct HdDermisMeshRecord {
     bool visible = true;
     bool doubleSided = false;
     std::vector<std::string> categories; // light linking: the collections the prim is in
+    // Per instance (as `transforms`), the collections that instance is in too; empty: none.
+    std::vector<std::vector<std::string>> instanceCategories;
 };
 
 struct HdDermisLightRecord {

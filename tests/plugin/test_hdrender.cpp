@@ -663,6 +663,72 @@ TEST(HdRender, LightAndShadowLinkingFromUsdLuxCollections) {
     }
 }
 
+// Light linking of instances: two native instances of one prototype (one Rprim, two
+// instanceIds), and a key light whose lightLink collection holds only the first: the scene
+// delegate's GetInstanceCategories, on both Hydra paths.
+TEST(HdRender, LightLinkingReachesEachInstance) {
+    const std::string stage = outPath("instances.usda");
+    std::ofstream(stage) << stageWithCamera(30, 12, "(0, 0, 8)") << R"(
+    def Xform "A" (
+        instanceable = true
+        references = </Proto>
+    )
+    {
+        double3 xformOp:translate = (-1.2, 0, 0)
+        uniform token[] xformOpOrder = ["xformOp:translate"]
+    }
+    def Xform "B" (
+        instanceable = true
+        references = </Proto>
+    )
+    {
+        double3 xformOp:translate = (1.2, 0, 0)
+        uniform token[] xformOpOrder = ["xformOp:translate"]
+    }
+    def DistantLight "Key" (
+        prepend apiSchemas = ["CollectionAPI:lightLink"]
+    )
+    {
+        bool inputs:normalize = true
+        float inputs:intensity = 3
+        uniform bool collection:lightLink:includeRoot = 0
+        rel collection:lightLink:includes = </World/A>
+    }
+}
+class Xform "Proto"
+{
+    def Sphere "Ball"
+    {
+        double radius = 1
+    }
+}
+)";
+    for (const bool sceneIndex : {false, true}) {
+        SCOPED_TRACE(sceneIndex ? "scene-index path" : "scene-delegate path");
+        const std::string out = outPath(sceneIndex ? "instances.si.exr" : "instances.exr");
+        renderOk(stage + " -o " + out + " --aov color,instanceId --width 96 --height 48 --spp 4" +
+                 " --seed 1" + (sceneIndex ? " --scene-index" : ""));
+        const Image color = readExr(out),
+                    inst = readExr(out.substr(0, out.size() - 4) + ".instanceId.exr");
+        std::map<int, std::pair<double, int>> sum; // red by instanceId
+        for (int y = 0; y < color.height; ++y)
+            for (int x = 0; x < color.width; ++x)
+                if (const int i = id(inst, x, y); i >= 0) {
+                    sum[i].first += color.rgb(x, y).x;
+                    ++sum[i].second;
+                }
+        ASSERT_EQ(sum.size(), 2u) << "two instances";
+        // Instance order follows the instancer's; the lit one is A, on the left.
+        const double left = sum.begin()->second.first / sum.begin()->second.second,
+                     right = sum.rbegin()->second.first / sum.rbegin()->second.second;
+        const int leftId = id(inst, color.width / 4, color.height / 2);
+        const double a = leftId == sum.begin()->first ? left : right,
+                     b = leftId == sum.begin()->first ? right : left;
+        EXPECT_GT(a, 0.05) << "the linked instance is not lit";
+        EXPECT_LT(b, 0.1 * a) << "the instance outside the collection is lit";
+    }
+}
+
 TEST(HdRender, SkinNormalMapsChangeTheImageByShadingMode) {
     const std::string dir = copyScene("skin.usda", "skin");
     writeBumpMaps(dir);
