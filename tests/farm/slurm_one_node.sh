@@ -22,11 +22,20 @@ export PATH="/usr/sbin:$PATH"
 tmp=$(mktemp -d /tmp/dermis-slurm.XXXXXX)
 chmod 755 "$tmp"
 export SLURM_CONF="$tmp/slurm.conf"
+# Keeps the script's own exit status: munged writes its seed file as it exits, so the folder
+# is removed only once it has gone (a removal racing it failed a passing run).
 cleanup() {
+  local status=$?
   scontrol shutdown >/dev/null 2>&1 || true
   sleep 1
-  [ -f "$tmp/munge/munged.pid" ] && kill "$(cat "$tmp/munge/munged.pid")" 2>/dev/null || true
-  if [ "${keep:-0}" = 1 ]; then echo "kept $tmp"; else rm -rf "$tmp"; fi
+  if [ -f "$tmp/munge/munged.pid" ]; then
+    local pid
+    pid="$(cat "$tmp/munge/munged.pid")"
+    kill "$pid" 2>/dev/null || true
+    for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+  fi
+  if [ "${keep:-0}" = 1 ]; then echo "kept $tmp"; else rm -rf "$tmp" || echo "could not remove $tmp"; fi
+  exit "$status"
 }
 trap cleanup EXIT
 fail() {
