@@ -34,6 +34,7 @@
 #include "pxr/imaging/hd/task.h"
 #include "pxr/imaging/hd/tokens.h"
 #include "pxr/imaging/hdsi/legacyDisplayStyleOverrideSceneIndex.h"
+#include "pxr/imaging/hdsi/sceneGlobalsSceneIndex.h"
 #include "pxr/imaging/hf/pluginDesc.h"
 #include "pxr/usd/sdf/layer.h"
 #include "pxr/usd/usd/editContext.h"
@@ -437,7 +438,18 @@ struct Harness {
             UsdImagingCreateSceneIndicesInfo info;
             info.stage = stage;
             sceneIndices = UsdImagingCreateSceneIndices(info);
-            auto ds = HdsiLegacyDisplayStyleOverrideSceneIndex::New(sceneIndices.finalSceneIndex);
+            HdSceneIndexBaseRefPtr last = sceneIndices.finalSceneIndex;
+            // As usdview does: the stage's renderSettingsPrimPath is the active render settings
+            // prim, whose settings a delegate may take (Dermis takes its dermis: attributes).
+            std::string active;
+            if (stage->HasAuthoredMetadata(UsdRenderTokens->renderSettingsPrimPath))
+                stage->GetMetadata(UsdRenderTokens->renderSettingsPrimPath, &active);
+            if (!active.empty() && SdfPath::IsValidPathString(active)) {
+                auto globals = HdsiSceneGlobalsSceneIndex::New(last);
+                globals->SetActiveRenderSettingsPrimPath(SdfPath(active));
+                last = globals;
+            }
+            auto ds = HdsiLegacyDisplayStyleOverrideSceneIndex::New(last);
             ds->SetRefineLevel({true, opt.refine});
             terminal = ds;
             index->InsertSceneIndex(terminal, SdfPath::AbsoluteRootPath());

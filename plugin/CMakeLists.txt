@@ -16,7 +16,8 @@ set(_pxr_lib_dir ${pxr_DIR}/lib)
 
 add_library(hdDermis SHARED
   assetFile.cpp convert.cpp instancer.cpp light.cpp material.cpp mesh.cpp renderBuffer.cpp renderDelegate.cpp
-  renderer.cpp rendererPlugin.cpp renderParam.cpp renderPass.cpp sceneIndexPlugins.cpp)
+  renderer.cpp rendererPlugin.cpp renderParam.cpp renderPass.cpp renderSettings.cpp
+  sceneIndexPlugins.cpp)
 target_link_libraries(hdDermis PRIVATE dermis_translate dermis_render dermis_shading dermis_core
   hd hdsi hf cameraUtil geomUtil pxOsd ar sdf tf vt gf plug work)
 # TF_REGISTRY_FUNCTION and PLUG_THIS_PLUGIN use these; they must match plugInfo's "Name".

@@ -6,6 +6,7 @@
 #include "mesh.h"
 #include "renderBuffer.h"
 #include "renderPass.h"
+#include "renderSettings.h"
 
 #include "core/log.h"
 #include "core/memory.h"
@@ -37,7 +38,8 @@ const TfTokenVector kSprimTypes = {
     HdPrimTypeTokens->sphereLight,    HdPrimTypeTokens->rectLight,
     HdPrimTypeTokens->diskLight,      HdPrimTypeTokens->cylinderLight,
     HdPrimTypeTokens->domeLight};
-const TfTokenVector kBprimTypes = {HdPrimTypeTokens->renderBuffer};
+const TfTokenVector kBprimTypes = {HdPrimTypeTokens->renderBuffer,
+                                   HdPrimTypeTokens->renderSettings};
 
 const TfToken kAlbedoAov("albedo");
 
@@ -173,6 +175,10 @@ void HdDermisRenderDelegate::SetRenderSetting(TfToken const& key, VtValue const&
         return;
     }
     HdRenderDelegate::SetRenderSetting(key, value);
+}
+
+TfTokenVector HdDermisRenderDelegate::GetRenderSettingsNamespaces() const {
+    return {TfToken("dermis")};
 }
 
 HdRenderSettingDescriptorList HdDermisRenderDelegate::GetRenderSettingDescriptors() const {
@@ -363,6 +369,8 @@ void HdDermisRenderDelegate::DestroySprim(HdSprim* sprim) {
 
 HdBprim* HdDermisRenderDelegate::CreateBprim(TfToken const& typeId, SdfPath const& bprimId) {
     if (typeId == HdPrimTypeTokens->renderBuffer) return new HdDermisRenderBuffer(bprimId);
+    if (typeId == HdPrimTypeTokens->renderSettings)
+        return new HdDermisRenderSettings(bprimId, this);
     TF_CODING_ERROR("Dermis: unknown Bprim type %s", typeId.GetText());
     return nullptr;
 }

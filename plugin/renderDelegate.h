@@ -37,6 +37,9 @@ class HdDermisRenderDelegate final : public HdRenderDelegate {
 
     void SetRenderSetting(TfToken const& key, VtValue const& value) override;
     HdRenderSettingDescriptorList GetRenderSettingDescriptors() const override;
+    // A UsdRender settings prim's attributes in these namespaces are render settings
+    // (renderSettings.h).
+    TfTokenVector GetRenderSettingsNamespaces() const override;
     VtDictionary GetRenderStats() const override;
     HdAovDescriptor GetDefaultAovDescriptor(TfToken const& name) const override;
     TfToken GetMaterialBindingPurpose() const override;

@@ -10,6 +10,9 @@
 //  - light linking: UsdImaging only carries the lights' collections on this
 //    path; the light-linking scene index turns them into the lights' lightLink
 //    and shadowLink ids and the prims' categories, as the legacy delegate does.
+//  - render settings: the filtering scene index marks the scene's active render
+//    settings prim (scene globals) as active and keeps its dermis: settings,
+//    which the renderSettings Bprim hands to the delegate (renderSettings.h).
 #include "pxr/imaging/hd/materialBindingsSchema.h"
 #include "pxr/imaging/hd/retainedDataSource.h"
 #include "pxr/imaging/hd/sceneIndexPlugin.h"
@@ -18,6 +21,7 @@
 #include "pxr/imaging/hdsi/implicitSurfaceSceneIndex.h"
 #include "pxr/imaging/hdsi/lightLinkingSceneIndex.h"
 #include "pxr/imaging/hdsi/materialBindingResolvingSceneIndex.h"
+#include "pxr/imaging/hdsi/renderSettingsFilteringSceneIndex.h"
 #include "pxr/pxr.h"
 
 PXR_NAMESPACE_OPEN_SCOPE
@@ -52,10 +56,19 @@ class HdDermis_LightLinkingSceneIndexPlugin final : public HdSceneIndexPlugin {
     }
 };
 
+class HdDermis_RenderSettingsFilteringSceneIndexPlugin final : public HdSceneIndexPlugin {
+  protected:
+    HdSceneIndexBaseRefPtr _AppendSceneIndex(const HdSceneIndexBaseRefPtr& input,
+                                             const HdContainerDataSourceHandle& args) override {
+        return HdsiRenderSettingsFilteringSceneIndex::New(input, args);
+    }
+};
+
 TF_REGISTRY_FUNCTION(TfType) {
     HdSceneIndexPluginRegistry::Define<HdDermis_ImplicitSurfaceSceneIndexPlugin>();
     HdSceneIndexPluginRegistry::Define<HdDermis_LightLinkingSceneIndexPlugin>();
     HdSceneIndexPluginRegistry::Define<HdDermis_MaterialBindingResolvingSceneIndexPlugin>();
+    HdSceneIndexPluginRegistry::Define<HdDermis_RenderSettingsFilteringSceneIndexPlugin>();
 }
 
 TF_REGISTRY_FUNCTION(HdSceneIndexPlugin) {
@@ -70,6 +83,13 @@ TF_REGISTRY_FUNCTION(HdSceneIndexPlugin) {
     registry.RegisterSceneIndexForRenderer(
         kRendererDisplayName, TfToken("HdDermis_MaterialBindingResolvingSceneIndexPlugin"), nullptr,
         0, HdSceneIndexPluginRegistry::InsertionOrderAtStart);
+    // Phase 1, as hdPrman registers it: the settings prims' dermis: attributes only.
+    registry.RegisterSceneIndexForRenderer(
+        kRendererDisplayName, TfToken("HdDermis_RenderSettingsFilteringSceneIndexPlugin"),
+        HdRetainedContainerDataSource::New(
+            HdsiRenderSettingsFilteringSceneIndexTokens->namespacePrefixes,
+            HdRetainedTypedSampledDataSource<VtArray<TfToken>>::New({TfToken("dermis")})),
+        1, HdSceneIndexPluginRegistry::InsertionOrderAtStart);
     // Late (phase 4, as hdPrman registers it), after the prims and lights are final.
     registry.RegisterSceneIndexForRenderer(
         kRendererDisplayName, TfToken("HdDermis_LightLinkingSceneIndexPlugin"), nullptr, 4,

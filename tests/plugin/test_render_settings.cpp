@@ -135,3 +135,25 @@ TEST(RenderSettings, AMissingSettingsPrimIsReported) {
     EXPECT_EQ(noOut.exitCode, 2);
     EXPECT_NE(noOut.output.find("-o OUT is required"), std::string::npos) << noOut.output;
 }
+
+// The active render settings prim (the stage's renderSettingsPrimPath, on the scene-index path
+// as usdview sets it) gives Dermis its dermis: settings through the renderSettings Bprim.
+TEST(RenderSettings, TheActiveSettingsPrimsDermisAttributesAreRenderSettings) {
+    const std::string dir = outPath("active");
+    fs::create_directories(dir);
+    const std::string stage = dir + "/active.usda";
+    std::ofstream(stage) << "#usda 1.0\n(\n    renderSettingsPrimPath = \"/Render/Settings\"\n"
+                         << "    subLayers = [@" << scene("light_dome.usda") << "@]\n)\n\n"
+                         << "def Scope \"Render\"\n{\n    def RenderSettings \"Settings\"\n    {\n"
+                         << "        int dermis:spp = 3\n    }\n}\n";
+    auto completed = [&](bool sceneIndex) {
+        const RunResult r = hdrender(stage + " -o " + dir + "/out.exr --width 32 --print-stats" +
+                                     (sceneIndex ? " --scene-index" : ""));
+        EXPECT_EQ(r.exitCode, 0) << r.output;
+        const size_t at = r.output.find("stat numCompletedSamples = ");
+        return at == std::string::npos ? -1 : std::atoi(r.output.c_str() + at + 27);
+    };
+    EXPECT_EQ(completed(true), 3) << "the settings prim's dermis:spp did not arrive";
+    // UsdImaging's scene delegate makes no render settings prim active: the default stands.
+    EXPECT_EQ(completed(false), 64);
+}

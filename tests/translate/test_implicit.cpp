@@ -79,77 +79,51 @@ struct Shape {
     Profile profile;
 };
 
+// A shape's input: radii absent where negative (the schema's own then apply).
+ImplicitSurfaceInput shapeInput(Kind kind, double radius, double bottom, double top, double height,
+                                const char* axis) {
+    ImplicitSurfaceInput in;
+    in.kind = kind;
+    auto set = [](std::optional<double>& field, double v) {
+        if (v >= 0) field = v;
+    };
+    set(in.radius, radius);
+    set(in.radiusBottom, bottom);
+    set(in.radiusTop, top);
+    set(in.height, height);
+    in.axis = axis;
+    return in;
+}
+
 std::vector<Shape> shapes() {
-    std::vector<Shape> out;
     const float half = 1.5707963f;
-    {
-        Shape s{"sphere", {}, {}};
-        s.input.kind = Kind::Sphere;
-        s.input.radius = 1.5;
-        s.profile.arcs = {{Vec2(0), 1.5f, -half, half}};
-        s.profile.largestRadius = 1.5f;
-        out.push_back(s);
-    }
-    {
-        Shape s{"cylinder", {}, {}};
-        s.input.kind = Kind::Cylinder;
-        s.input.radius = 1;
-        s.input.height = 3;
-        s.input.axis = "X";
-        s.profile.segments = {
-            {{0, -1.5f}, {1, -1.5f}}, {{1, -1.5f}, {1, 1.5f}}, {{1, 1.5f}, {0, 1.5f}}};
-        s.profile.largestRadius = 1;
-        out.push_back(s);
-    }
-    {
-        Shape s{"Cylinder_1", {}, {}};
-        s.input.kind = Kind::Cylinder;
-        s.input.radiusBottom = 1;
-        s.input.radiusTop = 0.4;
-        s.input.height = 2;
-        s.input.axis = "Y";
-        s.profile.segments = {{{0, -1}, {1, -1}}, {{1, -1}, {0.4f, 1}}, {{0.4f, 1}, {0, 1}}};
-        s.profile.largestRadius = 1;
-        out.push_back(s);
-    }
-    {
-        Shape s{"cone", {}, {}};
-        s.input.kind = Kind::Cone;
-        s.input.radius = 1;
-        s.input.height = 2;
-        s.input.axis = "Z";
-        s.profile.segments = {{{0, -1}, {1, -1}}, {{1, -1}, {0, 1}}};
-        s.profile.largestRadius = 1;
-        out.push_back(s);
-    }
-    {
-        Shape s{"capsule", {}, {}};
-        s.input.kind = Kind::Capsule;
-        s.input.radius = 0.5;
-        s.input.height = 1;
-        s.input.axis = "Y";
-        s.profile.segments = {{{0.5f, -0.5f}, {0.5f, 0.5f}}};
-        s.profile.arcs = {{Vec2(0, -0.5f), 0.5f, -half, 0}, {Vec2(0, 0.5f), 0.5f, 0, half}};
-        s.profile.largestRadius = 0.5f;
-        out.push_back(s);
-    }
-    {
-        // Caps of different radii, tangent to the side: centres moved by the slope.
-        Shape s{"Capsule_1", {}, {}};
-        s.input.kind = Kind::Capsule;
-        s.input.radiusBottom = 0.8;
-        s.input.radiusTop = 0.3;
-        s.input.height = 2;
-        s.input.axis = "X";
-        const float slope = 0.25f, join = std::atan(slope);
-        const float r0 = 0.8f * std::sqrt(1 + slope * slope),
-                    r1 = 0.3f * std::sqrt(1 + slope * slope);
-        s.profile.segments = {{{0.8f, -1}, {0.3f, 1}}};
-        s.profile.arcs = {{Vec2(0, -1 - slope * 0.8f), r0, -half, join},
-                          {Vec2(0, 1 - slope * 0.3f), r1, join, half}};
-        s.profile.largestRadius = r0;
-        out.push_back(s);
-    }
+    std::vector<Shape> out;
+    out.push_back({"sphere",
+                   shapeInput(Kind::Sphere, 1.5, -1, -1, -1, ""),
+                   {{}, {{Vec2(0), 1.5f, -half, half}}, 1.5f}});
+    out.push_back(
+        {"cylinder",
+         shapeInput(Kind::Cylinder, 1, -1, -1, 3, "X"),
+         {{{{0, -1.5f}, {1, -1.5f}}, {{1, -1.5f}, {1, 1.5f}}, {{1, 1.5f}, {0, 1.5f}}}, {}, 1}});
+    out.push_back({"Cylinder_1",
+                   shapeInput(Kind::Cylinder, -1, 1, 0.4, 2, "Y"),
+                   {{{{0, -1}, {1, -1}}, {{1, -1}, {0.4f, 1}}, {{0.4f, 1}, {0, 1}}}, {}, 1}});
+    out.push_back({"cone",
+                   shapeInput(Kind::Cone, 1, -1, -1, 2, "Z"),
+                   {{{{0, -1}, {1, -1}}, {{1, -1}, {0, 1}}}, {}, 1}});
+    out.push_back({"capsule",
+                   shapeInput(Kind::Capsule, 0.5, -1, -1, 1, "Y"),
+                   {{{{0.5f, -0.5f}, {0.5f, 0.5f}}},
+                    {{Vec2(0, -0.5f), 0.5f, -half, 0}, {Vec2(0, 0.5f), 0.5f, 0, half}},
+                    0.5f}});
+    // Caps of different radii, tangent to the side: centres moved along the spine by the slope.
+    const float slope = 0.25f, join = std::atan(slope), grow = std::sqrt(1 + slope * slope);
+    out.push_back({"Capsule_1",
+                   shapeInput(Kind::Capsule, -1, 0.8, 0.3, 2, "X"),
+                   {{{{0.8f, -1}, {0.3f, 1}}},
+                    {{Vec2(0, -1 - slope * 0.8f), 0.8f * grow, -half, join},
+                     {Vec2(0, 1 - slope * 0.3f), 0.3f * grow, join, half}},
+                    0.8f * grow}});
     return out;
 }
 
