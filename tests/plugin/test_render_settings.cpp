@@ -5,6 +5,10 @@
 
 #include "core/metrics.h"
 
+#include "pxr/imaging/hd/pluginRenderDelegateUniqueHandle.h"
+#include "pxr/imaging/hd/rendererPluginRegistry.h"
+#include "pxr/imaging/hd/tokens.h"
+
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -156,4 +160,23 @@ TEST(RenderSettings, TheActiveSettingsPrimsDermisAttributesAreRenderSettings) {
     EXPECT_EQ(completed(true), 3) << "the settings prim's dermis:spp did not arrive";
     // UsdImaging's scene delegate makes no render settings prim active: the default stands.
     EXPECT_EQ(completed(false), 64);
+}
+
+// Settings given to CreateRenderDelegate, as husk hands them over, are the delegate's from its
+// first frame: no SetRenderSetting needed. dermis:spp and convergedSamplesPerPixel are one.
+TEST(RenderSettings, SettingsGivenAtCreationAreTheDelegates) {
+    usePluginsFromBuildTree();
+    PXR_NS::HdRenderSettingsMap settings;
+    settings[PXR_NS::TfToken("dermis:spp")] = PXR_NS::VtValue(5);
+    settings[PXR_NS::TfToken("dermis:maxDepth")] = PXR_NS::VtValue(2);
+    PXR_NS::HdPluginRenderDelegateUniqueHandle delegate =
+        PXR_NS::HdRendererPluginRegistry::GetInstance().CreateRenderDelegate(
+            PXR_NS::TfToken("HdDermisRendererPlugin"), settings);
+    ASSERT_TRUE(delegate) << "the Dermis plugin was not found";
+    EXPECT_EQ(delegate->GetRenderSetting<int>(
+                  PXR_NS::HdRenderSettingsTokens->convergedSamplesPerPixel, 0),
+              5);
+    EXPECT_EQ(delegate->GetRenderSetting<int>(PXR_NS::TfToken("dermis:maxDepth"), 0), 2);
+    EXPECT_EQ(delegate->GetRenderSetting<int>(PXR_NS::TfToken("dermis:seed"), -1), 0)
+        << "an unset setting has its default";
 }
