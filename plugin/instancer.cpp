@@ -43,6 +43,17 @@ bool _Rotation(const VtValue& v, size_t i, GfQuatd* q) {
     return true;
 }
 
+// This level's per-instance values under each instance of the parent instancer: entry p * N + n
+// (parent instance p, instance n) is join(own[n], parents[p]).
+template <class Array, class Join>
+Array _UnderParents(const Array& own, const Array& parents, Join join) {
+    Array out(parents.size() * own.size());
+    for (size_t p = 0; p < parents.size(); ++p)
+        for (size_t n = 0; n < own.size(); ++n)
+            out[p * own.size() + n] = join(own[n], parents[p]);
+    return out;
+}
+
 template <class T> const T* _Element(const VtValue& v, size_t i) {
     if (!v.IsHolding<VtArray<T>>()) return nullptr;
     const auto& a = v.UncheckedGet<VtArray<T>>();
@@ -94,16 +105,18 @@ VtMatrix4dArray HdDermisInstancer::ComputeInstanceTransforms(SdfPath const& prot
         }
         xfs[k] = xf;
     }
-    if (GetParentId().IsEmpty()) return xfs;
+    HdDermisInstancer* parent = _Parent();
+    if (!parent) return xfs;
+    return _UnderParents(xfs, parent->ComputeInstanceTransforms(GetId()),
+                         [](const GfMatrix4d& own, const GfMatrix4d& up) { return own * up; });
+}
+
+HdDermisInstancer* HdDermisInstancer::_Parent() const {
+    if (GetParentId().IsEmpty()) return nullptr;
     auto* parent = dynamic_cast<HdDermisInstancer*>(
         GetDelegate()->GetRenderIndex().GetInstancer(GetParentId()));
-    if (!TF_VERIFY(parent)) return xfs;
-    const VtMatrix4dArray parentXfs = parent->ComputeInstanceTransforms(GetId());
-    VtMatrix4dArray out(parentXfs.size() * xfs.size());
-    for (size_t p = 0; p < parentXfs.size(); ++p)
-        for (size_t n = 0; n < xfs.size(); ++n)
-            out[p * xfs.size() + n] = xfs[n] * parentXfs[p];
-    return out;
+    TF_VERIFY(parent);
+    return parent;
 }
 
 std::vector<std::vector<std::string>>
@@ -117,20 +130,14 @@ HdDermisInstancer::ComputeInstanceCategories(SdfPath const& prototypeId) {
             for (const TfToken& c : byInstance[i])
                 own[k].push_back(c.GetString());
     }
-    if (GetParentId().IsEmpty()) return own;
-    auto* parent = dynamic_cast<HdDermisInstancer*>(
-        GetDelegate()->GetRenderIndex().GetInstancer(GetParentId()));
-    if (!TF_VERIFY(parent)) return own;
-    const std::vector<std::vector<std::string>> parents =
-        parent->ComputeInstanceCategories(GetId());
-    std::vector<std::vector<std::string>> out(parents.size() * own.size());
-    for (size_t p = 0; p < parents.size(); ++p)
-        for (size_t n = 0; n < own.size(); ++n) {
-            out[p * own.size() + n] = parents[p];
-            out[p * own.size() + n].insert(out[p * own.size() + n].end(), own[n].begin(),
-                                           own[n].end());
-        }
-    return out;
+    HdDermisInstancer* parent = _Parent();
+    if (!parent) return own;
+    using Categories = std::vector<std::string>;
+    return _UnderParents(own, parent->ComputeInstanceCategories(GetId()),
+                         [](const Categories& mine, Categories up) {
+                             up.insert(up.end(), mine.begin(), mine.end());
+                             return up;
+                         });
 }
 
 PXR_NAMESPACE_CLOSE_SCOPE

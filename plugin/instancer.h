@@ -32,6 +32,9 @@ class HdDermisInstancer final : public HdInstancer {
     std::vector<std::vector<std::string>> ComputeInstanceCategories(SdfPath const& prototypeId);
 
   private:
+    // The instancer this one's instances are nested in, or null.
+    HdDermisInstancer* _Parent() const;
+
     std::map<TfToken, VtValue> _primvars;
 };
 

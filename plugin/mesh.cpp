@@ -78,7 +78,8 @@ void HdDermisMesh::_InitRepr(TfToken const& reprToken, HdDirtyBits*) {
     if (it == _reprs.end()) _reprs.emplace_back(reprToken, HdReprSharedPtr());
 }
 
-bool HdDermisMesh::_ReadImplicitSurface(HdSceneDelegate* delegate, ImplicitKind kind) {
+dermis::hydra::ImplicitSurfaceInput HdDermisMesh::_ReadImplicitSurface(HdSceneDelegate* delegate,
+                                                                       ImplicitKind kind) const {
     const SdfPath& id = GetId();
     dermis::hydra::ImplicitSurfaceInput shape;
     shape.kind = kind;
@@ -101,18 +102,20 @@ bool HdDermisMesh::_ReadImplicitSurface(HdSceneDelegate* delegate, ImplicitKind 
         shape.axis = axis.UncheckedGet<TfToken>().GetString();
     else if (axis.IsHolding<std::string>())
         shape.axis = axis.UncheckedGet<std::string>();
-    if (shape == _input.implicitSurface) return false;
-    _input.implicitSurface = std::move(shape);
-    return true;
+    return shape;
 }
 
 // Reads what is dirty into _input. Returns true when the mesh must be translated again.
 bool HdDermisMesh::_ReadGeometry(HdSceneDelegate* delegate, HdDirtyBits bits) {
     const SdfPath& id = GetId();
     bool changed = false;
+    auto setImplicitSurface = [&](dermis::hydra::ImplicitSurfaceInput shape) {
+        changed |= shape != _input.implicitSurface;
+        _input.implicitSurface = std::move(shape);
+    };
     if (_implicitRprim != ImplicitKind::None) {
         if (bits & (HdChangeTracker::DirtyPoints | HdChangeTracker::DirtyPrimvar))
-            changed |= _ReadImplicitSurface(delegate, _implicitRprim);
+            setImplicitSurface(_ReadImplicitSurface(delegate, _implicitRprim));
         return _ReadPrimvars(delegate, bits, {}) || changed;
     }
     auto setPoints = [&](const VtValue& v) {
@@ -180,14 +183,12 @@ bool HdDermisMesh::_ReadGeometry(HdSceneDelegate* delegate, HdDirtyBits bits) {
     // An implicit surface as UsdImaging's coarse mesh: its shape's parameters replace it (a
     // radius edit dirties the points). A mesh without the shape's radius is only a mesh.
     if (HdChangeTracker::IsTopologyDirty(bits, id) || (bits & HdChangeTracker::DirtyPoints)) {
-        const dermis::hydra::ImplicitSurfaceInput before = _input.implicitSurface;
-        _input.implicitSurface = {};
+        dermis::hydra::ImplicitSurfaceInput shape;
         if (_hostTessellated != ImplicitKind::None) {
-            _ReadImplicitSurface(delegate, _hostTessellated);
-            if (!_input.implicitSurface.radius && !_input.implicitSurface.radiusBottom)
-                _input.implicitSurface = {};
+            shape = _ReadImplicitSurface(delegate, _hostTessellated);
+            if (!shape.radius && !shape.radiusBottom) shape = {};
         }
-        changed |= _input.implicitSurface != before;
+        setImplicitSurface(std::move(shape));
     }
     if (HdChangeTracker::IsSubdivTagsDirty(bits, id)) {
         const PxOsdSubdivTags tags = GetSubdivTags(delegate);
@@ -266,10 +267,9 @@ void HdDermisMesh::Sync(HdSceneDelegate* delegate, HdRenderParam* renderParam,
 
     _UpdateInstancer(delegate, dirtyBits);
     HdInstancer::_SyncInstancerAndParents(delegate->GetRenderIndex(), GetInstancerId());
-    const bool instancing = HdChangeTracker::IsInstancerDirty(bits, id) ||
-                            HdChangeTracker::IsInstanceIndexDirty(bits, id);
-    if (instancing || HdChangeTracker::IsTransformDirty(bits, id) ||
-        (bits & HdChangeTracker::DirtyCategories)) {
+    if (HdChangeTracker::IsInstancerDirty(bits, id) ||
+        HdChangeTracker::IsInstanceIndexDirty(bits, id) ||
+        HdChangeTracker::IsTransformDirty(bits, id) || (bits & HdChangeTracker::DirtyCategories)) {
         _instanceTransforms = VtMatrix4dArray(1, GfMatrix4d(1.0));
         _instanceCategories.clear();
         if (!GetInstancerId().IsEmpty()) {

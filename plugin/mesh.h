@@ -37,9 +37,10 @@ class HdDermisMesh final : public HdMesh {
 
   private:
     bool _ReadGeometry(HdSceneDelegate* delegate, HdDirtyBits bits);
-    // Reads an implicit surface's parameters into _input; true when they changed.
-    bool _ReadImplicitSurface(HdSceneDelegate* delegate,
-                              dermis::hydra::ImplicitSurfaceInput::Kind kind);
+    // An implicit surface's parameters as the scene delegate has them.
+    dermis::hydra::ImplicitSurfaceInput
+    _ReadImplicitSurface(HdSceneDelegate* delegate,
+                         dermis::hydra::ImplicitSurfaceInput::Kind kind) const;
 
     // Reads the dirty primvars other than points and `computedNames` into _input; true when
     // one changed.

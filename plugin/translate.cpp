@@ -797,17 +797,20 @@ namespace {
 
 // A 3-component primvar as vertex colours (MeshResult::colorSets), in [0, 1] and finite; a
 // primvar whose layout does not fit the mesh is left out (a material reading it then gets its
-// reader's fallback).
-void addColorSet(const std::string& name, const PrimvarInput& pv, const MeshInput& in,
-                 const CornerMap& corners, MeshResult* r) {
+// reader's fallback). Returns "" or why it does not fit.
+std::string addColorSet(const std::string& name, const PrimvarInput& pv, const MeshInput& in,
+                        const CornerMap& corners, MeshResult* r) {
     ColorSet set;
-    if (pv.interpolation == Interpolation::Constant && pv.values.size() >= 3)
+    if (pv.interpolation == Interpolation::Constant && pv.values.size() >= 3) {
         set.colors = {RGB(pv.values[0], pv.values[1], pv.values[2])};
-    else if (!layoutPrimvar<3>(pv, in, corners, &set.colors, &set.faceVarying).empty())
-        return;
+    } else if (std::string why = layoutPrimvar<3>(pv, in, corners, &set.colors, &set.faceVarying);
+               !why.empty()) {
+        return why;
+    }
     for (RGB& c : set.colors)
         c = isFinite(c) ? glm::clamp(c, RGB(0), RGB(1)) : RGB(0.18f);
     r->colorSets[name] = std::move(set);
+    return {};
 }
 
 } // namespace
@@ -911,7 +914,9 @@ MeshResult translateMesh(const MeshInput& in) {
     for (const auto& [name, pv] : in.primvars) {
         std::string why;
         if (name == "points") continue;
-        if (name != "normals" && pv.components == 3) addColorSet(name, pv, in, corners, &r);
+        const std::string colorWhy = name != "normals" && pv.components == 3
+                                         ? addColorSet(name, pv, in, corners, &r)
+                                         : std::string();
         if (name == "normals") {
             // UsdGeomMesh: subdivision defines its own normals; authored ones are ignored.
             if (m.scheme != SubdivScheme::None) continue;
@@ -920,10 +925,12 @@ MeshResult translateMesh(const MeshInput& in) {
             if (pv.components != 3)
                 why = "is not a color3f";
             else if (pv.values.size() > 3 && pv.interpolation != Interpolation::Constant) {
-                why = layoutPrimvar<3>(pv, in, corners, &m.displayColor, &m.colorsFaceVarying);
+                // The colour set laid out and clamped above is the fallback material's colours.
+                why = colorWhy;
                 if (why.empty()) {
-                    for (RGB& c : m.displayColor)
-                        c = isFinite(c) ? glm::clamp(c, RGB(0), RGB(1)) : RGB(0.18f);
+                    const ColorSet& set = r.colorSets.at(name);
+                    m.displayColor = set.colors;
+                    m.colorsFaceVarying = set.faceVarying;
                     r.displayColor = RGB(1);
                 } else if (const Vec3 mean = meanOf<3>(pv); mean.x >= 0) {
                     warn("primvar 'displayColor' " + why + "; its mean colour is used");

@@ -83,12 +83,16 @@ MeshDesc makeBox(float h, bool flatNormals) {
 
 namespace {
 constexpr double kHalfPiD = 1.57079632679489661923;
+
+// A chord error as the functions below take it: not positive or not finite is 1e-4, at most 1.
+float usableChordError(float chordError) {
+    return std::isfinite(chordError) && chordError > 0 ? std::min(chordError, 1.0f) : 1e-4f;
+}
 } // namespace
 
 int circleSegmentsForChordError(float chordError, int maxSegments) {
     // Sagitta of a segment spanning angle a: r (1 - cos(a / 2)).
-    const double e =
-        std::isfinite(chordError) && chordError > 0 ? std::min(chordError, 1.0f) : 1e-4f;
+    const double e = usableChordError(chordError);
     const double n = std::ceil(2 * kHalfPiD / std::acos(1.0 - e));
     // A multiple of 4 keeps the outline symmetric about both axes of the cross section.
     const int lo = 8, hi = std::max(lo, maxSegments - maxSegments % 4);
@@ -160,11 +164,14 @@ std::vector<ProfilePiece> profileOf(const RevolvedShape& shape, double step) {
 MeshDesc makeRevolvedShape(const RevolvedShape& shape, float chordError, int maxSegments) {
     MeshDesc m;
     m.name = "revolved shape";
-    const float error =
-        std::isfinite(chordError) && chordError > 0 ? std::min(chordError, 1.0f) : 1e-4f;
-    const int segments = circleSegmentsForChordError(error / 2, maxSegments);
+    const int segments = circleSegmentsForChordError(usableChordError(chordError) / 2, maxSegments);
     const double step = 4 * kHalfPiD / segments;
     const std::vector<ProfilePiece> pieces = profileOf(shape, step);
+    // The seam's two columns get bit-identical positions (welded before refinement).
+    std::vector<Vec2> around(size_t(segments) + 1);
+    for (int i = 0; i <= segments; ++i)
+        around[size_t(i)] =
+            Vec2(float(std::cos(step * (i % segments))), float(std::sin(step * (i % segments))));
     // v is the length along the whole profile, as a fraction.
     double total = 0;
     for (const ProfilePiece& piece : pieces)
@@ -179,9 +186,7 @@ MeshDesc makeRevolvedShape(const RevolvedShape& shape, float chordError, int max
             const ProfilePoint& p = piece[k];
             const float v = total > 0 ? float(along / total) : 0;
             for (int i = 0; i <= segments; ++i) {
-                // The seam's two columns get bit-identical positions (welded before refinement).
-                const double phi = step * (i % segments);
-                const float c = float(std::cos(phi)), s = float(std::sin(phi));
+                const float c = around[size_t(i)].x, s = around[size_t(i)].y;
                 m.positions.push_back(Vec3(p.r * c, p.r * s, p.z));
                 m.normals.push_back(Vec3(p.nr * c, p.nr * s, p.nz));
                 m.uvs.push_back(Vec2(float(i) / segments, v));
@@ -193,11 +198,13 @@ MeshDesc makeRevolvedShape(const RevolvedShape& shape, float chordError, int max
             for (int i = 0; i < segments; ++i) {
                 const int a = base + int(k) * row + i, b = a + 1, c = a + row + 1, d = a + row;
                 // Faces touching the axis are triangles (their ring there is one point).
-                const std::vector<int> face = lowOnAxis    ? std::vector<int>{a, c, d}
-                                              : highOnAxis ? std::vector<int>{a, b, d}
-                                                           : std::vector<int>{a, b, c, d};
-                m.faceVertexCounts.push_back(int(face.size()));
-                m.faceVertexIndices.insert(m.faceVertexIndices.end(), face.begin(), face.end());
+                if (lowOnAxis)
+                    m.faceVertexIndices.insert(m.faceVertexIndices.end(), {a, c, d});
+                else if (highOnAxis)
+                    m.faceVertexIndices.insert(m.faceVertexIndices.end(), {a, b, d});
+                else
+                    m.faceVertexIndices.insert(m.faceVertexIndices.end(), {a, b, c, d});
+                m.faceVertexCounts.push_back(lowOnAxis || highOnAxis ? 3 : 4);
             }
         }
     }
