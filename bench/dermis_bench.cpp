@@ -369,6 +369,9 @@ size_t bareFarRefine(const MeshDesc& d, int level) {
 int benchSubdiv(const Options& o) {
     SceneDesc scene;
     if (!loadHead(o, &scene)) return 0;
+    // One allocation policy for every run: glibc otherwise raises its mmap threshold to the size
+    // of each large block freed, so that a run's page faults depend on the runs before it.
+    mallopt(M_MMAP_THRESHOLD, 128 * 1024);
     const int cores = int(std::thread::hardware_concurrency());
     std::printf(
         "subdiv: head, Loop scheme (after welding UV seams); the engine's refinement "
@@ -413,6 +416,9 @@ int benchSubdiv(const Options& o) {
             return seconds;
         };
         for (int rep = 0; rep < 2; ++rep) {
+            // From the allocator state the engine's runs start from: memory that an earlier run
+            // freed and the heap kept would spare this run its page faults.
+            malloc_trim(0);
             auto t0 = Clock::now();
             bareTriangles = 0;
             for (const MeshDesc& m : s.meshes)

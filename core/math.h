@@ -40,6 +40,9 @@ inline bool isFinite(const Vec3& v) {
 inline bool isFinite(const Vec2& v) {
     return std::isfinite(v.x) && std::isfinite(v.y);
 }
+inline bool isFinite(const Vec4& v) {
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) && std::isfinite(v.w);
+}
 
 inline float maxComponent(const Vec3& v) {
     return std::max(v.x, std::max(v.y, v.z));

@@ -82,6 +82,12 @@ void checkTriMesh(const TriMesh& t, const std::string& name) {
         fail("mesh '" + name + "': uvs not per corner");
     if (t.sourceFace.size() != t.triangleCount())
         fail("mesh '" + name + "': no source face per triangle");
+    for (const PrimvarChannel& ch : t.primvars) {
+        if (ch.corners.size() != t.indices.size())
+            fail("mesh '" + name + "': a primvar not per corner");
+        for (const Vec4& v : ch.corners)
+            if (!isFinite(v)) fail("mesh '" + name + "': a non-finite primvar value");
+    }
     for (const Vec3& n : t.normals)
         if (!isFinite(n) || std::abs(glm::length(n) - 1.0f) > 1e-3f)
             fail("mesh '" + name + "': a shading normal is not a unit vector");

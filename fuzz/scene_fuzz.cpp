@@ -98,7 +98,6 @@ MeshDesc readMesh(ByteReader& in, uint8_t subdiv, uint8_t attrSel) {
     m.normalsFaceVarying = fvar & 0x08;
     m.uvsFaceVarying = fvar & 0x10;
     m.tangentsFaceVarying = fvar & 0x20;
-    m.colorsFaceVarying = fvar & 0x40;
 
     const int nv = in.u8() % 48;
     m.positions.resize(nv);
@@ -148,7 +147,17 @@ MeshDesc readMesh(ByteReader& in, uint8_t subdiv, uint8_t attrSel) {
             return Vec4(t, in.coord());
         });
     }
-    if (attrSel & 0x80) m.displayColor = readAttribute<RGB>(in, in.u8(), nv, corners, unit3);
+    if (attrSel & 0x80) {
+        // Up to three primvars, slots that may repeat or be negative, any layout.
+        for (int k = in.u8() % 3; k >= 0; --k) {
+            MeshPrimvar pv;
+            pv.slot = int(in.u8() % 5) - 1;
+            pv.faceVarying = in.u8() & 1;
+            pv.values = readAttribute<Vec4>(in, in.u8(), nv, corners,
+                                            [&] { return Vec4(unit3(), in.coord()); });
+            m.primvars.push_back(std::move(pv));
+        }
+    }
 
     const int holes = in.u8() % 4;
     for (int i = 0; i < holes; ++i)

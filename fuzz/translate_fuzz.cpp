@@ -365,8 +365,17 @@ int dermisFuzzOneTranslate(const uint8_t* data, size_t size) {
         if (t < -1 || t >= int(mat.textures.size()))
             fuzz::fail("material: texture index " + std::to_string(t) + " outside its " +
                        std::to_string(mat.textures.size()) + " textures");
+    for (int pv : {mat.material.diffuseColor.primvar, mat.material.emissiveColor.primvar,
+                   mat.material.roughness.primvar, mat.material.metallic.primvar,
+                   mat.material.opacity.primvar, mat.material.specularColor.primvar,
+                   mat.material.ior.primvar, mat.material.clearcoat.primvar,
+                   mat.material.clearcoatRoughness.primvar, mat.material.specularIntensity.primvar})
+        if (pv < -1 || pv >= int(mat.primvars.size()))
+            fuzz::fail("material: primvar index " + std::to_string(pv) + " outside its " +
+                       std::to_string(mat.primvars.size()) + " primvars");
     SceneDesc scene;
-    const int mi = appendMaterial(scene, mat.material, mat.textures);
+    PrimvarSlots slots;
+    const int mi = appendMaterial(scene, mat.material, mat.textures, mat.primvars, slots);
     if (mi < 0 || size_t(mi) >= scene.materials.size()) fuzz::fail("appendMaterial: bad index");
 
     MeshInput meshInput = readMesh(in);
@@ -402,6 +411,12 @@ int dermisFuzzOneTranslate(const uint8_t* data, size_t size) {
             d.uvs = uv->uvs;
             d.uvsFaceVarying = uv->faceVarying;
         }
+        // The primvars the material and the mesh's fallback read, through refinement.
+        std::set<std::string> names(mat.primvars.begin(), mat.primvars.end());
+        for (const std::string& n : fallbackMaterial(mesh).primvars)
+            names.insert(n);
+        std::vector<std::string> missing;
+        d.primvars = meshPrimvars(mesh, names, slots, &missing);
         d.refineLevel = std::min(d.refineLevel, 2); // keep an input cheap
         // DERMIS_FUZZ_VERBOSE=1: the translated mesh (for writing seeds and reading findings).
         if (std::getenv("DERMIS_FUZZ_VERBOSE")) {

@@ -21,11 +21,13 @@ dermis::SceneDesc HdDermisRenderParam::BuildScene(const TfTokenVector& renderTag
     // The mirror's maps are ordered by path, so the scene (and with a fixed
     // seed, the image) does not depend on the order prims were synced in.
     std::map<SdfPath, int> materialIndex;
+    dh::PrimvarSlots primvarSlots;
     for (const auto& [path, m] : _mirror.materials) {
         if (!m.valid) continue;
         dermis::MaterialDesc material = m.material;
         if (!m.unitsPerMmAuthored) material.scattering.unitsPerMm = options.unitsPerMm;
-        materialIndex[path] = dh::appendMaterial(scene, material, m.textures);
+        materialIndex[path] =
+            dh::appendMaterial(scene, material, m.textures, m.primvars, primvarSlots);
     }
     std::set<std::string> linkIds;
     for (const auto& [path, light] : _mirror.lights)
@@ -33,7 +35,7 @@ dermis::SceneDesc HdDermisRenderParam::BuildScene(const TfTokenVector& renderTag
     std::vector<std::string> linkWarnings;
     const dh::LightLinkGroups groups(linkIds, &linkWarnings);
     HdDermis::Warn(linkWarnings);
-    std::map<std::tuple<float, float, float, float>, int> fallbacks;
+    std::map<std::tuple<float, float, float, float, bool, bool>, int> fallbacks;
     for (const auto& [path, rec] : _mirror.meshes) {
         if (!rec.visible || !rec.mesh || !rec.mesh->renderable || rec.transforms.empty()) continue;
         if (!renderTags.empty() &&
@@ -45,54 +47,55 @@ dermis::SceneDesc HdDermisRenderParam::BuildScene(const TfTokenVector& renderTag
             auto it = materialIndex.find(SdfPath(path));
             return it != materialIndex.end() ? it->second : -1;
         });
-        // The primvars the mesh's material reads (its uv set, its colour primvar), else (faces
-        // bound only through subsets) the first subset material's.
-        const dh::MaterialResult* reads = nullptr;
-        for (const std::string& path : rec.mesh->subsetMaterials)
-            if (auto it = _mirror.materials.find(SdfPath(path));
-                it != _mirror.materials.end() && it->second.valid) {
-                reads = &it->second;
-                break;
-            }
+        // The mesh's materials: its own (a bound one, else its fallback) and its subsets'. The
+        // uv set is the one its own material reads, else (faces bound only through subsets)
+        // the first subset material's; the primvars are those any of them reads.
+        std::vector<const dh::MaterialResult*> reads;
+        for (const std::string& subsetMaterial : rec.mesh->subsetMaterials)
+            if (auto it = _mirror.materials.find(SdfPath(subsetMaterial));
+                it != _mirror.materials.end() && it->second.valid)
+                reads.push_back(&it->second);
         auto mi = materialIndex.find(rec.material);
+        dh::MaterialResult fallback;
         if (mi != materialIndex.end()) {
             desc.material = mi->second;
-            reads = &_mirror.materials.at(rec.material);
+            reads.insert(reads.begin(), &_mirror.materials.at(rec.material));
         } else {
-            const dermis::RGB c = rec.mesh->displayColor;
-            const auto key = std::make_tuple(c.x, c.y, c.z, rec.mesh->displayOpacity);
+            const dh::MeshResult& mesh = *rec.mesh;
+            const dermis::RGB c = mesh.displayColor;
+            const auto key = std::make_tuple(c.x, c.y, c.z, mesh.displayOpacity,
+                                             mesh.displayColorVaries, mesh.displayOpacityVaries);
+            fallback = dh::fallbackMaterial(mesh);
             auto fi = fallbacks.find(key);
-            if (fi == fallbacks.end()) {
-                scene.materials.push_back(dh::fallbackMaterial(c, rec.mesh->displayOpacity));
-                fi = fallbacks.emplace(key, int(scene.materials.size()) - 1).first;
-            }
+            if (fi == fallbacks.end())
+                fi = fallbacks
+                         .emplace(key, dh::appendMaterial(scene, fallback.material, {},
+                                                          fallback.primvars, primvarSlots))
+                         .first;
             desc.material = fi->second;
+            reads.insert(reads.begin(), &fallback);
         }
-        const std::string uvSet = reads ? reads->uvPrimvar : "st";
+        const std::string uvSet = reads.empty() ? "st" : reads.front()->uvPrimvar;
         if (const dh::UvSet* uv = dh::chooseUvSet(*rec.mesh, uvSet)) {
             desc.uvs = uv->uvs;
             desc.uvsFaceVarying = uv->faceVarying;
         }
-        const std::string colorSet = reads ? reads->colorPrimvar : "";
-        if (!colorSet.empty()) {
-            if (const dh::ColorSet* colors = dh::chooseColorSet(*rec.mesh, colorSet)) {
-                desc.displayColor = colors->colors;
-                desc.colorsFaceVarying = colors->faceVarying;
-            } else {
-                dermis::logOnce(
-                    dermis::LogLevel::Warning, "colorset:" + path.GetString() + colorSet,
-                    "mesh '" + path.GetString() + "' has no usable primvar '" + colorSet +
-                        "' for its material's diffuseColor; the primvar "
-                        "reader's fallback is used");
-                desc.displayColor = {reads->colorFallback};
-                desc.colorsFaceVarying = false;
-            }
-        }
-        // The primvars are chosen here, by the material: part of the mesh's cached identity.
+        std::set<std::string> primvarNames;
+        for (const dh::MaterialResult* material : reads)
+            primvarNames.insert(material->primvars.begin(), material->primvars.end());
+        std::vector<std::string> missing;
+        desc.primvars = dh::meshPrimvars(*rec.mesh, primvarNames, primvarSlots, &missing);
+        for (const std::string& name : missing)
+            dermis::logOnce(dermis::LogLevel::Warning, "primvar:" + path.GetString() + name,
+                            "mesh '" + path.GetString() + "' has no usable primvar '" + name +
+                                "' that its material reads; the primvar reader's fallback is "
+                                "used");
+        // The primvars are chosen here, by the materials: part of the mesh's cached identity.
+        size_t chosen = std::hash<std::string>{}(uvSet);
+        for (const dermis::MeshPrimvar& pv : desc.primvars)
+            chosen = dermis::hashCombine(chosen, size_t(pv.slot));
         desc.cacheSlot = rec.cacheSlot;
-        desc.cacheVersion = dermis::hashCombine(
-            rec.cacheVersion, dermis::hashCombine(std::hash<std::string>{}(uvSet),
-                                                  std::hash<std::string>{}(colorSet)));
+        desc.cacheVersion = dermis::hashCombine(rec.cacheVersion, chosen);
         const int meshIndex = int(scene.meshes.size());
         scene.meshes.push_back(std::move(desc));
         for (size_t i = 0; i < rec.transforms.size(); ++i) {

@@ -87,6 +87,21 @@ bool asVec4(const ParamValue& v, Vec4* out) {
     return std::isfinite(out->x) && std::isfinite(out->y) && std::isfinite(out->z) &&
            std::isfinite(out->w);
 }
+// A primvar reader's fallback of any numeric type, laid out as PrimvarSet's values are.
+bool asPrimvarValue(const ParamValue& v, Vec4* out) {
+    float f;
+    if (auto p = std::get_if<Vec2>(&v))
+        *out = Vec4(*p, 0, 0);
+    else if (auto q = std::get_if<Vec3>(&v))
+        *out = Vec4(*q, 0);
+    else if (auto r = std::get_if<Vec4>(&v))
+        *out = *r;
+    else if (asFloat(v, &f))
+        *out = Vec4(f);
+    else
+        return false;
+    return isFinite(*out);
+}
 bool asString(const ParamValue& v, std::string* out) {
     if (auto s = std::get_if<std::string>(&v))
         *out = *s;
@@ -184,9 +199,8 @@ class NetworkTranslator {
                       &out_.warnings);
     }
 
-    // The upstream node of a connected input: a UsdUVTexture gives a texture;
-    // anything else (a primvar reader, an unknown node) gives its constant
-    // fallback, since the engine has no per-vertex material inputs.
+    // The upstream node of a connected input: a UsdUVTexture gives a texture, a primvar
+    // reader the mesh's primvar; anything else its constant fallback.
     const ShaderNode* upstream(const std::string& input, const Connection** conn) {
         auto c = surface_->connections.find(input);
         if (c == surface_->connections.end()) return nullptr;
@@ -222,6 +236,10 @@ class NetworkTranslator {
             in.texture = texture(conn->node, *up, name);
             in.channel = ch == channels.end() ? 0 : ch->second;
             if (in.texture < 0) in.value = textureFallback(*up)[in.channel];
+        } else if (isPrimvarReader(*up)) {
+            Vec4 fallback;
+            in.primvar = primvarReader(conn->node, *up, &fallback);
+            in.value = fallback.x;
         } else {
             unsupportedUpstream(name, *up);
             float f;
@@ -244,22 +262,10 @@ class NetworkTranslator {
                      "'; a colour input reads rgb: using rgb");
             in.texture = texture(conn->node, *up, name);
             if (in.texture < 0) in.value = RGB(textureFallback(*up));
-        } else if (name == "diffuseColor" && up->id == "UsdPrimvarReader_float3") {
-            // The mesh's primvar at the hit is the colour: the engine's vertex colours, which
-            // multiply an untextured diffuse colour of 1.
-            const std::string here = "material '" + net_.name + "', reader '" + conn->node + "'";
-            const std::string var = lookup(up->params, "varname", std::string(), asString,
-                                           "a string or token", here, &out_.warnings);
-            out_.colorFallback =
-                lookup(up->params, "fallback", RGB(0), asColor, "a float3", here, &out_.warnings);
-            if (var.empty()) {
-                out_.warnings.push_back(here + ": no varname; diffuseColor is its fallback");
-                in.value = out_.colorFallback;
-            } else {
-                out_.colorPrimvar = var;
-                in.value = RGB(1);
-                m().tintByVertexColor = true;
-            }
+        } else if (isPrimvarReader(*up)) {
+            Vec4 fallback;
+            in.primvar = primvarReader(conn->node, *up, &fallback);
+            in.value = RGB(fallback);
         } else {
             unsupportedUpstream(name, *up);
             Vec3 c;
@@ -267,6 +273,35 @@ class NetworkTranslator {
             if (fb != up->params.end() && asColor(fb->second, &c)) in.value = c;
         }
         return in;
+    }
+
+    // The readers of numeric primvars (UsdPrimvarReader_string and _matrix are not).
+    static bool isPrimvarReader(const ShaderNode& n) {
+        static const std::set<std::string> ids = {
+            "UsdPrimvarReader_float",  "UsdPrimvarReader_float2", "UsdPrimvarReader_float3",
+            "UsdPrimvarReader_float4", "UsdPrimvarReader_int",    "UsdPrimvarReader_normal",
+            "UsdPrimvarReader_point",  "UsdPrimvarReader_vector"};
+        return ids.count(n.id) > 0;
+    }
+
+    // A primvar reader on an input: the mesh's primvar `varname` at each point, the reader's
+    // fallback on meshes without it. Its index in MaterialResult::primvars; -1 (the input is
+    // the fallback) without a varname.
+    int primvarReader(const std::string& path, const ShaderNode& reader, Vec4* fallback) {
+        const std::string here = "material '" + net_.name + "', reader '" + path + "'";
+        *fallback = lookup(reader.params, "fallback", Vec4(0), asPrimvarValue, "a number", here,
+                           &out_.warnings);
+        const std::string var = lookup(reader.params, "varname", std::string(), asString,
+                                       "a string or token", here, &out_.warnings);
+        if (var.empty()) {
+            out_.warnings.push_back(here + ": no varname; its input is the fallback");
+            return -1;
+        }
+        auto& names = out_.primvars;
+        auto it = std::find(names.begin(), names.end(), var);
+        if (it != names.end()) return int(it - names.begin());
+        names.push_back(var);
+        return int(names.size()) - 1;
     }
 
     NormalInput normal(const std::string& name) {
@@ -628,11 +663,19 @@ MaterialResult translateMaterialNetwork(const NetworkDesc& network) {
     return out;
 }
 
-int appendMaterial(SceneDesc& scene, const MaterialDesc& material,
-                   const std::vector<TextureRef>& textures) {
+int PrimvarSlots::slot(const std::string& name) {
+    return slots_.emplace(name, kVertexColorSlot + 1 + int(slots_.size())).first->second;
+}
+
+int appendMaterial(SceneDesc& scene, MaterialDesc m, const std::vector<TextureRef>& textures,
+                   const std::vector<std::string>& primvars, PrimvarSlots& slots) {
     const int base = int(scene.textures.size());
     scene.textures.insert(scene.textures.end(), textures.begin(), textures.end());
-    MaterialDesc m = material;
+    for (int* pv :
+         {&m.diffuseColor.primvar, &m.emissiveColor.primvar, &m.specularColor.primvar,
+          &m.roughness.primvar, &m.ior.primvar, &m.opacity.primvar, &m.metallic.primvar,
+          &m.clearcoat.primvar, &m.clearcoatRoughness.primvar, &m.specularIntensity.primvar})
+        *pv = *pv >= 0 && size_t(*pv) < primvars.size() ? slots.slot(primvars[size_t(*pv)]) : -1;
     for (int* t :
          {&m.diffuseColor.texture, &m.emissiveColor.texture, &m.roughness.texture, &m.ior.texture,
           &m.opacity.texture, &m.normal.texture, &m.specularColor.texture, &m.metallic.texture,
@@ -644,12 +687,38 @@ int appendMaterial(SceneDesc& scene, const MaterialDesc& material,
     return int(scene.materials.size()) - 1;
 }
 
-MaterialDesc fallbackMaterial(const RGB& displayColor, float displayOpacity) {
-    MaterialDesc m = MaterialDesc::fallback();
+MaterialResult fallbackMaterial(const MeshResult& mesh) {
+    MaterialResult r;
+    MaterialDesc& m = r.material;
+    m.tintByVertexColor = false;
     m.diffuseColor.value =
-        isFinite(displayColor) ? glm::clamp(displayColor, RGB(0), RGB(1)) : RGB(0.18f);
-    m.opacity.value = std::isfinite(displayOpacity) ? clamp01(displayOpacity) : 1.0f;
-    return m;
+        isFinite(mesh.displayColor) ? glm::clamp(mesh.displayColor, RGB(0), RGB(1)) : RGB(0.18f);
+    m.opacity.value = std::isfinite(mesh.displayOpacity) ? clamp01(mesh.displayOpacity) : 1.0f;
+    // Varying ones as if read by primvar readers whose fallbacks are their means.
+    if (mesh.displayColorVaries) {
+        m.diffuseColor.primvar = int(r.primvars.size());
+        r.primvars.push_back("displayColor");
+    }
+    if (mesh.displayOpacityVaries) {
+        m.opacity.primvar = int(r.primvars.size());
+        r.primvars.push_back("displayOpacity");
+    }
+    r.valid = true;
+    return r;
+}
+
+std::vector<MeshPrimvar> meshPrimvars(const MeshResult& mesh, const std::set<std::string>& names,
+                                      PrimvarSlots& slots, std::vector<std::string>* missing) {
+    std::vector<MeshPrimvar> out;
+    for (const std::string& name : names) {
+        auto it = mesh.primvarSets.find(name);
+        if (it == mesh.primvarSets.end()) {
+            missing->push_back(name);
+            continue;
+        }
+        out.push_back({slots.slot(name), it->second.values, it->second.faceVarying});
+    }
+    return out;
 }
 
 namespace {
@@ -795,21 +864,62 @@ std::vector<int> faceMaterials(const MeshResult& mesh,
 
 namespace {
 
-// A 3-component primvar as vertex colours (MeshResult::colorSets), in [0, 1] and finite; a
-// primvar whose layout does not fit the mesh is left out (a material reading it then gets its
-// reader's fallback). Returns "" or why it does not fit.
-std::string addColorSet(const std::string& name, const PrimvarInput& pv, const MeshInput& in,
-                        const CornerMap& corners, MeshResult* r) {
-    ColorSet set;
-    if (pv.interpolation == Interpolation::Constant && pv.values.size() >= 3) {
-        set.colors = {RGB(pv.values[0], pv.values[1], pv.values[2])};
-    } else if (std::string why = layoutPrimvar<3>(pv, in, corners, &set.colors, &set.faceVarying);
+template <int N>
+std::string layoutPrimvarSet(const PrimvarInput& pv, const MeshInput& in, const CornerMap& corners,
+                             PrimvarSet* set) {
+    std::vector<VecN<N>> values;
+    if (pv.interpolation == Interpolation::Constant && pv.values.size() >= N) {
+        values.resize(1);
+        for (int c = 0; c < N; ++c)
+            values[0][c] = pv.values[size_t(c)];
+    } else if (std::string why = layoutPrimvar<N>(pv, in, corners, &values, &set->faceVarying);
                !why.empty()) {
         return why;
     }
-    for (RGB& c : set.colors)
-        c = isFinite(c) ? glm::clamp(c, RGB(0), RGB(1)) : RGB(0.18f);
-    r->colorSets[name] = std::move(set);
+    set->values.resize(values.size());
+    for (size_t i = 0; i < values.size(); ++i) {
+        Vec4 v(N == 1 ? values[i][0] : 0.0f); // a scalar fills the four components
+        for (int c = 0; c < N; ++c)
+            v[c] = values[i][c];
+        set->values[i] = v;
+    }
+    return {};
+}
+
+// A numeric primvar as a PrimvarSet (MeshResult::primvarSets); one whose layout does not fit the
+// mesh is left out (a material reading it then gets its reader's fallback). Returns "" or why it
+// does not fit.
+std::string addPrimvarSet(const std::string& name, const PrimvarInput& pv, const MeshInput& in,
+                          const CornerMap& corners, MeshResult* r) {
+    PrimvarSet set;
+    std::string why;
+    switch (pv.components) {
+    case 1:
+        why = layoutPrimvarSet<1>(pv, in, corners, &set);
+        break;
+    case 2:
+        why = layoutPrimvarSet<2>(pv, in, corners, &set);
+        break;
+    case 3:
+        why = layoutPrimvarSet<3>(pv, in, corners, &set);
+        break;
+    case 4:
+        why = layoutPrimvarSet<4>(pv, in, corners, &set);
+        break;
+    default:
+        return "has " + std::to_string(pv.components) + " components";
+    }
+    if (!why.empty()) return why;
+    size_t bad = 0;
+    for (Vec4& v : set.values)
+        if (!isFinite(v)) {
+            v = Vec4(0);
+            ++bad;
+        }
+    if (bad)
+        r->warnings.push_back("mesh '" + in.name + "': primvar '" + name + "' has " +
+                              std::to_string(bad) + " NaN/Inf value(s); read as 0");
+    r->primvarSets[name] = std::move(set);
     return {};
 }
 
@@ -914,37 +1024,32 @@ MeshResult translateMesh(const MeshInput& in) {
     for (const auto& [name, pv] : in.primvars) {
         std::string why;
         if (name == "points") continue;
-        const std::string colorWhy = name != "normals" && pv.components == 3
-                                         ? addColorSet(name, pv, in, corners, &r)
-                                         : std::string();
+        const std::string setWhy =
+            name != "normals" ? addPrimvarSet(name, pv, in, corners, &r) : std::string();
         if (name == "normals") {
             // UsdGeomMesh: subdivision defines its own normals; authored ones are ignored.
             if (m.scheme != SubdivScheme::None) continue;
             why = layoutPrimvar<3>(pv, in, corners, &m.normals, &m.normalsFaceVarying);
-        } else if (name == "displayColor") {
-            if (pv.components != 3)
-                why = "is not a color3f";
-            else if (pv.values.size() > 3 && pv.interpolation != Interpolation::Constant) {
-                // The colour set laid out and clamped above is the fallback material's colours.
-                why = colorWhy;
-                if (why.empty()) {
-                    const ColorSet& set = r.colorSets.at(name);
-                    m.displayColor = set.colors;
-                    m.colorsFaceVarying = set.faceVarying;
-                    r.displayColor = RGB(1);
-                } else if (const Vec3 mean = meanOf<3>(pv); mean.x >= 0) {
-                    warn("primvar 'displayColor' " + why + "; its mean colour is used");
-                    why.clear();
-                    r.displayColor = mean;
+        } else if (name == "displayColor" || name == "displayOpacity") {
+            // The fallback material's: the mean, and where it varies and fits, the set laid out
+            // above read per point.
+            const bool color = name == "displayColor";
+            if (pv.components != (color ? 3 : 1)) {
+                why = color ? "is not a color3f" : "is not a float";
+                r.primvarSets.erase(name);
+            } else {
+                const Vec3 mean = color ? meanOf<3>(pv) : Vec3(meanOf<1>(pv).x);
+                const bool varies = pv.interpolation != Interpolation::Constant;
+                if (varies && !setWhy.empty())
+                    warn("primvar '" + name + "' " + setWhy + "; its mean is used");
+                if (mean.x >= 0) {
+                    if (color)
+                        r.displayColor = mean;
+                    else
+                        r.displayOpacity = mean.x;
                 }
-            } else if (const Vec3 mean = meanOf<3>(pv); mean.x >= 0) {
-                r.displayColor = mean;
+                (color ? r.displayColorVaries : r.displayOpacityVaries) = varies && setWhy.empty();
             }
-        } else if (name == "displayOpacity") {
-            if (pv.components != 1)
-                why = "is not a float";
-            else if (const float mean = meanOf<1>(pv).x; mean >= 0)
-                r.displayOpacity = mean;
         } else if (pv.components == 2 && pv.interpolation != Interpolation::Constant) {
             UvSet uv;
             why = layoutPrimvar<2>(pv, in, corners, &uv.uvs, &uv.faceVarying);
@@ -962,11 +1067,6 @@ MeshResult translateMesh(const MeshInput& in) {
     }
     r.renderable = true;
     return r;
-}
-
-const ColorSet* chooseColorSet(const MeshResult& mesh, const std::string& primvar) {
-    auto it = mesh.colorSets.find(primvar);
-    return it == mesh.colorSets.end() ? nullptr : &it->second;
 }
 
 const UvSet* chooseUvSet(const MeshResult& mesh, const std::string& primvar) {

@@ -75,10 +75,10 @@ struct MaterialResult {
     MaterialDesc material = MaterialDesc::fallback();
     std::vector<TextureRef> textures; // the material's texture indices point into this list
     std::string uvPrimvar = "st";     // primvar the textures read (UsdPrimvarReader varname)
-    // A UsdPrimvarReader_float3 on diffuseColor: the primvar it reads, whose value at the hit is
-    // the diffuse colour ("" = none), and the reader's fallback for meshes without it.
-    std::string colorPrimvar;
-    RGB colorFallback{0};
+    // The primvars that UsdPrimvarReaders on the material's inputs read (their varnames): an
+    // input's `primvar` is an index into this list, which appendMaterial makes a scene slot. The
+    // input's value is the reader's fallback, for meshes without the primvar.
+    std::vector<std::string> primvars;
     // dermis:unitsPerMm was authored; else the scene's units apply (setUnitsPerMm...).
     bool unitsPerMmAuthored = false;
     std::vector<std::string> warnings;
@@ -90,14 +90,21 @@ struct MaterialResult {
 // cannot use is replaced by the UsdPreviewSurface default and reported.
 MaterialResult translateMaterialNetwork(const NetworkDesc& network);
 
-// Appends a material and its textures to a scene, rebasing texture indices.
-// Returns the new material's index.
-int appendMaterial(SceneDesc& scene, const MaterialDesc& material,
-                   const std::vector<TextureRef>& textures);
+// Scene-wide slots of the primvars that materials read (MeshPrimvar::slot, the material inputs'
+// `primvar`): one per name, numbered from 1 (kVertexColorSlot is glTF's vertex colours).
+class PrimvarSlots {
+  public:
+    int slot(const std::string& name);
 
-// The material a mesh without a bound material renders with: a grey
-// UsdPreviewSurface tinted by displayColor / displayOpacity.
-MaterialDesc fallbackMaterial(const RGB& displayColor, float displayOpacity);
+  private:
+    std::map<std::string, int> slots_;
+};
+
+// Appends a material and its textures to a scene, rebasing texture indices and making the
+// indices of the primvars it reads (`primvars`, MaterialResult::primvars) their scene slots.
+// Returns the new material's index.
+int appendMaterial(SceneDesc& scene, MaterialDesc material, const std::vector<TextureRef>& textures,
+                   const std::vector<std::string>& primvars, PrimvarSlots& slots);
 
 // ---------------------------------------------------------------------------
 // Meshes
@@ -174,24 +181,27 @@ struct UvSet {
     std::vector<Vec2> uvs;
     bool faceVarying = false;
 };
-// A 3-component primvar as MeshDesc's vertex colours: one (constant), per vertex, or per
-// corner (uniform primvars are spread to their faces' corners).
-struct ColorSet {
-    std::vector<RGB> colors;
+// A numeric primvar of 1 to 4 components in MeshDesc's layout, for materials that read it: one
+// value (constant), per vertex (vertex, varying), or per corner (faceVarying; uniform ones are
+// spread to their faces' corners). A scalar fills the four components, so that a colour input
+// reads it as grey; other sizes are padded with zeros.
+struct PrimvarSet {
+    std::vector<Vec4> values;
     bool faceVarying = false;
 };
 
 struct MeshResult {
     MeshDesc mesh;                       // uvs left empty: see uvSets
     std::map<std::string, UvSet> uvSets; // candidate uv sets by primvar name
-    // Candidate vertex colours by primvar name: every 3-component primvar, for a material that
-    // reads one (MaterialResult::colorPrimvar).
-    std::map<std::string, ColorSet> colorSets;
-    // The fallback material's colour: a constant displayColor, else white, and a varying one is
-    // the mesh's vertex colours (MeshDesc::displayColor), which only that material applies.
+    // Every numeric primvar but points and normals, by name, for the materials that read one
+    // (MaterialResult::primvars; meshPrimvars).
+    std::map<std::string, PrimvarSet> primvarSets;
+    // The fallback material's colour and opacity: constant, or the mean of a varying one, which
+    // the fallback material then reads per point (displayColorVaries: primvarSets has it).
     RGB displayColor{0.18f};
-    float displayOpacity = 1; // the mean when varying
-    bool renderable = false;  // false: nothing to render (no faces, no points)
+    float displayOpacity = 1;
+    bool displayColorVaries = false, displayOpacityVaries = false;
+    bool renderable = false; // false: nothing to render (no faces, no points)
     // The materials of the subsets (paths, in order of first use) and, per authored face, the
     // index into them of its subset's; -1: the face is in no subset with a material, and has
     // the mesh's. Both empty without such subsets. A face in two subsets keeps the first's.
@@ -211,8 +221,16 @@ std::vector<int> faceMaterials(const MeshResult& mesh,
 // The uv set a mesh uses with a material that reads `primvar`: that set, else
 // "st", else none.
 const UvSet* chooseUvSet(const MeshResult& mesh, const std::string& primvar);
-// The vertex colours of primvar `primvar`, or null when the mesh has no such primvar.
-const ColorSet* chooseColorSet(const MeshResult& mesh, const std::string& primvar);
+
+// The material a mesh without a bound material renders with: a grey UsdPreviewSurface in the
+// mesh's displayColor and displayOpacity (read per point where they vary).
+MaterialResult fallbackMaterial(const MeshResult& mesh);
+
+// The mesh's primvars of the given names (those its materials read), in their scene slots. A
+// name the mesh has no usable primvar of is left out (its readers' fallbacks apply) and added
+// to `missing`.
+std::vector<MeshPrimvar> meshPrimvars(const MeshResult& mesh, const std::set<std::string>& names,
+                                      PrimvarSlots& slots, std::vector<std::string>* missing);
 
 // ---------------------------------------------------------------------------
 // Camera and AOV conventions

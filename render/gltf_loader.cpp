@@ -553,8 +553,11 @@ struct Loader {
         }
         if (attr("COLOR_0") >= 0 && readFloats(attr("COLOR_0"), 3, f, what + " COLOR_0") &&
             f.size() == nv * 3) {
-            m.displayColor.resize(nv);
-            std::memcpy(m.displayColor.data(), f.data(), f.size() * sizeof(float));
+            MeshPrimvar colors; // kVertexColorSlot: tints the base colour
+            colors.values.reserve(nv);
+            for (size_t v = 0; v < nv; ++v)
+                colors.values.emplace_back(f[3 * v], f[3 * v + 1], f[3 * v + 2], 0);
+            m.primvars.push_back(std::move(colors));
         }
         if (p.indices >= 0) {
             if (size_t(p.indices) >= model.accessors.size() ||

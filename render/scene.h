@@ -3,6 +3,7 @@
 #pragma once
 
 #include "core/math.h"
+#include "core/primvar.h"
 #include "shading/material.h"
 #include "shading/texture.h"
 
@@ -16,6 +17,15 @@ enum class SubdivScheme { None, CatmullClark, Loop, Bilinear };
 enum class FVarInterpolation { None, CornersOnly, CornersPlus1, CornersPlus2, Boundaries, All };
 enum class BoundaryInterpolation { None, EdgeOnly, EdgeAndCorner };
 
+// A primvar of a polygon mesh: one value (constant), one per vertex or one per corner
+// (faceVarying says which when the counts agree). Fewer than four components are padded with
+// zeros.
+struct MeshPrimvar {
+    int slot = kVertexColorSlot;
+    std::vector<Vec4> values;
+    bool faceVarying = false;
+};
+
 // A polygon mesh in object space. Positions are per vertex; normals, uvs and
 // tangents may be per vertex (size == positions) or face-varying (size ==
 // faceVertexIndices). Empty arrays mean "absent".
@@ -26,13 +36,14 @@ struct MeshDesc {
     std::vector<int> faceVertexIndices;
     std::vector<Vec3> normals;
     std::vector<Vec2> uvs;
-    std::vector<Vec4> tangents;    // xyz + handedness sign in w (glTF convention)
-    std::vector<RGB> displayColor; // constant (size 1), per vertex or face-varying
+    std::vector<Vec4> tangents; // xyz + handedness sign in w (glTF convention)
+    // Values that materials read by slot (MaterialDesc inputs' `primvar`; kVertexColorSlot is
+    // the vertex colours): refined and triangulated with the mesh.
+    std::vector<MeshPrimvar> primvars;
     std::vector<int> holeFaces;
     // When an array's size matches both the vertices and the corners, these say
     // which it is (Hydra knows the interpolation; glTF is always per vertex).
-    bool normalsFaceVarying = false, uvsFaceVarying = false, tangentsFaceVarying = false,
-         colorsFaceVarying = false;
+    bool normalsFaceVarying = false, uvsFaceVarying = false, tangentsFaceVarying = false;
 
     SubdivScheme scheme = SubdivScheme::None;
     int refineLevel = 0;

@@ -17,6 +17,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <map>
@@ -72,10 +73,10 @@ struct Polygons {
     std::vector<Vec3> positions;
     std::vector<int> counts, indices;
     std::vector<int> sourceFace;
-    std::vector<Vec2> uvs;      // face-varying (per corner) or empty
-    std::vector<Vec3> normals;  // face-varying or empty
-    std::vector<Vec4> tangents; // face-varying or empty
-    std::vector<RGB> colors;    // face-varying or empty
+    std::vector<Vec2> uvs;                // face-varying (per corner) or empty
+    std::vector<Vec3> normals;            // face-varying or empty
+    std::vector<Vec4> tangents;           // face-varying or empty
+    std::vector<PrimvarChannel> primvars; // face-varying (per corner)
     std::vector<int> creaseIndices, cornerIndices;
     std::vector<float> creaseSharpness, cornerSharpness;
     std::vector<int> holes;
@@ -96,6 +97,40 @@ std::vector<T> toCorners(const std::vector<T>& attr, bool faceVaryingHint, size_
     for (int c : keptCorners)
         out.push_back(faceVarying ? attr[c] : attr[srcIdx[c]]);
     return out;
+}
+
+// The mesh's primvars per kept corner. One whose size fits neither the vertices nor the corners,
+// or whose slot repeats an earlier one's, is left out; non-finite values become 0: each warned.
+void validatePrimvars(const MeshDesc& d, const std::string& name,
+                      const std::vector<int>& keptCorners, Polygons& p) {
+    for (const MeshPrimvar& pv : d.primvars) {
+        const std::string what = "mesh '" + name + "': primvar slot " + std::to_string(pv.slot);
+        if (pv.values.empty()) continue;
+        if (std::any_of(p.primvars.begin(), p.primvars.end(),
+                        [&](const PrimvarChannel& c) { return c.slot == pv.slot; })) {
+            logOnce(LogLevel::Warning, "pvslot:" + what,
+                    what + " is given twice; the first is used");
+            continue;
+        }
+        PrimvarChannel ch;
+        ch.slot = pv.slot;
+        ch.corners = toCorners(pv.values, pv.faceVarying, d.positions.size(), d.faceVertexIndices,
+                               keptCorners);
+        if (ch.corners.empty() && !keptCorners.empty()) {
+            logOnce(LogLevel::Warning, "pvsize:" + what,
+                    what + ": its size matches neither vertices nor corners; ignored");
+            continue;
+        }
+        bool finite = true;
+        for (Vec4& v : ch.corners)
+            if (!isFinite(v)) {
+                v = Vec4(0);
+                finite = false;
+            }
+        if (!finite)
+            logOnce(LogLevel::Warning, "pvnan:" + what, what + ": NaN/Inf values read as 0");
+        p.primvars.push_back(std::move(ch));
+    }
 }
 
 Polygons validate(const MeshDesc& d) {
@@ -149,7 +184,7 @@ Polygons validate(const MeshDesc& d) {
     p.uvs = toCorners(d.uvs, d.uvsFaceVarying, nv, d.faceVertexIndices, keptCorners);
     p.normals = toCorners(d.normals, d.normalsFaceVarying, nv, d.faceVertexIndices, keptCorners);
     p.tangents = toCorners(d.tangents, d.tangentsFaceVarying, nv, d.faceVertexIndices, keptCorners);
-    p.colors = toCorners(d.displayColor, d.colorsFaceVarying, nv, d.faceVertexIndices, keptCorners);
+    validatePrimvars(d, name, keptCorners, p);
     for (const Vec2& uv : p.uvs)
         if (!isFinite(uv)) {
             logWarning("mesh '" + name + "': NaN/Inf texture coordinates; UVs ignored");
@@ -195,6 +230,9 @@ void weldByPosition(Polygons& p) {
 
 void triangulate(const Polygons& p, TriMesh& out) {
     out.positions = p.positions;
+    out.primvars.resize(p.primvars.size());
+    for (size_t j = 0; j < p.primvars.size(); ++j)
+        out.primvars[j].slot = p.primvars[j].slot;
     size_t corner = 0;
     std::vector<bool> hole(p.counts.size(), false);
     for (int h : p.holes)
@@ -209,7 +247,8 @@ void triangulate(const Polygons& p, TriMesh& out) {
                     if (!p.uvs.empty()) out.uvs.push_back(p.uvs[ci]);
                     if (!p.normals.empty()) out.normals.push_back(p.normals[ci]);
                     if (!p.tangents.empty()) out.tangents.push_back(p.tangents[ci]);
-                    if (!p.colors.empty()) out.colors.push_back(p.colors[ci]);
+                    for (size_t j = 0; j < p.primvars.size(); ++j)
+                        out.primvars[j].corners.push_back(p.primvars[j].corners[ci]);
                 }
                 out.sourceFace.push_back(uint32_t(p.sourceFace[f]));
             }
@@ -253,12 +292,44 @@ void fillMissingNormals(TriMesh& m) {
         }
 }
 
-// The base level OpenSubdiv refines from: the topology, its scheme and options, and the uvs as
-// an indexed face-varying channel (identical values share an index).
+// The base level OpenSubdiv refines from: the topology, its scheme and options, and the uvs and
+// primvars as indexed face-varying channels (identical values share an index): the uvs are
+// channel 0 when there are any, the primvars follow in order.
 struct Topology {
     std::unique_ptr<Far::TopologyRefiner> refiner;
     std::vector<OsdPrimvar<2>> uvValues;
+    std::vector<std::vector<OsdPrimvar<4>>> primvarValues;
+    int primvarChannel(size_t k) const { return int(k) + (uvValues.empty() ? 0 : 1); }
 };
+
+// Per-corner values as an indexed face-varying channel: bit-identical values (-0 as +0) share
+// an index.
+template <int N, class T>
+void indexFaceVarying(const std::vector<T>& corners, std::vector<int>* index,
+                      std::vector<OsdPrimvar<N>>* values) {
+    using Key = std::array<uint32_t, N>;
+    struct KeyHash {
+        size_t operator()(const Key& k) const {
+            size_t h = 0;
+            for (uint32_t x : k)
+                h = h * 0x9E3779B1u ^ x;
+            return h;
+        }
+    };
+    std::unordered_map<Key, int, KeyHash> seen;
+    index->reserve(corners.size());
+    for (const T& c : corners) {
+        Key key;
+        OsdPrimvar<N> value;
+        for (int i = 0; i < N; ++i) {
+            value.v[i] = c[i] + 0.0f;
+            key[size_t(i)] = floatToBits(value.v[i]);
+        }
+        auto [it, inserted] = seen.emplace(key, int(values->size()));
+        if (inserted) values->push_back(value);
+        index->push_back(it->second);
+    }
+}
 
 Topology createTopology(const MeshDesc& d, const Polygons& p, const std::string& name) {
     Sdc::SchemeType scheme = Sdc::SCHEME_CATMARK;
@@ -299,25 +370,24 @@ Topology createTopology(const MeshDesc& d, const Polygons& p, const std::string&
     desc.numHoles = int(p.holes.size());
     desc.holeIndices = p.holes.data();
 
-    // UVs become an indexed face-varying channel: identical values share an index.
-    std::vector<int> uvIndex;
-    std::vector<OsdPrimvar<2>> uvValues;
-    Far::TopologyDescriptor::FVarChannel channel;
+    Topology topology;
+    std::vector<std::vector<int>> indices(p.primvars.size() + 1);
+    std::vector<Far::TopologyDescriptor::FVarChannel> channels;
     if (!p.uvs.empty()) {
-        std::unordered_map<uint64_t, int> seen;
-        uvIndex.reserve(p.uvs.size());
-        for (const Vec2& uv : p.uvs) {
-            const uint64_t key =
-                (uint64_t(floatToBits(uv.x + 0.0f)) << 32) | floatToBits(uv.y + 0.0f);
-            auto [it, inserted] = seen.emplace(key, int(uvValues.size()));
-            if (inserted) uvValues.push_back({{uv.x, uv.y}});
-            uvIndex.push_back(it->second);
-        }
-        channel.numValues = int(uvValues.size());
-        channel.valueIndices = uvIndex.data();
-        desc.numFVarChannels = 1;
-        desc.fvarChannels = &channel;
+        indexFaceVarying(p.uvs, &indices.back(), &topology.uvValues);
+        channels.emplace_back();
+        channels.back().numValues = int(topology.uvValues.size());
+        channels.back().valueIndices = indices.back().data();
     }
+    topology.primvarValues.resize(p.primvars.size());
+    for (size_t k = 0; k < p.primvars.size(); ++k) {
+        indexFaceVarying(p.primvars[k].corners, &indices[k], &topology.primvarValues[k]);
+        channels.emplace_back();
+        channels.back().numValues = int(topology.primvarValues[k].size());
+        channels.back().valueIndices = indices[k].data();
+    }
+    desc.numFVarChannels = int(channels.size());
+    desc.fvarChannels = channels.data();
 
     // OpenSubdiv prints its warnings and errors to stdout, which may be a host's data stream
     // (usdcat, a farm's log parser): they go through the log instead, once each. Installed on
@@ -335,12 +405,32 @@ Topology createTopology(const MeshDesc& d, const Polygons& p, const std::string&
     }();
     (void)quiet;
     using Factory = Far::TopologyRefinerFactory<Far::TopologyDescriptor>;
-    Topology topology;
     topology.refiner.reset(Factory::Create(desc, Factory::Options(scheme, opts)));
     if (!topology.refiner)
         logWarning("mesh '" + name + "': OpenSubdiv rejected the topology; rendered unrefined");
-    topology.uvValues = std::move(uvValues);
     return topology;
+}
+
+// A face-varying channel refined to `level` and taken to its limit (only refined where the mesh
+// is not manifold: OpenSubdiv's limit masks need a manifold neighbourhood).
+template <int N>
+std::vector<OsdPrimvar<N>> limitFaceVarying(const Far::TopologyRefiner& refiner,
+                                            const Far::PrimvarRefiner& pr, int level, int channel,
+                                            const std::vector<OsdPrimvar<N>>& base, bool manifold) {
+    std::vector<OsdPrimvar<N>> fv(size_t(refiner.GetNumFVarValuesTotal(channel)));
+    std::copy(base.begin(), base.end(), fv.begin());
+    OsdPrimvar<N>* src = fv.data();
+    for (int l = 1; l <= level; ++l) {
+        OsdPrimvar<N>* dst = src + refiner.GetLevel(l - 1).GetNumFVarValues(channel);
+        pr.InterpolateFaceVarying(l, src, dst, channel);
+        src = dst;
+    }
+    std::vector<OsdPrimvar<N>> limit(size_t(refiner.GetLevel(level).GetNumFVarValues(channel)));
+    if (manifold)
+        pr.LimitFaceVarying(src, limit, channel);
+    else
+        std::copy(src, src + limit.size(), limit.begin());
+    return limit;
 }
 
 // Uniform refinement to `level` (Far), limit positions and normals at the last level's vertices:
@@ -348,7 +438,6 @@ Topology createTopology(const MeshDesc& d, const Polygons& p, const std::string&
 bool refineUniform(Topology& topology, const Polygons& p, int level, const std::string& name,
                    TriMesh& out) {
     std::unique_ptr<Far::TopologyRefiner>& refiner = topology.refiner;
-    const std::vector<OsdPrimvar<2>>& uvValues = topology.uvValues;
     Far::TopologyRefiner::UniformOptions uo(level);
     uo.fullTopologyInLastLevel = true;
     refiner->RefineUniform(uo);
@@ -356,23 +445,12 @@ bool refineUniform(Topology& topology, const Polygons& p, int level, const std::
     std::vector<OsdPrimvar<3>> verts(refiner->GetNumVerticesTotal());
     for (size_t i = 0; i < p.positions.size(); ++i)
         verts[i] = {{p.positions[i].x, p.positions[i].y, p.positions[i].z}};
-    std::vector<OsdPrimvar<2>> fv;
-    if (!uvValues.empty()) {
-        fv.resize(refiner->GetNumFVarValuesTotal(0));
-        std::copy(uvValues.begin(), uvValues.end(), fv.begin());
-    }
     Far::PrimvarRefiner pr(*refiner);
     OsdPrimvar<3>* src = verts.data();
-    OsdPrimvar<2>* fsrc = fv.data();
     for (int l = 1; l <= level; ++l) {
         OsdPrimvar<3>* dst = src + refiner->GetLevel(l - 1).GetNumVertices();
         pr.Interpolate(l, src, dst);
         src = dst;
-        if (!fv.empty()) {
-            OsdPrimvar<2>* fdst = fsrc + refiner->GetLevel(l - 1).GetNumFVarValues(0);
-            pr.InterpolateFaceVarying(l, fsrc, fdst, 0);
-            fsrc = fdst;
-        }
     }
     const Far::TopologyLevel& last = refiner->GetLevel(level);
     const int nLast = last.GetNumVertices();
@@ -391,13 +469,12 @@ bool refineUniform(Topology& topology, const Polygons& p, int level, const std::
     else
         std::copy(src, src + nLast, limitP.begin());
     std::vector<OsdPrimvar<2>> limitUv;
-    if (!fv.empty()) {
-        limitUv.resize(last.GetNumFVarValues(0));
-        if (manifold)
-            pr.LimitFaceVarying(fsrc, limitUv, 0);
-        else
-            std::copy(fsrc, fsrc + limitUv.size(), limitUv.begin());
-    }
+    if (!topology.uvValues.empty())
+        limitUv = limitFaceVarying(*refiner, pr, level, 0, topology.uvValues, manifold);
+    std::vector<std::vector<OsdPrimvar<4>>> limitPrimvars;
+    for (size_t k = 0; k < topology.primvarValues.size(); ++k)
+        limitPrimvars.push_back(limitFaceVarying(*refiner, pr, level, topology.primvarChannel(k),
+                                                 topology.primvarValues[k], manifold));
 
     out.positions.resize(nLast);
     std::vector<Vec3> vn(nLast);
@@ -410,7 +487,6 @@ bool refineUniform(Topology& topology, const Polygons& p, int level, const std::
     }
     // Free the refinement levels' points before the per-corner arrays exist (the peak).
     std::vector<OsdPrimvar<3>>().swap(verts);
-    std::vector<OsdPrimvar<2>>().swap(fv);
     std::vector<OsdPrimvar<3>>().swap(limitP);
     std::vector<OsdPrimvar<3>>().swap(du);
     std::vector<OsdPrimvar<3>>().swap(dv);
@@ -424,6 +500,11 @@ bool refineUniform(Topology& topology, const Polygons& p, int level, const std::
     out.sourceFace.reserve(triangles);
     std::vector<uint32_t> uvCorner;
     if (!limitUv.empty()) uvCorner.reserve(3 * triangles);
+    out.primvars.resize(limitPrimvars.size());
+    for (size_t k = 0; k < limitPrimvars.size(); ++k) {
+        out.primvars[k].slot = p.primvars[k].slot;
+        out.primvars[k].corners.reserve(3 * triangles);
+    }
     for (int f = 0; f < last.GetNumFaces(); ++f) {
         if (last.IsFaceHole(f)) continue;
         int base = f;
@@ -436,6 +517,11 @@ bool refineUniform(Topology& topology, const Polygons& p, int level, const std::
             for (int ci : {0, k, k + 1}) {
                 out.indices.push_back(uint32_t(fvIdx[ci]));
                 if (!limitUv.empty()) uvCorner.push_back(uint32_t(fuv[ci]));
+                for (size_t j = 0; j < limitPrimvars.size(); ++j) {
+                    const int value = last.GetFaceFVarValues(f, topology.primvarChannel(j))[ci];
+                    const OsdPrimvar<4>& x = limitPrimvars[j][size_t(value)];
+                    out.primvars[j].corners.emplace_back(x.v[0], x.v[1], x.v[2], x.v[3]);
+                }
             }
             out.sourceFace.push_back(uint32_t(p.sourceFace[base]));
         }
@@ -471,6 +557,9 @@ struct SurfaceSamples {
         return Vec3(a[3 * c], a[3 * c + 1], a[3 * c + 2]);
     }
     static Vec2 vec2(const std::vector<float>& a, size_t c) { return Vec2(a[2 * c], a[2 * c + 1]); }
+    static Vec4 vec4(const std::vector<float>& a, size_t c) {
+        return Vec4(a[4 * c], a[4 * c + 1], a[4 * c + 2], a[4 * c + 3]);
+    }
 };
 
 // The tangent along the texture's u of a surface with derivatives dpdu, dpdv over its own
@@ -527,6 +616,10 @@ bool tessellateLimitSurface(const Topology& topology, const Polygons& p, int lev
         std::max(level, 6));
     Bfr::RefinerSurfaceFactory<Cache> factory(refiner, factoryOptions);
     const bool withUv = !topology.uvValues.empty();
+    const size_t primvarCount = topology.primvarValues.size();
+    std::vector<Bfr::SurfaceFactory::FVarID> fvarIds(primvarCount + (withUv ? 1 : 0));
+    for (size_t k = 0; k < fvarIds.size(); ++k)
+        fvarIds[k] = Bfr::SurfaceFactory::FVarID(k);
     const int rate = 1 << level;
 
     // One tessellation pattern per face size (the scheme fixes the parameterization).
@@ -609,27 +702,38 @@ bool tessellateLimitSurface(const Topology& topology, const Polygons& p, int lev
         mesh.tangents.resize(3 * triangles);
     }
     mesh.sourceFace.resize(triangles);
+    mesh.primvars.resize(primvarCount);
+    for (size_t k = 0; k < primvarCount; ++k) {
+        mesh.primvars[k].slot = p.primvars[k].slot;
+        mesh.primvars[k].corners.resize(3 * triangles);
+    }
     const float* meshPoints = &p.positions[0].x;
     const float* meshUvs = withUv ? topology.uvValues[0].v : nullptr;
     std::atomic<bool> finite{true}, evaluated{true};
     const auto tessellateFaces = [&](const tbb::blocked_range<Far::Index>& range) {
-        Bfr::Surface<float> surface, uvSurface;
+        // The uvs' surface first, then the primvars'; one set of samples each.
+        Bfr::Surface<float> surface;
+        std::vector<Bfr::Surface<float>> fvarSurfaces(fvarIds.size());
         SurfaceSamples xyz(3), uv(2);
+        std::vector<SurfaceSamples> primvars(primvarCount, SurfaceSamples(4));
         std::vector<uint32_t> pointIndex;
         std::vector<Vec3> pointNormal;
         std::vector<Vec4> pointTangent;
         for (Far::Index f = range.begin(); f != range.end(); ++f) {
             const Pattern* pattern = facePattern[f];
             if (!pattern) continue;
-            // Both surfaces from one gathering of the face's neighbourhood.
-            if (!factory.InitSurfaces(f, &surface, withUv ? &uvSurface : nullptr, nullptr,
-                                      withUv ? 1 : 0)) {
+            // Every surface from one gathering of the face's neighbourhood.
+            if (!factory.InitSurfaces(f, &surface, fvarSurfaces.data(), fvarIds.data(),
+                                      int(fvarIds.size()))) {
                 evaluated = false;
                 return;
             }
             const size_t n = pattern->coords.size() / 2;
             xyz.evaluate(surface, meshPoints, pattern->coords);
-            if (withUv) uv.evaluate(uvSurface, meshUvs, pattern->coords);
+            if (withUv) uv.evaluate(fvarSurfaces[0], meshUvs, pattern->coords);
+            for (size_t k = 0; k < primvarCount; ++k)
+                primvars[k].evaluate(fvarSurfaces[size_t(topology.primvarChannel(k))],
+                                     topology.primvarValues[k][0].v, pattern->coords);
             // The pattern's points in the shared numbering; the owner writes each position.
             const auto verts = base.GetFaceVertices(f);
             const auto edges = base.GetFaceEdges(f);
@@ -669,6 +773,8 @@ bool tessellateLimitSurface(const Topology& topology, const Polygons& p, int lev
                     const size_t k = size_t(j == 0 ? a : j == 1 ? b : c), corner = 3 * t + j;
                     mesh.indices[corner] = pointIndex[k];
                     mesh.normals[corner] = pointNormal[k];
+                    for (size_t q = 0; q < primvarCount; ++q)
+                        mesh.primvars[q].corners[corner] = primvars[q].vec4(primvars[q].value, k);
                     if (!withUv) continue;
                     mesh.uvs[corner] = uv.vec2(uv.value, k);
                     mesh.tangents[corner] = pointTangent[k];
@@ -739,10 +845,13 @@ void displaceVertices(TriMesh& m, const DisplacementFn& height, const std::strin
 } // namespace
 
 size_t TriMesh::bytes() const {
+    size_t primvarBytes = primvars.capacity() * sizeof(PrimvarChannel);
+    for (const PrimvarChannel& ch : primvars)
+        primvarBytes += ch.corners.capacity() * sizeof(Vec4);
     return positions.capacity() * sizeof(Vec3) + indices.capacity() * sizeof(uint32_t) +
            normals.capacity() * sizeof(Vec3) + uvs.capacity() * sizeof(Vec2) +
-           tangents.capacity() * sizeof(Vec4) + colors.capacity() * sizeof(RGB) +
-           sourceFace.capacity() * sizeof(uint32_t);
+           tangents.capacity() * sizeof(Vec4) + sourceFace.capacity() * sizeof(uint32_t) +
+           primvarBytes;
 }
 
 bool isClosedSurface(const MeshDesc& desc) {
@@ -829,6 +938,10 @@ TriMesh buildTriMesh(const MeshDesc& desc, RefineStats* stats, const Displacemen
         triangulate(p, out);
     }
     fillMissingNormals(out);
+    // Finite inputs can refine to non-finite values (the limit of values near FLT_MAX).
+    for (PrimvarChannel& ch : out.primvars)
+        for (Vec4& v : ch.corners)
+            if (!isFinite(v)) v = Vec4(0);
     if (displace) {
         displaceVertices(out, *displacement, desc.name.empty() ? "<unnamed mesh>" : desc.name);
         st.displaced = true;

@@ -18,7 +18,7 @@ ShadingContext makeShadingContext(const World& world, const SurfaceHit& hit, con
     ctx.normalToWorld = world.normalMatrix(hit.instance);
     ctx.uv = hit.uv;
     ctx.uvFootprint = coneWidth * hit.uvPerWorld;
-    if (hit.hasColor) ctx.vertexColor = hit.color;
+    ctx.primvars = world.primvarsAt(hit);
     return ctx;
 }
 

@@ -12,9 +12,8 @@ namespace dermis {
 ShadingContext makeShadingContext(const World& world, const SurfaceHit& hit, const Vec3& wo,
                                   float coneWidth);
 
-// The hit's material in `mode` (already resolved: see ShadingOptions::modeFor), with the
-// mesh's displayColor tinting materials that have no colour texture (UsdPreviewSurface's
-// fallback).
+// The hit's material in `mode` (already resolved: see ShadingOptions::modeFor), its inputs
+// reading the mesh's primvars there where they are bound to them.
 void shadeHit(const World& world, const SurfaceHit& hit, const ShadingContext& ctx,
               ShadingMode mode, NormalMapChoice normalMap, ShadedSurface* out);
 

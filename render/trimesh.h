@@ -4,6 +4,7 @@
 #pragma once
 
 #include "core/math.h"
+#include "core/primvar.h"
 
 #include <cstdint>
 #include <functional>
@@ -13,13 +14,13 @@
 namespace dermis {
 
 struct TriMesh {
-    std::vector<Vec3> positions;      // object space, one per vertex
-    std::vector<uint32_t> indices;    // three per triangle
-    std::vector<Vec3> normals;        // per corner (3 per triangle), unit
-    std::vector<Vec2> uvs;            // per corner; empty when the mesh has none
-    std::vector<Vec4> tangents;       // per corner; xyz unit, w = handedness (+1 / -1)
-    std::vector<RGB> colors;          // per corner; empty when none
-    std::vector<uint32_t> sourceFace; // the input face each triangle comes from (elementId)
+    std::vector<Vec3> positions;          // object space, one per vertex
+    std::vector<uint32_t> indices;        // three per triangle
+    std::vector<Vec3> normals;            // per corner (3 per triangle), unit
+    std::vector<Vec2> uvs;                // per corner; empty when the mesh has none
+    std::vector<Vec4> tangents;           // per corner; xyz unit, w = handedness (+1 / -1)
+    std::vector<PrimvarChannel> primvars; // per corner (MeshDesc::primvars)
+    std::vector<uint32_t> sourceFace;     // the input face each triangle comes from (elementId)
 
     size_t triangleCount() const { return indices.size() / 3; }
     size_t bytes() const; // heap memory of the arrays

@@ -576,12 +576,24 @@ void World::surfacePoint(int ii, uint32_t tri, float b1, float b2, SurfaceHit* h
         const float worldArea = glm::length(ng) * inst.areaScale;
         hit->uvPerWorld = worldArea > 0 ? std::sqrt(uvArea / worldArea) : 0;
     }
-    hit->hasColor = !m.colors.empty();
-    if (hit->hasColor) hit->color = b0 * m.colors[c] + b1 * m.colors[c + 1] + b2 * m.colors[c + 2];
+    hit->b1 = b1;
+    hit->b2 = b2;
     hit->instance = ii;
     hit->triangle = tri;
     hit->face = tri < m.sourceFace.size() ? m.sourceFace[tri] : tri;
     hit->material = faceMaterial(inst, hit->face);
+}
+
+PrimvarPoint World::primvarsAt(const SurfaceHit& hit) const {
+    PrimvarPoint at;
+    if (hit.instance < 0 || size_t(hit.instance) >= instances_.size()) return at;
+    const TriMesh& m = triangles(instances_[hit.instance]);
+    if (m.primvars.empty()) return at;
+    at.channels = &m.primvars;
+    at.corner = 3 * size_t(hit.triangle);
+    at.b1 = hit.b1;
+    at.b2 = hit.b2;
+    return at;
 }
 
 int World::triangleMaterial(int instance, uint32_t tri) const {

@@ -32,8 +32,7 @@ struct SurfaceHit {
     Vec4 tangent{1, 0, 0, 1};
     Vec2 uv{0};
     bool hasUv = false;
-    RGB color{1};
-    bool hasColor = false;
+    float b1 = 0, b2 = 0; // barycentrics in the triangle (for its primvars)
     float uvPerWorld = 0; // sqrt(uv area / world area) of the triangle, for texture footprints
     int instance = -1;
     uint32_t triangle = 0;
@@ -154,6 +153,8 @@ class World {
     const LightSet& lights() const { return lights_; }
     const InstanceDesc& instance(int i) const { return instances_[i].desc; }
     const Mat3& normalMatrix(int instance) const { return instances_[instance].normalXf; }
+    // The hit triangle's primvars at the hit point (none for a miss).
+    PrimvarPoint primvarsAt(const SurfaceHit& hit) const;
     const WorldStats& stats() const { return stats_; }
     // Meshes with a skin material that are not closed (some edge, after welding
     // by position, has only one face): a random walk inside them can leak out.

@@ -84,15 +84,20 @@ namespace {
 
 float evalFloat(const FloatInput& in, const TextureStore& store,
                 const std::vector<TextureHandle>& tex, const ShadingContext& ctx) {
-    if (in.texture < 0 || size_t(in.texture) >= tex.size()) return in.value;
-    const Vec4 t = store.lookup(tex[in.texture], ctx.uv, ctx.uvFootprint);
-    return t[std::clamp(in.channel, 0, 3)];
+    Vec4 v;
+    if (in.texture >= 0 && size_t(in.texture) < tex.size())
+        v = store.lookup(tex[in.texture], ctx.uv, ctx.uvFootprint);
+    else if (!ctx.primvars.read(in.primvar, &v))
+        return in.value;
+    return v[std::clamp(in.channel, 0, 3)];
 }
 
 RGB evalColor(const ColorInput& in, const TextureStore& store,
               const std::vector<TextureHandle>& tex, const ShadingContext& ctx) {
-    if (in.texture < 0 || size_t(in.texture) >= tex.size()) return in.value;
-    return RGB(store.lookup(tex[in.texture], ctx.uv, ctx.uvFootprint));
+    if (in.texture >= 0 && size_t(in.texture) < tex.size())
+        return RGB(store.lookup(tex[in.texture], ctx.uv, ctx.uvFootprint));
+    Vec4 v;
+    return ctx.primvars.read(in.primvar, &v) ? RGB(v) : in.value;
 }
 
 // A normal map's texel value (already scaled to [-1, 1]) as a world-space normal.
@@ -133,8 +138,12 @@ RGB clampColor(const RGB& c);
 // The diffuse colour at the point, tinted by the vertex colour where no texture gives it.
 RGB baseColorAt(const MaterialDesc& m, const TextureStore& store,
                 const std::vector<TextureHandle>& tex, const ShadingContext& ctx) {
-    const RGB c = evalColor(m.diffuseColor, store, tex, ctx);
-    return clampColor(m.diffuseColor.texture < 0 && m.tintByVertexColor ? c * ctx.vertexColor : c);
+    RGB c = evalColor(m.diffuseColor, store, tex, ctx);
+    Vec4 tint;
+    if (m.diffuseColor.texture < 0 && m.tintByVertexColor &&
+        ctx.primvars.read(kVertexColorSlot, &tint))
+        c *= RGB(tint);
+    return clampColor(c);
 }
 
 float clampFinite(float v, float lo, float hi, float fallback) {
@@ -272,10 +281,8 @@ void shadePreview(const MaterialDesc& m, const TextureStore& store,
 } // namespace
 
 float evalOpacity(const MaterialDesc& m, const TextureStore& store,
-                  const std::vector<TextureHandle>& textures, Vec2 uv) {
-    if (m.opacity.texture < 0 && m.opacity.value >= 1) return 1;
-    ShadingContext ctx;
-    ctx.uv = uv;
+                  const std::vector<TextureHandle>& textures, const ShadingContext& ctx) {
+    if (m.opacity.texture < 0 && m.opacity.primvar < 0 && m.opacity.value >= 1) return 1;
     float a = clampFinite(evalFloat(m.opacity, store, textures, ctx), 0, 1, 1);
     if (m.opacityThreshold > 0) a = a < m.opacityThreshold ? 0.0f : 1.0f;
     return a;
@@ -341,7 +348,7 @@ void shadeSurface(const MaterialDesc& m, const TextureStore& store,
     out->bsdf.finalize();
     const RGB e = evalColor(m.emissiveColor, store, textures, ctx);
     out->emission = isFinite(e) ? glm::max(e, RGB(0)) : RGB(0);
-    out->opacity = evalOpacity(m, store, textures, ctx.uv);
+    out->opacity = evalOpacity(m, store, textures, ctx);
 }
 
 } // namespace dermis

@@ -8,6 +8,7 @@
 #pragma once
 
 #include "bsdf.h"
+#include "core/primvar.h"
 #include "texture.h"
 
 #include <optional>
@@ -44,14 +45,18 @@ std::string normalMapChoiceNameList();
 
 // A material input: a constant, or a texture (index into the scene's texture
 // list) whose first channel(s) give the value.
+// Or a mesh primvar (a slot of the mesh's PrimvarChannels, read by a UsdPrimvarReader): where
+// the mesh has none, the value is the reader's fallback.
 struct FloatInput {
     float value = 0;
     int texture = -1;
-    int channel = 0; // which texture channel (UsdUVTexture outputs r, g, b, a)
+    int channel = 0; // which texture or primvar channel (UsdUVTexture outputs r, g, b, a)
+    int primvar = -1;
 };
 struct ColorInput {
     RGB value{0};
     int texture = -1;
+    int primvar = -1;
 };
 enum class NormalSpace { Tangent, Object };
 struct NormalInput {
@@ -121,8 +126,8 @@ struct MaterialDesc {
     MaterialType type = MaterialType::PreviewSurface;
 
     ColorInput diffuseColor{RGB(0.18f)}; // skin: diffuse albedo
-    // An untextured diffuseColor is multiplied by the mesh's vertex colours (glTF's COLOR_0,
-    // USD's displayColor on the fallback material); UsdPreviewSurface ignores displayColor.
+    // An untextured diffuseColor is multiplied by the mesh's vertex colours (glTF's COLOR_0, the
+    // primvar of kVertexColorSlot); UsdPreviewSurface ignores displayColor.
     bool tintByVertexColor = true;
     ColorInput emissiveColor{RGB(0)};
     FloatInput roughness{0.5f};
@@ -163,9 +168,8 @@ struct ShadingContext {
     Mat3 normalToWorld{1};   // object-space normal maps: inverse transpose of the object's matrix
     Vec2 uv{0};
     float uvFootprint = 0; // texture filter width in uv units
-    // The mesh's vertex colour (displayColor, glTF COLOR_0) at the point: it multiplies the
-    // diffuse colour of materials that have no colour texture.
-    RGB vertexColor{1};
+    // The mesh's primvars at the point (the vertex colours among them).
+    PrimvarPoint primvars;
 };
 
 struct ShadingOptions {
@@ -213,9 +217,9 @@ void shadeSurface(const MaterialDesc& m, const TextureStore& store,
                   const ShadingOptions& options, ShadedSurface* out,
                   const MaterialRuntime* runtime = nullptr);
 
-// Opacity only (for shadow rays through cut-outs), without building a Bsdf.
+// Opacity only, without building a Bsdf (ctx's uv and primvars).
 float evalOpacity(const MaterialDesc& m, const TextureStore& store,
-                  const std::vector<TextureHandle>& textures, Vec2 uv);
+                  const std::vector<TextureHandle>& textures, const ShadingContext& ctx);
 
 // True when the three diffuse normal maps are the same input: then the
 // per-channel path is skipped entirely.

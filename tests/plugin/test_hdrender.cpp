@@ -9,6 +9,7 @@
 #include "pxr/usd/usd/zipFile.h"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <map>
 #include <set>
@@ -434,36 +435,71 @@ TEST(HdRender, TexturesThroughAUriResolverAreRead) {
         << "the resolver's texture did not reach the material";
 }
 
+namespace {
+
+// A stage of two unit quads side by side under a dome, seen head-on (the frame spans x in
+// [-1.2, 1.2]): the left one from x = -1.1, the right one from x = 0.1, each with the given
+// body (primvars, a binding), then `materials`.
+std::string twoQuadsStage(const std::string& name, const std::string& left,
+                          const std::string& right, const std::string& materials) {
+    const std::string stage = outPath(name + ".usda");
+    auto quad = [](const char* prim, float x0, const std::string& body) {
+        char points[160];
+        std::snprintf(points, sizeof points,
+                      "[(%g, -0.5, 0), (%g, -0.5, 0), (%g, 0.5, 0), (%g, 0.5, 0)]", x0, x0 + 1,
+                      x0 + 1, x0);
+        return std::string("    def Mesh \"") + prim +
+               "\" (\n        prepend apiSchemas = [\"MaterialBindingAPI\"]\n    )\n    {\n"
+               "        int[] faceVertexCounts = [4]\n        int[] faceVertexIndices = [0, 1, 2, "
+               "3]\n"
+               "        point3f[] points = " +
+               points + "\n" + body + "    }\n";
+    };
+    std::ofstream(stage) << stageWithCamera(30, 16, "(0, 0, 3)")
+                         << "    def DomeLight \"Sky\"\n    {\n    }\n"
+                         << quad("Left", -1.1f, left) << quad("Right", 0.1f, right) << materials
+                         << "}\n";
+    return stage;
+}
+
+// The albedo AOV of a twoQuadsStage on one Hydra path, read on its middle row.
+struct QuadsAlbedo {
+    Image image;
+    std::string log;
+    Vec3 at(float x) const {
+        const int px = int((x / 1.2f * 0.5f + 0.5f) * float(image.width)); // 1.2: the half width
+        return image.rgb(px, image.height / 2);
+    }
+};
+QuadsAlbedo renderQuadsAlbedo(const std::string& stage, bool sceneIndex, int spp) {
+    const std::string out = stage + (sceneIndex ? ".si.exr" : ".exr");
+    QuadsAlbedo r;
+    r.log = renderOk(stage + " -o " + out + " --aov albedo --width 96 --height 64 --spp " +
+                     std::to_string(spp) + (sceneIndex ? " --scene-index" : ""));
+    r.image = readExr(out);
+    return r;
+}
+
+const char* const kRedBlueVertices =
+    R"(        color3f[] primvars:%s = [(1, 0, 0), (0, 0, 1), (0, 0, 1), (1, 0, 0)] (
+            interpolation = "vertex"
+        )
+)";
+std::string redBlueVertices(const char* primvar) {
+    char text[256];
+    std::snprintf(text, sizeof text, kRedBlueVertices, primvar);
+    return text;
+}
+
+} // namespace
+
 // displayColor per vertex colours the fallback material of a mesh with no material, and not a
 // bound material (UsdPreviewSurface ignores it, as Storm does).
 TEST(HdRender, VertexDisplayColorTintsOnlyTheFallbackMaterial) {
-    const std::string stage = outPath("display_color.usda");
-    std::ofstream(stage) << stageWithCamera(30, 16, "(0, 0, 3)") << R"(
-    def DomeLight "Sky"
-    {
-    }
-    def Mesh "Painted"
-    {
-        int[] faceVertexCounts = [4]
-        int[] faceVertexIndices = [0, 1, 2, 3]
-        point3f[] points = [(-1.1, -0.5, 0), (-0.1, -0.5, 0), (-0.1, 0.5, 0), (-1.1, 0.5, 0)]
-        color3f[] primvars:displayColor = [(1, 0, 0), (0, 0, 1), (0, 0, 1), (1, 0, 0)] (
-            interpolation = "vertex"
-        )
-    }
-    def Mesh "Bound" (
-        prepend apiSchemas = ["MaterialBindingAPI"]
-    )
-    {
-        int[] faceVertexCounts = [4]
-        int[] faceVertexIndices = [0, 1, 2, 3]
-        point3f[] points = [(0.1, -0.5, 0), (1.1, -0.5, 0), (1.1, 0.5, 0), (0.1, 0.5, 0)]
-        color3f[] primvars:displayColor = [(1, 0, 0), (0, 0, 1), (0, 0, 1), (1, 0, 0)] (
-            interpolation = "vertex"
-        )
-        rel material:binding = </World/Grey>
-    }
-    def Material "Grey"
+    const std::string stage = twoQuadsStage("display_color", redBlueVertices("displayColor"),
+                                            redBlueVertices("displayColor") +
+                                                "        rel material:binding = </World/Grey>\n",
+                                            R"(    def Material "Grey"
     {
         token outputs:surface.connect = </World/Grey/Surface.outputs:surface>
         def Shader "Surface"
@@ -473,20 +509,13 @@ TEST(HdRender, VertexDisplayColorTintsOnlyTheFallbackMaterial) {
             token outputs:surface
         }
     }
-}
-)";
-    const std::string out = outPath("display_color.exr");
-    renderOk(stage + " -o " + out + " --aov albedo --width 96 --height 64 --spp 1");
-    const Image a = readExr(out);
-    // Columns a tenth of each quad in from its left and right edges, on the middle row.
-    auto at = [&](float x) {
-        const int px = int((x / 1.2f * 0.5f + 0.5f) * float(a.width)); // 1.2: the half width
-        return a.rgb(px, a.height / 2);
-    };
-    const Vec3 left = at(-1.0f), right = at(-0.2f), boundLeft = at(0.2f), boundRight = at(1.0f);
+)");
+    // Columns a tenth of each quad in from its left and right edges.
+    const QuadsAlbedo a = renderQuadsAlbedo(stage, false, 1);
+    const Vec3 left = a.at(-1.0f), right = a.at(-0.2f);
     EXPECT_GT(left.x, 3 * left.z) << "the red vertices' side is not red";
     EXPECT_GT(right.z, 3 * right.x) << "the blue vertices' side is not blue";
-    for (const Vec3& c : {boundLeft, boundRight}) {
+    for (const Vec3& c : {a.at(0.2f), a.at(1.0f)}) {
         EXPECT_GT(c.x, 0.2f);
         EXPECT_NEAR(c.x, c.z, 0.01f) << "the bound material took the displayColor";
     }
@@ -495,33 +524,9 @@ TEST(HdRender, VertexDisplayColorTintsOnlyTheFallbackMaterial) {
 // A UsdPrimvarReader_float3 on a bound material's diffuseColor reads the mesh's primvar of its
 // varname (here per vertex), on both Hydra paths; a mesh without it gets the reader's fallback.
 TEST(HdRender, PrimvarReaderOnDiffuseColorReadsTheMeshsPrimvar) {
-    const std::string stage = outPath("primvar_reader.usda");
-    std::ofstream(stage) << stageWithCamera(30, 16, "(0, 0, 3)") << R"(
-    def DomeLight "Sky"
-    {
-    }
-    def Mesh "Tinted" (
-        prepend apiSchemas = ["MaterialBindingAPI"]
-    )
-    {
-        int[] faceVertexCounts = [4]
-        int[] faceVertexIndices = [0, 1, 2, 3]
-        point3f[] points = [(-1.1, -0.5, 0), (-0.1, -0.5, 0), (-0.1, 0.5, 0), (-1.1, 0.5, 0)]
-        color3f[] primvars:tint = [(1, 0, 0), (0, 0, 1), (0, 0, 1), (1, 0, 0)] (
-            interpolation = "vertex"
-        )
-        rel material:binding = </World/Painted>
-    }
-    def Mesh "Untinted" (
-        prepend apiSchemas = ["MaterialBindingAPI"]
-    )
-    {
-        int[] faceVertexCounts = [4]
-        int[] faceVertexIndices = [0, 1, 2, 3]
-        point3f[] points = [(0.1, -0.5, 0), (1.1, -0.5, 0), (1.1, 0.5, 0), (0.1, 0.5, 0)]
-        rel material:binding = </World/Painted>
-    }
-    def Material "Painted"
+    const std::string binding = "        rel material:binding = </World/Painted>\n";
+    const std::string stage = twoQuadsStage("primvar_reader", redBlueVertices("tint") + binding,
+                                            binding, R"(    def Material "Painted"
     {
         token outputs:surface.connect = </World/Painted/Surface.outputs:surface>
         def Shader "Surface"
@@ -538,28 +543,62 @@ TEST(HdRender, PrimvarReaderOnDiffuseColorReadsTheMeshsPrimvar) {
             float3 outputs:result
         }
     }
-}
-)";
+)");
     for (const bool sceneIndex : {false, true}) {
         SCOPED_TRACE(sceneIndex ? "scene-index path" : "scene-delegate path");
-        const std::string out =
-            outPath(sceneIndex ? "primvar_reader.si.exr" : "primvar_reader.exr");
-        const std::string log =
-            renderOk(stage + " -o " + out + " --aov albedo --width 96 --height 64 --spp 1" +
-                     (sceneIndex ? " --scene-index" : ""));
-        EXPECT_NE(log.find("mesh '/World/Untinted' has no usable primvar 'tint'"),
-                  std::string::npos)
-            << log;
-        const Image a = readExr(out);
-        auto at = [&](float x) {
-            const int px = int((x / 1.2f * 0.5f + 0.5f) * float(a.width)); // 1.2: the half width
-            return a.rgb(px, a.height / 2);
-        };
-        const Vec3 left = at(-1.0f), right = at(-0.2f), fallback = at(0.6f);
+        const QuadsAlbedo a = renderQuadsAlbedo(stage, sceneIndex, 1);
+        EXPECT_NE(a.log.find("mesh '/World/Right' has no usable primvar 'tint'"), std::string::npos)
+            << a.log;
+        const Vec3 left = a.at(-1.0f), right = a.at(-0.2f), fallback = a.at(0.6f);
         EXPECT_GT(left.x, 3 * left.z) << "the red vertices' side is not red";
         EXPECT_GT(right.z, 3 * right.x) << "the blue vertices' side is not blue";
         EXPECT_GT(fallback.y, 3 * fallback.x) << "the mesh without the primvar is not the fallback";
         EXPECT_GT(fallback.y, 3 * fallback.z);
+    }
+}
+
+// A UsdPrimvarReader_float on a bound material's opacity, and a varying displayOpacity on a mesh
+// without a material, are read per point on both Hydra paths: each quad is see-through where its
+// left vertices' value is 0 and solid where its right vertices' is 1.
+TEST(HdRender, PrimvarReadersAndDisplayOpacityVaryOverTheMesh) {
+    const std::string stage =
+        twoQuadsStage("primvar_opacity", R"(        float[] primvars:mask = [0, 1, 1, 0] (
+            interpolation = "vertex"
+        )
+        rel material:binding = </World/Cutout>
+)",
+                      R"(        color3f[] primvars:displayColor = [(0.8, 0.8, 0.8)]
+        float[] primvars:displayOpacity = [0, 1, 1, 0] (
+            interpolation = "vertex"
+        )
+)",
+                      R"(    def Material "Cutout"
+    {
+        token outputs:surface.connect = </World/Cutout/Surface.outputs:surface>
+        def Shader "Surface"
+        {
+            uniform token info:id = "UsdPreviewSurface"
+            color3f inputs:diffuseColor = (0.8, 0.8, 0.8)
+            float inputs:opacity.connect = </World/Cutout/Mask.outputs:result>
+            token outputs:surface
+        }
+        def Shader "Mask"
+        {
+            uniform token info:id = "UsdPrimvarReader_float"
+            string inputs:varname = "mask"
+            float inputs:fallback = 1
+            float outputs:result
+        }
+    }
+)");
+    for (const bool sceneIndex : {false, true}) {
+        SCOPED_TRACE(sceneIndex ? "scene-index path" : "scene-delegate path");
+        const QuadsAlbedo a = renderQuadsAlbedo(stage, sceneIndex, 64);
+        for (const float left : {-1.0f, 0.2f}) {
+            const float seeThrough = a.at(left).y, solid = a.at(left + 0.8f).y;
+            EXPECT_GT(solid, 0.5f) << "the quad at " << left << " is not solid on its right";
+            EXPECT_LT(seeThrough, 0.3f * solid) << "the quad at " << left << " is not see-through";
+        }
     }
 }
 

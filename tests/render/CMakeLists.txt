@@ -1,6 +1,6 @@
 dermis_add_test(test_render
   SOURCES test_subdiv.cpp test_displacement.cpp test_gltf.cpp test_analytic.cpp test_robustness.cpp test_skin_modes.cpp test_golden.cpp
-    test_subsurface.cpp test_dipole.cpp test_hybrid.cpp test_walk_profile.cpp test_geometry_cache.cpp test_tiles.cpp test_coherent.cpp test_face_materials.cpp test_light_linking.cpp
+    test_subsurface.cpp test_dipole.cpp test_hybrid.cpp test_walk_profile.cpp test_geometry_cache.cpp test_tiles.cpp test_coherent.cpp test_face_materials.cpp test_light_linking.cpp test_primvars.cpp
   LIBS dermis_render dermis_preprocess)
 target_include_directories(test_render PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_compile_definitions(test_render PRIVATE DERMIS_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")

@@ -283,12 +283,23 @@ TEST(TranslateMaterial, AppendMaterialRebasesTextureIndices) {
     MaterialDesc m;
     m.diffuseColor.texture = 0;
     m.diffuseNormal[2].texture = 1;
-    const int i = appendMaterial(scene, m, {TextureRef(), TextureRef()});
+    m.opacity.primvar = 1;
+    m.roughness.primvar = 0;
+    m.metallic.primvar = 7; // not in the list: no primvar
+    PrimvarSlots slots;
+    EXPECT_EQ(slots.slot("first"), 1) << "slot 0 is the vertex colours'";
+    const int i = appendMaterial(scene, m, {TextureRef(), TextureRef()}, {"mask", "first"}, slots);
     EXPECT_EQ(i, 0);
     EXPECT_EQ(scene.textures.size(), 5u);
     EXPECT_EQ(scene.materials[0].diffuseColor.texture, 3);
     EXPECT_EQ(scene.materials[0].diffuseNormal[2].texture, 4);
     EXPECT_EQ(scene.materials[0].roughness.texture, -1);
+    // Primvar indices become the scene's slots, one per name.
+    EXPECT_EQ(scene.materials[0].opacity.primvar, 1);
+    EXPECT_EQ(scene.materials[0].roughness.primvar, 2);
+    EXPECT_EQ(scene.materials[0].metallic.primvar, -1);
+    EXPECT_EQ(scene.materials[0].diffuseColor.primvar, -1);
+    EXPECT_EQ(slots.slot("mask"), 2);
 }
 
 namespace {
@@ -374,80 +385,117 @@ TEST(TranslateMesh, UniformAndConstantPrimvarsBecomePerCorner) {
     EXPECT_TRUE(r.mesh.normalsFaceVarying);
     EXPECT_EQ(r.mesh.normals[5], Vec3(0, 0, -1));
     EXPECT_EQ(r.uvSets.count("st"), 0u); // a constant st is no uv set
-    // A uniform displayColor: each face's corners carry its colour, the fallback is white.
-    ASSERT_EQ(r.mesh.displayColor.size(), 7u);
-    EXPECT_TRUE(r.mesh.colorsFaceVarying);
-    EXPECT_EQ(r.mesh.displayColor[0], Vec3(1, 0, 0));
-    EXPECT_EQ(r.mesh.displayColor[6], Vec3(0, 0, 1));
-    EXPECT_EQ(r.displayColor, Vec3(1));
+    // A uniform displayColor: each face's corners carry its colour; its mean is the fallback.
+    const PrimvarSet& colors = r.primvarSets.at("displayColor");
+    ASSERT_EQ(colors.values.size(), 7u);
+    EXPECT_TRUE(colors.faceVarying);
+    EXPECT_EQ(colors.values[0], Vec4(1, 0, 0, 0));
+    EXPECT_EQ(colors.values[6], Vec4(0, 0, 1, 0));
+    EXPECT_TRUE(r.displayColorVaries);
+    EXPECT_EQ(r.displayColor, Vec3(0.5f, 0, 0.5f));
     EXPECT_FALSE(anyWarningHas(r.warnings, "displayColor"));
 }
 
-TEST(TranslateMesh, DisplayColorAtEveryInterpolationTintsOnlyTheFallback) {
+TEST(TranslateMesh, DisplayColorAndOpacityAtEveryInterpolationAreReadByTheFallbackOnly) {
     MeshInput in = quad();
     in.primvars["displayColor"] =
         primvar(Interpolation::Vertex, 3, {1, 0, 0, 0, 1, 0, 0, 0, 1, 2, 2, NAN});
+    in.primvars["displayOpacity"] = primvar(Interpolation::Vertex, 1, {1, 0.5f, 0.25f, 0});
     MeshResult r = translateMesh(in);
-    ASSERT_EQ(r.mesh.displayColor.size(), 4u);
-    EXPECT_FALSE(r.mesh.colorsFaceVarying);
-    EXPECT_EQ(r.mesh.displayColor[1], Vec3(0, 1, 0));
-    EXPECT_EQ(r.mesh.displayColor[3], Vec3(0.18f)) << "a NaN colour is replaced, others clamped";
+    const PrimvarSet& colors = r.primvarSets.at("displayColor");
+    ASSERT_EQ(colors.values.size(), 4u);
+    EXPECT_FALSE(colors.faceVarying);
+    EXPECT_EQ(colors.values[1], Vec4(0, 1, 0, 0));
+    EXPECT_EQ(colors.values[3], Vec4(0)) << "a NaN value is read as 0";
+    EXPECT_TRUE(anyWarningHas(r.warnings, "primvar 'displayColor' has 1 NaN/Inf value(s)"));
+    EXPECT_EQ(r.primvarSets.at("displayOpacity").values[1], Vec4(0.5f)) << "a scalar fills all";
+    EXPECT_FLOAT_EQ(r.displayOpacity, 0.4375f);
+    // The fallback material reads both per point, their means as the readers' fallbacks.
+    MaterialResult fallback = fallbackMaterial(r);
+    ASSERT_TRUE(fallback.valid);
+    EXPECT_EQ(fallback.primvars, (std::vector<std::string>{"displayColor", "displayOpacity"}));
+    EXPECT_EQ(fallback.material.diffuseColor.primvar, 0);
+    EXPECT_EQ(fallback.material.opacity.primvar, 1);
+    EXPECT_FLOAT_EQ(fallback.material.opacity.value, 0.4375f);
+    EXPECT_FALSE(fallback.material.tintByVertexColor);
+
     in.primvars["displayColor"] =
         primvar(Interpolation::FaceVarying, 3, {1, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 1});
+    in.primvars.erase("displayOpacity");
     r = translateMesh(in);
-    EXPECT_TRUE(r.mesh.colorsFaceVarying);
-    EXPECT_EQ(r.mesh.displayColor[2], Vec3(0, 0, 1));
-    // The wrong count: a warning naming the primvar, and its mean on the fallback material.
+    EXPECT_TRUE(r.primvarSets.at("displayColor").faceVarying);
+    EXPECT_EQ(r.primvarSets.at("displayColor").values[2], Vec4(0, 0, 1, 0));
+    EXPECT_EQ(fallbackMaterial(r).primvars, std::vector<std::string>{"displayColor"});
+    // The wrong count: a warning naming the primvar, and its mean, constant, on the fallback.
     in.primvars["displayColor"] = primvar(Interpolation::Vertex, 3, {1, 0, 0, 0, 0, 1});
     r = translateMesh(in);
-    EXPECT_TRUE(r.mesh.displayColor.empty());
+    EXPECT_FALSE(r.displayColorVaries);
     EXPECT_EQ(r.displayColor, Vec3(0.5f, 0, 0.5f));
     EXPECT_TRUE(anyWarningHas(r.warnings, "primvar 'displayColor' vertex primvar has 2 values"));
-    // The fallback material takes the vertex colours; a material network does not.
-    EXPECT_TRUE(fallbackMaterial(RGB(1), 1).tintByVertexColor);
+    fallback = fallbackMaterial(r);
+    EXPECT_TRUE(fallback.primvars.empty());
+    EXPECT_EQ(fallback.material.diffuseColor.value, RGB(0.5f, 0, 0.5f));
+    // A constant one is no per-point primvar of the fallback.
+    in.primvars["displayColor"] = primvar(Interpolation::Constant, 3, {0.2f, 0.3f, 0.4f});
+    EXPECT_TRUE(fallbackMaterial(translateMesh(in)).primvars.empty());
+    // A material network ignores displayColor.
     EXPECT_FALSE(translateMaterialNetwork(network(surface())).material.tintByVertexColor);
 }
 
-// A UsdPrimvarReader_float3 on diffuseColor: the mesh's primvar of that name (any
-// interpolation) becomes the vertex colours that make the diffuse colour.
-TEST(TranslateMesh, APrimvarReaderOnDiffuseColorReadsTheMeshsColours) {
+// UsdPrimvarReader_float, _float2, _float3 and _float4 on any input: the mesh's primvar of that
+// name (any interpolation, indices applied) at each point, the reader's fallback where the mesh
+// has none.
+TEST(TranslateMesh, PrimvarReadersOnAnyInputReadTheMeshsPrimvars) {
     ShaderNode s = surface();
-    s.connections["diffuseColor"] = {"/Looks/M/Tint", "result"};
     NetworkDesc net = network(s);
-    ShaderNode reader;
-    reader.id = "UsdPrimvarReader_float3";
-    reader.params["varname"] = std::string("tint");
-    reader.params["fallback"] = Vec3(0.2f, 0.3f, 0.4f);
-    net.nodes["/Looks/M/Tint"] = reader;
+    auto addReader = [&](const std::string& input, const std::string& type, const std::string& var,
+                         ParamValue fallback) {
+        const std::string path = "/Looks/M/" + input;
+        net.nodes[net.surface].connections[input] = {path, "result"};
+        ShaderNode reader;
+        reader.id = "UsdPrimvarReader_" + type;
+        if (!var.empty()) reader.params["varname"] = var;
+        reader.params["fallback"] = fallback;
+        net.nodes[path] = reader;
+    };
+    addReader("diffuseColor", "float3", "tint", Vec3(0.2f, 0.3f, 0.4f));
+    addReader("opacity", "float", "mask", 0.75f);
+    addReader("roughness", "float4", "mask", Vec4(0.3f, 0, 0, 1)); // one primvar, two readers
+    addReader("emissiveColor", "float", "glow", 0.1f);             // a scalar as a colour
+    addReader("metallic", "float", "", 0.6f);                      // no varname
     const MaterialResult m = translateMaterialNetwork(net);
     ASSERT_TRUE(m.valid);
-    EXPECT_TRUE(m.warnings.empty()) << m.warnings.front();
-    EXPECT_EQ(m.colorPrimvar, "tint");
-    EXPECT_EQ(m.colorFallback, RGB(0.2f, 0.3f, 0.4f));
-    EXPECT_TRUE(m.material.tintByVertexColor);
-    EXPECT_EQ(m.material.diffuseColor.value, RGB(1)) << "the colour is the primvar's alone";
+    EXPECT_EQ(m.primvars, (std::vector<std::string>{"tint", "glow", "mask"}));
+    EXPECT_EQ(m.material.diffuseColor.primvar, 0);
+    EXPECT_EQ(m.material.diffuseColor.value, RGB(0.2f, 0.3f, 0.4f)) << "the reader's fallback";
+    EXPECT_EQ(m.material.emissiveColor.primvar, 1);
+    EXPECT_EQ(m.material.emissiveColor.value, RGB(0.1f));
+    EXPECT_EQ(m.material.opacity.primvar, 2);
+    EXPECT_EQ(m.material.opacity.value, 0.75f);
+    EXPECT_EQ(m.material.roughness.primvar, 2);
+    EXPECT_EQ(m.material.roughness.value, 0.3f);
+    EXPECT_EQ(m.material.metallic.primvar, -1);
+    EXPECT_EQ(m.material.metallic.value, 0.6f) << "without a varname the input is the fallback";
+    EXPECT_TRUE(anyWarningHas(m.warnings, "reader '/Looks/M/metallic': no varname"));
+    EXPECT_FALSE(m.material.tintByVertexColor);
 
     MeshInput in = quad();
-    in.primvars["tint"] = primvar(Interpolation::Vertex, 3, {1, 0, 0, 0, 1, 0, 0, 0, 1, 2, 2, NAN});
-    in.primvars["grey"] = primvar(Interpolation::Constant, 3, {0.5f, 0.5f, 0.5f});
+    in.primvars["tint"] = primvar(Interpolation::Vertex, 3, {1, 0, 0, 0, 1, 0, 0, 0, 1, 2, 2, 2});
+    in.primvars["mask"] = primvar(Interpolation::Uniform, 1, {0.5f});
     in.primvars["short"] = primvar(Interpolation::Uniform, 3, {1, 1, 1, 0, 0, 0});
     const MeshResult r = translateMesh(in);
-    const ColorSet* tint = chooseColorSet(r, "tint");
-    ASSERT_NE(tint, nullptr);
-    ASSERT_EQ(tint->colors.size(), 4u);
-    EXPECT_EQ(tint->colors[1], RGB(0, 1, 0));
-    EXPECT_EQ(tint->colors[3], RGB(0.18f)) << "a NaN colour is replaced, others clamped";
-    ASSERT_NE(chooseColorSet(r, "grey"), nullptr);
-    EXPECT_EQ(chooseColorSet(r, "grey")->colors, std::vector<RGB>{RGB(0.5f)});
-    EXPECT_EQ(chooseColorSet(r, "short"), nullptr) << "2 uniform values for 1 face";
-    EXPECT_EQ(chooseColorSet(r, "missing"), nullptr);
-
-    // Without a varname the reader has nothing to read: its fallback is the colour.
-    net.nodes["/Looks/M/Tint"].params.erase("varname");
-    const MaterialResult none = translateMaterialNetwork(net);
-    EXPECT_TRUE(none.colorPrimvar.empty());
-    EXPECT_EQ(none.material.diffuseColor.value, RGB(0.2f, 0.3f, 0.4f));
-    EXPECT_TRUE(anyWarningHas(none.warnings, "no varname"));
+    PrimvarSlots slots;
+    std::vector<std::string> missing;
+    const std::vector<MeshPrimvar> pvs =
+        meshPrimvars(r, {"tint", "mask", "short", "glow"}, slots, &missing);
+    ASSERT_EQ(pvs.size(), 2u);
+    EXPECT_EQ(missing, (std::vector<std::string>{"glow", "short"})) << "2 uniform values, 1 face";
+    EXPECT_EQ(pvs[0].slot, slots.slot("mask"));
+    EXPECT_EQ(pvs[0].values, std::vector<Vec4>(4, Vec4(0.5f))) << "uniform: per corner";
+    EXPECT_TRUE(pvs[0].faceVarying);
+    EXPECT_EQ(pvs[1].slot, slots.slot("tint"));
+    EXPECT_EQ(pvs[1].values[3], Vec4(2, 2, 2, 0)) << "values as authored: shading clamps";
+    EXPECT_FALSE(pvs[1].faceVarying);
 }
 
 TEST(TranslateMesh, BadPrimvarsWarnNamingThePrimAndAreIgnored) {
