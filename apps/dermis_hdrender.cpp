@@ -130,7 +130,7 @@ int parseArgs(int argc, char** argv, Options* o) {
            "samples per pixel (convergedSamplesPerPixel)")
         ->check(CLI::Range(1, 1 << 24));
     app.add_option("--aov", o->aovs,
-                   "color, depth, normal, primId, instanceId, elementId, albedo, primvars:st; "
+                   "color, depth, normal, primId, instanceId, elementId, albedo, primvars:NAME; "
                    "the first to OUT, others to OUT's name + .AOV")
         ->delimiter(',');
     app.add_option("--renderer", o->renderer, "render delegate display name or plugin id");

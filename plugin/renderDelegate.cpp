@@ -286,9 +286,13 @@ HdAovDescriptor HdDermisRenderDelegate::GetDefaultAovDescriptor(TfToken const& n
     if (name == HdAovTokens->primId || name == HdAovTokens->instanceId ||
         name == HdAovTokens->elementId)
         return HdAovDescriptor(HdFormatInt32, false, VtValue(-1));
-    // Primvar AOVs: the texture coordinates (the engine carries no other primvar to the film).
+    // Primvar AOVs: the texture coordinates the materials read, and any primvar (three
+    // components, as hdEmbree gives them; a host may bind a buffer of another size).
     static const TfToken st = HdAovTokensMakePrimvar(TfToken("st"));
     if (name == st) return HdAovDescriptor(HdFormatFloat32Vec2, false, VtValue(GfVec2f(0)));
+    std::string primvar;
+    if (HdDermisPrimvarAov(name, &primvar))
+        return HdAovDescriptor(HdFormatFloat32Vec3, false, VtValue(GfVec3f(0)));
     return HdAovDescriptor(); // invalid: hosts drop the AOV
 }
 

@@ -14,8 +14,10 @@ PXR_NAMESPACE_OPEN_SCOPE
 
 namespace dh = dermis::hydra;
 
-dermis::SceneDesc HdDermisRenderParam::BuildScene(const TfTokenVector& renderTags,
-                                                  const HdDermisSceneOptions& options) const {
+dermis::SceneDesc
+HdDermisRenderParam::BuildScene(const TfTokenVector& renderTags,
+                                const HdDermisSceneOptions& options,
+                                std::map<std::string, int>* aovPrimvarSlots) const {
     std::lock_guard<std::mutex> lock(_mutex);
     dermis::SceneDesc scene;
     // The mirror's maps are ordered by path, so the scene (and with a fixed
@@ -80,20 +82,25 @@ dermis::SceneDesc HdDermisRenderParam::BuildScene(const TfTokenVector& renderTag
             desc.uvs = uv->uvs;
             desc.uvsFaceVarying = uv->faceVarying;
         }
-        std::set<std::string> primvarNames;
+        std::set<std::string> primvarNames = options.aovPrimvars;
         for (const dh::MaterialResult* material : reads)
             primvarNames.insert(material->primvars.begin(), material->primvars.end());
         std::vector<std::string> missing;
         desc.primvars = dh::meshPrimvars(*rec.mesh, primvarNames, primvarSlots, &missing);
         for (const std::string& name : missing)
-            dermis::logOnce(dermis::LogLevel::Warning, "primvar:" + path.GetString() + name,
-                            "mesh '" + path.GetString() + "' has no usable primvar '" + name +
-                                "' that its material reads; the primvar reader's fallback is "
-                                "used");
+            if (std::any_of(reads.begin(), reads.end(), [&](const dh::MaterialResult* m) {
+                    return std::count(m->primvars.begin(), m->primvars.end(), name) > 0;
+                }))
+                dermis::logOnce(dermis::LogLevel::Warning, "primvar:" + path.GetString() + name,
+                                "mesh '" + path.GetString() + "' has no usable primvar '" + name +
+                                    "' that its material reads; the primvar reader's fallback is "
+                                    "used");
         // The primvars are chosen here, by the materials: part of the mesh's cached identity.
         size_t chosen = std::hash<std::string>{}(uvSet);
-        for (const dermis::MeshPrimvar& pv : desc.primvars)
-            chosen = dermis::hashCombine(chosen, size_t(pv.slot));
+        for (const std::string& name : primvarNames)
+            chosen =
+                dermis::hashCombine(chosen, dermis::hashCombine(std::hash<std::string>{}(name),
+                                                                size_t(primvarSlots.slot(name))));
         desc.cacheSlot = rec.cacheSlot;
         desc.cacheVersion = dermis::hashCombine(rec.cacheVersion, chosen);
         const int meshIndex = int(scene.meshes.size());
@@ -117,6 +124,11 @@ dermis::SceneDesc HdDermisRenderParam::BuildScene(const TfTokenVector& renderTag
         scene.lights.back().shadowLinkGroup = groups.group(light.shadowLink);
         if (light.light.type == dermis::LightType::Dome)
             scene.lights.back().visibleToCamera = options.domeVisibleToCamera;
+    }
+    if (aovPrimvarSlots) {
+        aovPrimvarSlots->clear();
+        for (const std::string& name : options.aovPrimvars)
+            (*aovPrimvarSlots)[name] = primvarSlots.slot(name);
     }
     return scene;
 }

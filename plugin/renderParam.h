@@ -20,6 +20,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 
 PXR_NAMESPACE_OPEN_SCOPE
 
@@ -56,8 +57,11 @@ struct HdDermisSceneOptions {
     // The stage's scale (dermis:metersPerUnit, which dermis-hdrender sets from the stage's
     // metersPerUnit): skin materials that do not author dermis:unitsPerMm scatter in it.
     float unitsPerMm = dermis::kUsdDefaultUnitsPerMm;
+    // The primvars that AOVs show ("primvars:NAME"): every mesh that has one carries it.
+    std::set<std::string> aovPrimvars;
     bool operator==(const HdDermisSceneOptions& o) const {
-        return domeVisibleToCamera == o.domeVisibleToCamera && unitsPerMm == o.unitsPerMm;
+        return domeVisibleToCamera == o.domeVisibleToCamera && unitsPerMm == o.unitsPerMm &&
+               aovPrimvars == o.aovPrimvars;
     }
     bool operator!=(const HdDermisSceneOptions& o) const { return !(*this == o); }
 };
@@ -104,9 +108,11 @@ class HdDermisRenderParam final : public HdRenderParam {
 
     // The engine scene for the current mirror: visible meshes whose render
     // tag is in `renderTags` (all when empty), their materials (or a
-    // displayColor fallback), and the lights.
+    // displayColor fallback), and the lights. `aovPrimvarSlots`, when given, gets the scene
+    // slot of each of options.aovPrimvars.
     dermis::SceneDesc BuildScene(const TfTokenVector& renderTags,
-                                 const HdDermisSceneOptions& options) const;
+                                 const HdDermisSceneOptions& options,
+                                 std::map<std::string, int>* aovPrimvarSlots = nullptr) const;
 
   private:
     HdRenderThread* _thread;

@@ -129,6 +129,11 @@ void HdDermisRenderPass::_Execute(HdRenderPassStateSharedPtr const& state,
     const HdRenderPassAovBindingVector& bindings = state->GetAovBindings();
     if (bindings != _config.bindings) {
         _config.bindings = bindings;
+        // The primvars the AOVs show: the meshes carry them into the World.
+        _config.scene.aovPrimvars.clear();
+        std::string primvar;
+        for (const HdRenderPassAovBinding& b : bindings)
+            if (HdDermisPrimvarAov(b.aovName, &primvar)) _config.scene.aovPrimvars.insert(primvar);
         restart = true;
     }
     if (renderTags != _config.renderTags) {

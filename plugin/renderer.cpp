@@ -41,6 +41,13 @@ bool _AovOf(const TfToken& name, dermis::Aov* aov) {
 
 } // namespace
 
+bool HdDermisPrimvarAov(const TfToken& aovName, std::string* primvar) {
+    const HdParsedAovToken parsed(aovName);
+    if (!parsed.isPrimvar || parsed.name == TfToken("st")) return false;
+    *primvar = parsed.name.GetString();
+    return true;
+}
+
 HdDermisRenderTimes HdDermisRenderer::GetTimes() const {
     std::lock_guard<std::mutex> lock(_statsMutex);
     HdDermisRenderTimes t = _times;
@@ -54,7 +61,9 @@ bool HdDermisRenderer::_UpdateWorld() {
         _config.scene == _worldScene)
         return true;
     const auto t0 = std::chrono::steady_clock::now();
-    dermis::SceneDesc scene = _param->BuildScene(_config.renderTags, _config.scene);
+    std::map<std::string, int> aovPrimvarSlots;
+    dermis::SceneDesc scene =
+        _param->BuildScene(_config.renderTags, _config.scene, &aovPrimvarSlots);
     dermis::ensureLight(scene);
     const double sceneSeconds = dermis::secondsSince(t0);
     const auto t1 = std::chrono::steady_clock::now();
@@ -76,6 +85,7 @@ bool HdDermisRenderer::_UpdateWorld() {
         _times.world = dermis::secondsSince(t1);
     }
     _world = std::move(world);
+    _aovPrimvarSlots = std::move(aovPrimvarSlots);
     _worldVersion = version;
     _worldTags = _config.renderTags;
     _worldScene = _config.scene;
@@ -86,13 +96,22 @@ void HdDermisRenderer::_WriteAovs(const dermis::Film& film) const {
     const int x0 = _config.dataWindow.GetMinX(), y0 = _config.dataWindow.GetMinY();
     for (const HdRenderPassAovBinding& b : _config.bindings) {
         auto* buffer = dynamic_cast<HdDermisRenderBuffer*>(b.renderBuffer);
+        if (!buffer) continue;
         dermis::Aov aov;
-        if (!buffer || !_AovOf(b.aovName, &aov)) continue;
-        dermis::Image image = film.resolve(aov);
-        if (aov == dermis::Aov::Depth)
-            for (float& d : image.pixels)
-                d = dermis::hydra::hydraDepth(_config.projection, d);
-        buffer->WriteImage(image, x0, y0);
+        std::string primvar;
+        if (_AovOf(b.aovName, &aov)) {
+            dermis::Image image = film.resolve(aov);
+            if (aov == dermis::Aov::Depth)
+                for (float& d : image.pixels)
+                    d = dermis::hydra::hydraDepth(_config.projection, d);
+            buffer->WriteImage(image, x0, y0);
+        } else if (HdDermisPrimvarAov(b.aovName, &primvar) && _world) {
+            auto slot = _aovPrimvarSlots.find(primvar);
+            buffer->WriteImage(
+                dermis::primvarAov(*_world, film,
+                                   slot != _aovPrimvarSlots.end() ? slot->second : -1),
+                x0, y0);
+        }
     }
 }
 

@@ -21,6 +21,10 @@
 
 PXR_NAMESPACE_OPEN_SCOPE
 
+// The primvar a "primvars:NAME" AOV shows, other than st (the engine's uv AOV); false for the
+// other AOVs.
+bool HdDermisPrimvarAov(const TfToken& aovName, std::string* primvar);
+
 struct HdDermisRenderConfig {
     dermis::RenderSettings settings;
     dermis::CameraDesc camera;
@@ -94,6 +98,7 @@ class HdDermisRenderer {
     int _worldVersion = -1;
     TfTokenVector _worldTags;
     HdDermisSceneOptions _worldScene;
+    std::map<std::string, int> _aovPrimvarSlots; // of _world's scene
     std::atomic<int> _completedSamples{0};
     std::atomic<bool> _converged{false};
     mutable std::mutex _statsMutex;

@@ -46,6 +46,11 @@ struct PixelFirstHit {
     Vec3 normal{0};
     Vec2 uv{0};
     int32_t primId = -1, instanceId = -1, elementId = -1;
+    // Where the hit is in the World (instance -1: nothing hit), for the AOVs that the World
+    // resolves (primvarAov).
+    int32_t instance = -1;
+    uint32_t triangle = 0;
+    float b1 = 0, b2 = 0;
 };
 
 class Film {
@@ -70,6 +75,7 @@ class Film {
     RGB* colorSum() { return color_.data(); }
     RGB* albedoSum() { return albedo_.data(); }
     PixelFirstHit* firstHits() { return first_.data(); }
+    const PixelFirstHit* firstHits() const { return first_.data(); }
     int samplesPerPixel() const { return samples_; }
     void setSamplesPerPixel(int s) { samples_ = s; }
 

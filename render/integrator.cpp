@@ -160,6 +160,10 @@ RGB PathTracer::trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& c
             first->primId = int32_t(inst.primId);
             first->instanceId = int32_t(inst.instanceId);
             first->elementId = int32_t(inst.mesh >= 0 ? hit.face : 0);
+            first->instance = int32_t(hit.instance);
+            first->triangle = hit.triangle;
+            first->b1 = hit.b1;
+            first->b2 = hit.b2;
         }
         // Cut-outs and partial opacity: continue straight through with probability 1 - opacity.
         if (surf.opacity < 1 && st.transparentSteps < kMaxTransparentSteps &&

@@ -277,6 +277,24 @@ bool Renderer::tracePixels(int stride, int s0, int s1, std::vector<RGB>& color,
     return true;
 }
 
+Image primvarAov(const World& world, const Film& film, int slot) {
+    Image img(film.width(), film.height(), 4);
+    const PixelFirstHit* first = film.firstHits();
+    for (size_t i = 0; i < film.pixelCount(); ++i) {
+        if (first[i].instance < 0 || first[i].instance >= world.instanceCount()) continue;
+        SurfaceHit hit;
+        hit.instance = first[i].instance;
+        hit.triangle = first[i].triangle;
+        hit.b1 = first[i].b1;
+        hit.b2 = first[i].b2;
+        Vec4 v(0);
+        world.primvarsAt(hit).read(slot, &v);
+        for (int c = 0; c < 4; ++c)
+            img.pixels[i * 4 + size_t(c)] = v[c];
+    }
+    return img;
+}
+
 int previewBlockSize(int width, int height) {
     int block = 1;
     while (block < 8 && std::max(width, height) / (2 * block) >= 128)

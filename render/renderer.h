@@ -42,6 +42,11 @@ std::string validateSettings(RenderSettings& s);
 // (Cycles' viewport starts at 64): a power of two from 1 (no preview: the image is small) to 8.
 int previewBlockSize(int width, int height);
 
+// A primvar AOV (Hydra's "primvars:NAME" besides st): the value of the primvar of scene slot
+// `slot` (MeshPrimvar::slot) at each pixel's first hit, in four channels; 0 where nothing is hit
+// or the mesh has no such primvar.
+Image primvarAov(const World& world, const Film& film, int slot);
+
 class Renderer {
   public:
     // Runs the irradiance passes of the sss-dipole and hybrid methods first when a material

@@ -462,8 +462,8 @@ std::string twoQuadsStage(const std::string& name, const std::string& left,
     return stage;
 }
 
-// The albedo AOV of a twoQuadsStage on one Hydra path, read on its middle row.
-struct QuadsAlbedo {
+// An AOV of a twoQuadsStage on one Hydra path, read on its middle row.
+struct QuadsAov {
     Image image;
     std::string log;
     Vec3 at(float x) const {
@@ -471,10 +471,11 @@ struct QuadsAlbedo {
         return image.rgb(px, image.height / 2);
     }
 };
-QuadsAlbedo renderQuadsAlbedo(const std::string& stage, bool sceneIndex, int spp) {
-    const std::string out = stage + (sceneIndex ? ".si.exr" : ".exr");
-    QuadsAlbedo r;
-    r.log = renderOk(stage + " -o " + out + " --aov albedo --width 96 --height 64 --spp " +
+QuadsAov renderQuadsAov(const std::string& stage, bool sceneIndex, int spp,
+                        const std::string& aov = "albedo") {
+    const std::string out = stage + (sceneIndex ? ".si." : ".") + aov + ".exr";
+    QuadsAov r;
+    r.log = renderOk(stage + " -o " + out + " --aov " + aov + " --width 96 --height 64 --spp " +
                      std::to_string(spp) + (sceneIndex ? " --scene-index" : ""));
     r.image = readExr(out);
     return r;
@@ -511,7 +512,7 @@ TEST(HdRender, VertexDisplayColorTintsOnlyTheFallbackMaterial) {
     }
 )");
     // Columns a tenth of each quad in from its left and right edges.
-    const QuadsAlbedo a = renderQuadsAlbedo(stage, false, 1);
+    const QuadsAov a = renderQuadsAov(stage, false, 1);
     const Vec3 left = a.at(-1.0f), right = a.at(-0.2f);
     EXPECT_GT(left.x, 3 * left.z) << "the red vertices' side is not red";
     EXPECT_GT(right.z, 3 * right.x) << "the blue vertices' side is not blue";
@@ -546,7 +547,7 @@ TEST(HdRender, PrimvarReaderOnDiffuseColorReadsTheMeshsPrimvar) {
 )");
     for (const bool sceneIndex : {false, true}) {
         SCOPED_TRACE(sceneIndex ? "scene-index path" : "scene-delegate path");
-        const QuadsAlbedo a = renderQuadsAlbedo(stage, sceneIndex, 1);
+        const QuadsAov a = renderQuadsAov(stage, sceneIndex, 1);
         EXPECT_NE(a.log.find("mesh '/World/Right' has no usable primvar 'tint'"), std::string::npos)
             << a.log;
         const Vec3 left = a.at(-1.0f), right = a.at(-0.2f), fallback = a.at(0.6f);
@@ -593,12 +594,17 @@ TEST(HdRender, PrimvarReadersAndDisplayOpacityVaryOverTheMesh) {
 )");
     for (const bool sceneIndex : {false, true}) {
         SCOPED_TRACE(sceneIndex ? "scene-index path" : "scene-delegate path");
-        const QuadsAlbedo a = renderQuadsAlbedo(stage, sceneIndex, 64);
+        const QuadsAov a = renderQuadsAov(stage, sceneIndex, 64);
         for (const float left : {-1.0f, 0.2f}) {
             const float seeThrough = a.at(left).y, solid = a.at(left + 0.8f).y;
             EXPECT_GT(solid, 0.5f) << "the quad at " << left << " is not solid on its right";
             EXPECT_LT(seeThrough, 0.3f * solid) << "the quad at " << left << " is not see-through";
         }
+        // The primvar as an AOV: the first hit's, see-through or not; 0 on the other mesh.
+        const QuadsAov mask = renderQuadsAov(stage, sceneIndex, 1, "primvars:mask");
+        EXPECT_NEAR(mask.at(-1.0f).x, 0.1f, 0.03f);
+        EXPECT_NEAR(mask.at(-0.2f).x, 0.9f, 0.03f);
+        EXPECT_EQ(mask.at(0.6f), Vec3(0)) << "the mesh without the primvar";
     }
 }
 

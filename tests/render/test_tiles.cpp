@@ -298,3 +298,40 @@ TEST(Aovs, UvIsTheFirstHitsTextureCoordinates) {
     EXPECT_GT(uv.at(20, 10)[1], 0.7f) << "v grows upwards (image rows run down)";
     EXPECT_EQ(uv.at(0, 0)[0], 0.0f) << "a miss has no uv";
 }
+
+// A primvar AOV is the primvar at each pixel's first hit: a primvar that holds the plane's
+// texture coordinates per vertex equals the uv AOV there; a miss, and a primvar the mesh lacks,
+// are 0.
+TEST(Aovs, PrimvarAovIsThePrimvarAtTheFirstHit) {
+    SceneDesc s;
+    MeshDesc plane = makePlane(2, 3);
+    MeshPrimvar uvs{4, {}, false};
+    for (const Vec2& uv : plane.uvs)
+        uvs.values.emplace_back(uv, 1, 0);
+    plane.primvars = {uvs};
+    addMesh(s, plane, Mat4(1), addMaterial(s, lambert(RGB(0.5f))));
+    s.lights.push_back(uniformDome());
+    RenderSettings rs;
+    rs.width = rs.height = 40;
+    rs.samplesPerPixel = 1;
+    const Rendered r = render(s, lookAtCamera(Vec3(0, 0, 4), Vec3(0), 30), rs);
+    const Image uv = r.renderer->film().resolve(Aov::Uv);
+    const Image pv = primvarAov(*r.world, r.renderer->film(), 4);
+    ASSERT_EQ(pv.channels, 4);
+    ASSERT_EQ(pv.width, 40);
+    int hits = 0;
+    for (int y = 0; y < 40; ++y)
+        for (int x = 0; x < 40; ++x) {
+            const bool hit = pv.at(x, y)[2] > 0.5f; // 1, interpolated
+            hits += hit;
+            for (int c = 0; c < 2; ++c)
+                ASSERT_NEAR(pv.at(x, y)[c], uv.at(x, y)[c], 1e-6f) << x << ", " << y;
+            if (!hit) {
+                EXPECT_EQ(pv.at(x, y)[0], 0.0f) << "a miss is 0";
+            }
+        }
+    EXPECT_GT(hits, 1000);
+    EXPECT_LT(hits, 1600) << "the plane does not fill the frame";
+    const Image none = primvarAov(*r.world, r.renderer->film(), 5);
+    EXPECT_EQ(*std::max_element(none.pixels.begin(), none.pixels.end()), 0.0f);
+}
