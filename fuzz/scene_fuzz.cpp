@@ -98,6 +98,7 @@ MeshDesc readMesh(ByteReader& in, uint8_t subdiv, uint8_t attrSel) {
     m.normalsFaceVarying = fvar & 0x08;
     m.uvsFaceVarying = fvar & 0x10;
     m.tangentsFaceVarying = fvar & 0x20;
+    const bool colorsFaceVarying = fvar & 0x40;
 
     const int nv = in.u8() % 48;
     m.positions.resize(nv);
@@ -148,15 +149,21 @@ MeshDesc readMesh(ByteReader& in, uint8_t subdiv, uint8_t attrSel) {
         });
     }
     if (attrSel & 0x80) {
-        // Up to three primvars, slots that may repeat or be negative, any layout.
-        for (int k = in.u8() % 3; k >= 0; --k) {
-            MeshPrimvar pv;
-            pv.slot = int(in.u8() % 5) - 1;
-            pv.faceVarying = in.u8() & 1;
-            pv.values = readAttribute<Vec4>(in, in.u8(), nv, corners,
-                                            [&] { return Vec4(unit3(), in.coord()); });
-            m.primvars.push_back(std::move(pv));
-        }
+        // The vertex colours, and two primvars made from the points (per vertex, at times in the
+        // colours' slot again, and per corner, NaN where an index is out of range): more
+        // face-varying channels through refinement, from no bytes of their own, so that older
+        // inputs keep their meaning.
+        MeshPrimvar colors{kVertexColorSlot, {}, colorsFaceVarying};
+        for (const RGB& c : readAttribute<RGB>(in, in.u8(), nv, corners, unit3))
+            colors.values.emplace_back(c, 0);
+        MeshPrimvar points{fvar & 0x80 ? kVertexColorSlot : 2, {}, false};
+        for (const Vec3& p : m.positions)
+            points.values.emplace_back(p, 1);
+        MeshPrimvar perCorner{3, {}, true};
+        for (int v : m.faceVertexIndices)
+            perCorner.values.push_back(v >= 0 && v < nv ? Vec4(m.positions[size_t(v)], float(v))
+                                                        : Vec4(NAN));
+        m.primvars = {colors, points, perCorner};
     }
 
     const int holes = in.u8() % 4;
