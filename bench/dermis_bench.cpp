@@ -91,8 +91,8 @@ int benchTrace(const Options& o) {
     const Vec3 toLight = glm::normalize(Vec3(0.4f, 0.7f, 0.6f));
 
     // Bare loop: the same camera rays, closest hit, then a shadow ray from o + t d nudged
-    // by a fixed epsilon (what a minimal renderer does).
-    auto bare = [&](RTCScene rtc, size_t* hits) {
+    // by a fixed epsilon (what a minimal renderer does), through each of a World's scenes.
+    auto bare = [&](const std::vector<RTCScene>& scenes, size_t* hits) {
         RTCIntersectContext ctx;
         rtcInitIntersectContext(&ctx);
         size_t h = 0;
@@ -104,7 +104,8 @@ int benchTrace(const Options& o) {
             rh.ray.tfar = std::isfinite(r.tMax) ? r.tMax : 3e38f;
             rh.ray.mask = ~0u;
             rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-            rtcIntersect1(rtc, &ctx, &rh);
+            for (RTCScene rtc : scenes) // a later scene's hit only where nearer
+                rtcIntersect1(rtc, &ctx, &rh);
             if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
             ++h;
             const Vec3 ng = glm::normalize(Vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
@@ -116,7 +117,8 @@ int benchTrace(const Options& o) {
             s.tnear = 0;
             s.tfar = 3e38f;
             s.mask = ~0u;
-            rtcOccluded1(rtc, &ctx, &s);
+            for (RTCScene rtc : scenes)
+                if (!(s.tfar < 0)) rtcOccluded1(rtc, &ctx, &s);
         }
         *hits = h;
     };
@@ -167,9 +169,9 @@ int benchTrace(const Options& o) {
         *hits = h;
         *shadowed = dark;
     };
-    // The Hydra delegate's World: meshes kept in a GeometryCache, each placed as an instance,
-    // here at the identity, as a USD mesh without transform ops is (the glTF head's node scales
-    // by 1.0000001); the moved row below has them away from it.
+    // The Hydra delegate's World: meshes kept in a GeometryCache and placed once in its kept
+    // scene, here at the identity, as a USD mesh without transform ops is (the glTF head's node
+    // scales by 1.0000001); the moved row below has them away from it.
     GeometryCache cache;
     SceneDesc cachedScene = scene;
     for (size_t i = 0; i < cachedScene.meshes.size(); ++i)
@@ -191,11 +193,11 @@ int benchTrace(const Options& o) {
     std::vector<double> cachedRatios, packetGains, cameraPacketGains;
     for (int rep = 0; rep < reps; ++rep) {
         t0 = Clock::now();
-        bare(world.embreeScene(), &hb);
+        bare(world.embreeScenes(), &hb);
         const double bareNow = since(t0);
         tBare = std::min(tBare, bareNow);
         t0 = Clock::now();
-        bare(cached.embreeScene(), &hbc);
+        bare(cached.embreeScenes(), &hbc);
         tBareCached = std::min(tBareCached, since(t0));
         t0 = Clock::now();
         engine(world, &he);
@@ -239,13 +241,13 @@ int benchTrace(const Options& o) {
                 tCameraPackets, raysTotal / tCameraPackets * 1e-6, cameraPacketGain);
     std::printf("  engine, cached   : %.3f s  %.2f Mrays/s  (%.3fx the engine, the median of "
                 "runs side by side, target <= 1.03x: the Hydra delegate's World, meshes kept in "
-                "a GeometryCache, placed at the identity)\n",
+                "a GeometryCache and placed once, in its kept scene)\n",
                 tCached, raysTotal / tCached * 1e-6, cachedRatio);
     std::printf("  bare loop, cached: %.3f s  %.2f Mrays/s  (%.3fx the bare loop on the "
                 "flattened World)\n",
                 tBareCached, raysTotal / tBareCached * 1e-6, tBareCached / tBare);
-    // A transform edit of every mesh, as a host moving the head: the cache reuses the meshes'
-    // BVHs and builds the top level again.
+    // A transform edit of every mesh, as a host moving the head: the cache reuses the refined
+    // meshes, writes their world-space vertices again and refits their BVHs.
     cachedWorld.reset(); // the delegate releases the old World before it builds the new one
     for (InstanceDesc& inst : cachedScene.instances)
         inst.transform = glm::translate(Mat4(1), Vec3(0.01f, 0.02f, 0)) * inst.transform;
@@ -253,7 +255,7 @@ int benchTrace(const Options& o) {
     t0 = Clock::now();
     edited.build(cachedScene, cachedOptions, &err);
     const double editBuild = since(t0);
-    // Tracing the moved meshes: instances away from the identity transform their hits.
+    // Tracing the moved meshes: away from the identity, their hits are transformed.
     double tMoved = 1e30;
     std::vector<double> movedRatios;
     size_t hm = 0;
@@ -268,14 +270,14 @@ int benchTrace(const Options& o) {
     }
     std::sort(movedRatios.begin(), movedRatios.end());
     std::printf("  cached, moved    : %.3f s  %.2f Mrays/s  (%.3fx the engine, the median: the "
-                "cached World after the transform edit, every mesh an instance away from the "
-                "identity)\n",
+                "cached World after the transform edit, every mesh away from the identity)\n",
                 tMoved, raysTotal / tMoved * 1e-6, movedRatios[movedRatios.size() / 2]);
-    std::printf("  transform edit   : World build %.4f s (BVH %.4f s; %d meshes built, %d reused) "
-                "against the first build's %.4f s (BVH %.4f s; without a cache %.4f s)\n",
+    std::printf("  transform edit   : World build %.4f s (BVH %.4f s; %d meshes built, %d reused, "
+                "%d refitted where they are placed) against the first build's %.4f s (BVH %.4f "
+                "s; without a cache %.4f s)\n",
                 editBuild, edited.stats().bvhSeconds, edited.stats().geometry.built,
-                edited.stats().geometry.reused, firstBuild, firstStats.bvhSeconds,
-                world.stats().bvhSeconds);
+                edited.stats().geometry.reused, edited.stats().geometry.placedRefit, firstBuild,
+                firstStats.bvhSeconds, world.stats().bvhSeconds);
     if (hb != he) std::printf("  note: hit counts differ (bare %zu, engine %zu)\n", hb, he);
     if (hp != he) std::printf("  note: packets hit %zu, single rays %zu\n", hp, he);
     if (dark != darkSingle)

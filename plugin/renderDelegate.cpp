@@ -264,6 +264,10 @@ VtDictionary HdDermisRenderDelegate::GetRenderStats() const {
     stats["dermis:meshesBuilt"] = world.geometry.built;
     stats["dermis:meshesRefit"] = world.geometry.refit;
     stats["dermis:meshesReused"] = world.geometry.reused;
+    // Meshes placed once, in the kept scene: made, refitted (moved), kept as they were.
+    stats["dermis:placedMeshesBuilt"] = world.geometry.placedBuilt;
+    stats["dermis:placedMeshesRefit"] = world.geometry.placedRefit;
+    stats["dermis:placedMeshesKept"] = world.geometry.placedKept;
     stats["dermis:textureSeconds"] = world.textureSeconds;
     stats["dermis:refineSeconds"] = world.refineSeconds;
     stats["dermis:bvhSeconds"] = world.bvhSeconds;

@@ -13,9 +13,6 @@
 namespace dermis {
 
 namespace {
-// Embree refuses ray origin and direction components beyond its FLT_LARGE: an assertion in
-// Debian's build, undefined results in others (found by fuzz_scene).
-constexpr float kEmbreeLarge = 1.844e18f;
 
 // Every geometry answers rays of mask bit 0 (all but shadow rays of linked lights), and those of
 // bit k + 1 when it is in light-linking group k (Light::shadowRayMask).
@@ -166,6 +163,7 @@ World::World() : textures_(std::make_shared<TextureStore>()) {}
 World::~World() {
     meshes_.clear(); // uncached meshes release their scenes before the device
     if (top_) rtcReleaseScene(top_);
+    if (kept_) rtcReleaseScene(kept_);
     if (device_) rtcReleaseDevice(device_);
 }
 
@@ -261,7 +259,7 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
         const MeshDesc& d = plan.desc;
         const DisplacementFn* disp = plan.displacement ? &plan.displacement : nullptr;
         if (cache && d.cacheSlot != 0) {
-            meshes_[i].built = cache->acquire(d, stats_.geometry, disp);
+            meshes_[i].built = cache->acquire(d, stats_.geometry, disp, uses[i] > 1);
         } else {
             own[i] = std::make_shared<BuiltMesh>();
             own[i]->tri = buildTriMesh(d, nullptr, disp);
@@ -289,6 +287,7 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
     top_ = rtcNewScene(device_);
     // Robust traversal always: Debian's Embree asserts on NaN hits that the fast mode can make.
     rtcSetSceneFlags(top_, RTC_SCENE_FLAG_ROBUST);
+    if (cache) cache->beginKept(); // the meshes placed once: see geometry_cache.h
     bmin_ = Vec3(kInfinity);
     bmax_ = Vec3(-kInfinity);
     for (const InstanceDesc& inst : placements) {
@@ -306,6 +305,7 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
         // delegate places every mesh as an instance, most at the identity).
         in.worldSpace = inst.transform == Mat4(1);
         unsigned geomId;
+        bool inKept = false;
         if (uses[inst.mesh] == 1 && mine) {
             // Used once and not cached: bake the transform into the vertices (no instance
             // overhead; a cached mesh keeps its object-space BVH for the next build).
@@ -329,6 +329,17 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
             in.xf = Mat4(1);
             in.normalXf = Mat3(1);
             in.areaScale = 1;
+        } else if (uses[inst.mesh] == 1 && cache &&
+                   cache->placeOnce(scene.meshes[inst.mesh].cacheSlot, mesh, in.xf,
+                                    geometryMask(inst), stats_.geometry, &geomId)) {
+            // Cached and used once: a world-space geometry of the cache's kept scene, traced as
+            // fast as a flattened mesh; hits are computed from the object-space triangles.
+            inKept = true;
+            for (const Vec3& p : mesh.tri.positions) {
+                const Vec3 w = Vec3(in.xf * Vec4(p, 1));
+                bmin_ = glm::min(bmin_, w);
+                bmax_ = glm::max(bmax_, w);
+            }
         } else {
             // Embree intersects an instance with the ray in its object space, where
             // ||inverse(A)|| * (|o| + |t|) must stay within range: lower the ray limit to
@@ -362,6 +373,8 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
             }
             rayLimit_ = std::min(rayLimit_, float(limit));
             if (mine && !mine->scene) buildMeshBvh(device_, *mine);
+            // A cached mesh placed once that the kept scene does not take.
+            if (!mine && !mesh.scene) cache->ensureBvh(scene.meshes[inst.mesh].cacheSlot);
             RTCGeometry g = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_INSTANCE);
             rtcSetGeometryInstancedScene(g, mesh.scene);
             rtcSetGeometryTransform(g, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, &in.xf[0][0]);
@@ -376,14 +389,20 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
                 bmax_ = glm::max(bmax_, w);
             }
         }
-        if (geomToInstance_.size() <= geomId) geomToInstance_.resize(geomId + 1, -1);
-        geomToInstance_[geomId] = int(instances_.size());
+        topUsed_ = topUsed_ || !inKept;
+        std::vector<int>& toInstance = inKept ? keptToInstance_ : geomToInstance_;
+        if (toInstance.size() <= geomId) toInstance.resize(geomId + 1, -1);
+        toInstance[geomId] = int(instances_.size());
         in.materials = materialsByUse(meshes_[inst.mesh].trianglesByMaterial, in.material);
         instances_.push_back(std::move(in));
     }
     for (size_t i = 0; i < own.size(); ++i)
         if (own[i]) meshes_[i].built = std::move(own[i]);
     rtcCommitScene(top_);
+    if (cache) {
+        kept_ = cache->endKept(&keptLease_);
+        if (kept_) rtcRetainScene(kept_);
+    }
     stats_.bvhSeconds = secondsSince(tBvh) + stats_.geometry.bvhSeconds;
     if (instances_.empty()) bmin_ = bmax_ = Vec3(0);
     stats_.meshes = int(scene.meshes.size());
@@ -442,20 +461,33 @@ bool World::intersect(const Ray& ray, SurfaceHit* hit, uint64_t tag) const {
     rh.ray.flags = 0;
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-    rtcIntersect1(top_, &ctx, &rh);
+    if (kept_) rtcIntersect1(kept_, &ctx, &rh);
+    bool inKept = kept_ && rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+    if (topUsed_) {
+        // The World's own scene after the kept one: only a nearer hit replaces its hit.
+        const RTCHit keptHit = rh.hit;
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        rtcIntersect1(top_, &ctx, &rh);
+        if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID)
+            inKept = false;
+        else
+            rh.hit = keptHit;
+    }
     return acceptHit(ray, rh.ray.tfar, rh.hit.u, rh.hit.v, rh.hit.geomID, rh.hit.instID[0],
-                     rh.hit.primID, hit);
+                     rh.hit.primID, inKept, hit);
 }
 
 bool World::acceptHit(const Ray& ray, float t, float u, float v, unsigned geomId, unsigned instId,
-                      unsigned primId, SurfaceHit* hit) const {
+                      unsigned primId, bool inKept, SurfaceHit* hit) const {
     if (geomId == RTC_INVALID_GEOMETRY_ID) return false;
     // Without RTC_SCENE_FLAG_ROBUST, Embree reports a ray running along the edge of a triangle
     // whose plane holds it as a hit at t = 0/0 (found by fuzz_scene): no usable hit.
     if (!(t >= ray.tMin) || !std::isfinite(u) || !std::isfinite(v)) return false;
     const unsigned topId = instId != RTC_INVALID_GEOMETRY_ID ? instId : geomId;
-    if (topId >= geomToInstance_.size() || geomToInstance_[topId] < 0) return false;
-    surfacePoint(geomToInstance_[topId], primId, u, v, hit);
+    const std::vector<int>& toInstance = inKept ? keptToInstance_ : geomToInstance_;
+    if (topId >= toInstance.size() || toInstance[topId] < 0) return false;
+    surfacePoint(toInstance[topId], primId, u, v, hit);
     hit->t = t;
     return true;
 }
@@ -501,7 +533,13 @@ void World::occludedCoherent(const Ray* rays, int count, bool* occluded,
         alignas(32) RTCRay8 r;
         alignas(32) int valid[8];
         fillPacket(rays + first, lanes, ~0ull, tags ? tags + first : nullptr, valid, &r);
-        rtcOccluded8(valid, top_, &ctx, &r);
+        if (kept_) rtcOccluded8(valid, kept_, &ctx, &r);
+        if (topUsed_) {
+            alignas(32) int open[8]; // the rays the kept scene did not stop
+            for (int k = 0; k < 8; ++k)
+                open[k] = valid[k] && !(r.tfar[k] < 0) ? -1 : 0;
+            rtcOccluded8(open, top_, &ctx, &r);
+        }
         for (int k = 0; k < lanes; ++k)
             occluded[first + k] = valid[k] && r.tfar[k] < 0;
     }
@@ -519,12 +557,35 @@ void World::intersectCoherent(const Ray* rays, int count, SurfaceHit* hits, bool
             rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
             rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
         }
-        rtcIntersect8(valid, top_, &ctx, &rh);
+        if (kept_) rtcIntersect8(valid, kept_, &ctx, &rh);
+        bool inKept[8];
+        for (int k = 0; k < 8; ++k)
+            inKept[k] = kept_ && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+        if (topUsed_) {
+            // The World's own scene after the kept one: only a nearer hit replaces its hit.
+            alignas(32) const RTCHit8 keptHit = rh.hit;
+            for (int k = 0; k < 8; ++k) {
+                rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+                rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+            }
+            rtcIntersect8(valid, top_, &ctx, &rh);
+            for (int k = 0; k < 8; ++k) {
+                if (rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) {
+                    inKept[k] = false;
+                    continue;
+                }
+                rh.hit.geomID[k] = keptHit.geomID[k];
+                rh.hit.instID[0][k] = keptHit.instID[0][k];
+                rh.hit.primID[k] = keptHit.primID[k];
+                rh.hit.u[k] = keptHit.u[k];
+                rh.hit.v[k] = keptHit.v[k];
+            }
+        }
         for (int k = 0; k < lanes; ++k)
             found[first + k] =
                 valid[k] && acceptHit(rays[first + k], rh.ray.tfar[k], rh.hit.u[k], rh.hit.v[k],
                                       rh.hit.geomID[k], rh.hit.instID[0][k], rh.hit.primID[k],
-                                      &hits[first + k]);
+                                      inKept[k], &hits[first + k]);
     }
 }
 
@@ -584,6 +645,13 @@ void World::surfacePoint(int ii, uint32_t tri, float b1, float b2, SurfaceHit* h
     hit->material = faceMaterial(inst, hit->face);
 }
 
+std::vector<RTCScene> World::embreeScenes() const {
+    std::vector<RTCScene> out;
+    if (kept_) out.push_back(kept_);
+    if (topUsed_ || !kept_) out.push_back(top_);
+    return out;
+}
+
 PrimvarPoint World::primvarsAt(const SurfaceHit& hit) const {
     PrimvarPoint at;
     if (hit.instance < 0 || size_t(hit.instance) >= instances_.size()) return at;
@@ -618,7 +686,11 @@ bool World::occluded(const Ray& ray, uint64_t tag) const {
     r.mask = ray.mask;
     r.time = 0;
     r.flags = 0;
-    rtcOccluded1(top_, &ctx, &r);
+    if (kept_) {
+        rtcOccluded1(kept_, &ctx, &r);
+        if (r.tfar < 0) return true;
+    }
+    if (topUsed_) rtcOccluded1(top_, &ctx, &r);
     return r.tfar < 0;
 }
 

@@ -163,7 +163,9 @@ class World {
     // Axis-aligned bounds of all geometry (world space).
     Vec3 boundsMin() const { return bmin_; }
     Vec3 boundsMax() const { return bmax_; }
-    RTCScene embreeScene() const { return top_; }
+    // The Embree scenes holding the World's geometry (the kept scene of a cache, its own): a ray
+    // meets the nearest hit of both.
+    std::vector<RTCScene> embreeScenes() const;
     RTCDevice embreeDevice() const { return device_; }
 
   private:
@@ -197,12 +199,19 @@ class World {
     void fillPacket(const Ray* rays, int lanes, uint64_t tag, const uint64_t* tags, int* valid,
                     RTCRay8* out) const;
     // An Embree hit as a SurfaceHit; false when there is none or it is unusable.
+    // inKept: the hit is in kept_, else in top_.
     bool acceptHit(const Ray& ray, float t, float u, float v, unsigned geomId, unsigned instId,
-                   unsigned primId, SurfaceHit* hit) const;
+                   unsigned primId, bool inKept, SurfaceHit* hit) const;
     const TriMesh& triangles(const Instance& inst) const { return meshes_[inst.mesh].built->tri; }
 
     RTCDevice device_ = nullptr;
     RTCScene top_ = nullptr;
+    // The cache's scene of the meshes placed once (null: none), traced with top_, and the
+    // World's hold on it.
+    RTCScene kept_ = nullptr;
+    std::shared_ptr<const void> keptLease_;
+    std::vector<int> keptToInstance_; // kept_'s geomID -> instance
+    bool topUsed_ = false;            // top_ holds geometry (kept_ may hold it all)
     std::vector<Mesh> meshes_;
     std::vector<Instance> instances_;
     std::vector<int> geomToInstance_; // top-level geomID -> instance

@@ -6,6 +6,9 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <memory>
+#include <set>
+
 #include <gtest/gtest.h>
 
 using namespace dermis;
@@ -123,9 +126,11 @@ TEST(GeometryCache, DoesNotRefitAMeshThatAWorldStillReads) {
     EXPECT_NEAR(depthAt(second, -1.5f, 1.5f), 10.25f, 1e-4f);
 }
 
-// A cached mesh is an instance (object-space triangles), an uncached one used once is baked into
-// world space: the texture footprint must come out the same, also under a non-rigid transform.
-TEST(GeometryCache, InstancedAndFlattenedMeshesGiveTheSameHitDifferentials) {
+// A cached mesh's hits are computed from its object-space triangles (whether it is placed once,
+// a world-space geometry of the cache's top level, or twice, an instance), an uncached one used
+// once is baked into world space: the texture footprint must come out the same, also under a
+// non-rigid transform.
+TEST(GeometryCache, CachedAndFlattenedMeshesGiveTheSameHitDifferentials) {
     SceneDesc s;
     MeshDesc plane = makePlane(1, 1);
     plane.cacheSlot = 1;
@@ -135,22 +140,150 @@ TEST(GeometryCache, InstancedAndFlattenedMeshesGiveTheSameHitDifferentials) {
     in.mesh = 0;
     in.transform = glm::scale(Mat4(1), Vec3(2.0f, 3.0f, 1.0f));
     s.instances = {in};
-    GeometryCache cache;
-    World instanced, flattened;
-    build(instanced, s, &cache);
+    SceneDesc twice = s;
+    twice.instances.push_back(in);
+    twice.instances.back().transform = glm::translate(Mat4(1), Vec3(50, 0, 0)) * in.transform;
+    GeometryCache cache, instanceCache;
+    World once, instanced, flattened;
+    build(once, s, &cache);
+    build(instanced, twice, &instanceCache);
     build(flattened, s, nullptr);
-    ASSERT_EQ(instanced.stats().embreeInstances, 1);
+    ASSERT_EQ(once.stats().embreeInstances, 0);
+    ASSERT_EQ(instanced.stats().embreeInstances, 2);
     ASSERT_EQ(flattened.stats().embreeInstances, 0);
     Ray r;
     r.o = Vec3(0.3f, -0.4f, 5);
     r.d = Vec3(0, 0, -1);
-    SurfaceHit a, b;
-    ASSERT_TRUE(instanced.intersect(r, &a));
+    SurfaceHit b;
     ASSERT_TRUE(flattened.intersect(r, &b));
-    ASSERT_TRUE(a.hasUv && b.hasUv);
+    ASSERT_TRUE(b.hasUv);
     EXPECT_GT(b.uvPerWorld, 0.0f);
-    EXPECT_NEAR(a.uvPerWorld, b.uvPerWorld, 1e-5f * b.uvPerWorld);
-    EXPECT_NEAR(a.uv.x, b.uv.x, 1e-6f);
-    EXPECT_NEAR(a.uv.y, b.uv.y, 1e-6f);
-    EXPECT_NEAR(glm::dot(a.ns, b.ns), 1.0f, 1e-6f);
+    for (const World* w : {&once, &instanced}) {
+        SurfaceHit a;
+        ASSERT_TRUE(w->intersect(r, &a));
+        ASSERT_TRUE(a.hasUv);
+        EXPECT_NEAR(a.uvPerWorld, b.uvPerWorld, 1e-5f * b.uvPerWorld);
+        EXPECT_NEAR(a.uv.x, b.uv.x, 1e-6f);
+        EXPECT_NEAR(a.uv.y, b.uv.y, 1e-6f);
+        EXPECT_NEAR(glm::dot(a.ns, b.ns), 1.0f, 1e-6f);
+        EXPECT_FLOAT_EQ(a.t, b.t);
+    }
+}
+
+// The cache's top level is kept between builds: a transform or point edit keeps each mesh's
+// geometry there (its vertices written again and its BVH refitted, the others' kept as they
+// were), new topology replaces only that mesh's, and a World that still traces the top level
+// gets a new one built beside it.
+TEST(GeometryCache, TheTopLevelKeepsEachMeshsGeometryAcrossTransformAndPointEdits) {
+    GeometryCache cache;
+    const Mat4 there = glm::translate(Mat4(1), Vec3(0.7f, 0.2f, -0.3f));
+    auto w = std::make_unique<World>();
+    GeometryCounts c = build(*w, twoMeshes(Mat4(1), 0, 1), &cache);
+    const RTCScene top = w->embreeScenes().front();
+    EXPECT_EQ(c.placedBuilt, 2);
+    EXPECT_EQ(w->stats().embreeInstances, 0) << "meshes placed once are no instances";
+    struct Edit {
+        SceneDesc scene;
+        const char* what;
+    };
+    for (const Edit& e : {Edit{twoMeshes(there, 0, 1), "the sphere moved"},
+                          Edit{twoMeshes(there, -0.25f, 2), "the plane's points moved"}}) {
+        SCOPED_TRACE(e.what);
+        w.reset(); // as the delegate does before it builds the next World
+        w = std::make_unique<World>();
+        c = build(*w, e.scene, &cache);
+        EXPECT_EQ(w->embreeScenes().front(), top);
+        EXPECT_EQ(c.placedRefit, 1);
+        EXPECT_EQ(c.placedKept, 1);
+        EXPECT_EQ(c.placedBuilt, 0);
+        World fresh;
+        build(fresh, e.scene, nullptr);
+        expectSameDepths(*w, fresh);
+    }
+    // Nothing changed: both kept.
+    w.reset();
+    w = std::make_unique<World>();
+    c = build(*w, twoMeshes(there, -0.25f, 2), &cache);
+    EXPECT_EQ(c.placedKept, 2);
+    // A World still traces it: the next build makes its own.
+    auto next = std::make_unique<World>();
+    c = build(*next, twoMeshes(there, -0.25f, 2), &cache);
+    EXPECT_NE(next->embreeScenes().front(), top);
+    EXPECT_EQ(c.placedBuilt, 2);
+    EXPECT_NEAR(depthAt(*w, -1.5f, 1.5f), 10.25f, 1e-4f);
+    EXPECT_NEAR(depthAt(*next, -1.5f, 1.5f), 10.25f, 1e-4f);
+    // New topology for the plane: its geometry alone is made again.
+    w.reset();
+    next.reset();
+    SceneDesc s = twoMeshes(there, -0.25f, 3);
+    s.meshes[1] = makePlane(4, 2);
+    s.meshes[1].cacheSlot = 2;
+    s.meshes[1].cacheVersion = 3;
+    w = std::make_unique<World>();
+    c = build(*w, s, &cache);
+    EXPECT_EQ(c.placedBuilt, 1);
+    EXPECT_EQ(c.placedKept, 1);
+    World fresh;
+    build(fresh, s, nullptr);
+    expectSameDepths(*w, fresh);
+}
+
+// A World built with a cache traces two scenes: the kept one (meshes placed once) and its own
+// (instances, and a mesh with a triangle shrunk to a point, which Debian's Embree cannot take
+// in the kept scene's two-level build). Rays meet the nearest hit of both, one at a time and in
+// packets, as in a World built from nothing.
+TEST(GeometryCache, RaysMeetTheNearestHitOfTheKeptAndTheWorldsOwnScene) {
+    SceneDesc s = twoMeshes(glm::translate(Mat4(1), Vec3(0.3f, 0, 0.2f)), 0, 1);
+    // The plane twice (instances), once lower and away.
+    InstanceDesc lower = s.instances[1];
+    lower.transform = glm::translate(Mat4(1), Vec3(3, 0, -1));
+    s.instances.push_back(lower);
+    // A third mesh with a triangle at a point.
+    MeshDesc pointy = makePlane(1, 1);
+    pointy.faceVertexCounts.push_back(3);
+    pointy.faceVertexIndices.insert(pointy.faceVertexIndices.end(), {2, 2, 2});
+    pointy.cacheSlot = 3;
+    pointy.cacheVersion = 1;
+    s.meshes.push_back(pointy);
+    InstanceDesc raised;
+    raised.mesh = 2;
+    // Over the sphere's right half, under its top: each scene has the nearest hit somewhere.
+    raised.transform = glm::translate(Mat4(1), Vec3(0.8f, 0, 0.65f));
+    s.instances.push_back(raised);
+    GeometryCache cache;
+    World cached, fresh;
+    const GeometryCounts c = build(cached, s, &cache);
+    build(fresh, s, nullptr);
+    EXPECT_EQ(c.placedBuilt, 1) << "only the sphere is placed once in the kept scene";
+    EXPECT_EQ(cached.stats().embreeInstances, 3) << "the plane twice, the pointy mesh";
+    EXPECT_EQ(cached.embreeScenes().size(), 2u);
+    expectSameDepths(cached, fresh);
+    // Packets find what single rays do, in both Worlds; shadow rays too.
+    std::vector<Ray> rays;
+    for (float x = -1.5f; x <= 3.5f; x += 0.125f)
+        for (float y = -1.5f; y <= 1.5f; y += 0.25f) {
+            Ray r;
+            r.o = Vec3(x + 0.0137f, y + 0.0071f, 10); // off the meshes' edges
+            r.d = Vec3(0, 0, -1);
+            rays.push_back(r);
+        }
+    std::vector<SurfaceHit> hits(rays.size());
+    std::unique_ptr<bool[]> found(new bool[rays.size()]), blocked(new bool[rays.size()]);
+    cached.intersectCoherent(rays.data(), int(rays.size()), hits.data(), found.get());
+    cached.occludedCoherent(rays.data(), int(rays.size()), blocked.get());
+    int onSphere = 0, onPlanes = 0, overSphere = 0;
+    for (size_t i = 0; i < rays.size(); ++i) {
+        SurfaceHit single;
+        const bool hit = fresh.intersect(rays[i], &single);
+        ASSERT_EQ(found[i], hit) << i;
+        EXPECT_EQ(blocked[i], hit) << i;
+        EXPECT_EQ(cached.occluded(rays[i]), hit) << i;
+        if (!hit) continue;
+        EXPECT_FLOAT_EQ(hits[i].t, single.t) << i;
+        (hits[i].instance == 0 ? onSphere : onPlanes)++;
+        overSphere += hits[i].instance == 3; // the raised mesh
+    }
+    EXPECT_GT(onSphere, 10);
+    EXPECT_GT(onPlanes, 100);
+    EXPECT_GT(overSphere, 10);
 }
