@@ -456,7 +456,7 @@ std::string twoQuadsStage(const std::string& name, const std::string& left,
                points + "\n" + body + "    }\n";
     };
     std::ofstream(stage) << stageWithCamera(30, 16, "(0, 0, 3)")
-                         << "    def DomeLight \"Sky\"\n    {\n    }\n"
+                         << "\n    def DomeLight \"Sky\"\n    {\n    }\n"
                          << quad("Left", -1.1f, left) << quad("Right", 0.1f, right) << materials
                          << "}\n";
     return stage;

@@ -278,17 +278,24 @@ TEST(Preview, BlocksShowTheirFirstPixelsFirstSampleAndTheFilmIsUnchanged) {
     EXPECT_EQ(previewBlockSize(16384, 16384), 8);
 }
 
-// The uv AOV is the texture coordinates at the first hit: across a plane with u = x and v = y
-// seen head-on, it runs from 0 to 1; off the plane it is 0.
-TEST(Aovs, UvIsTheFirstHitsTextureCoordinates) {
+namespace {
+// A plane 2 wide seen head-on at 40 x 40 pixels, one sample each: 30 degrees across from 4
+// units away, it covers about 37 of 40 pixels.
+Rendered planeHeadOn(const MeshDesc& plane) {
     SceneDesc s;
-    addMesh(s, makePlane(2), Mat4(1), addMaterial(s, lambert(RGB(0.5f))));
+    addMesh(s, plane, Mat4(1), addMaterial(s, lambert(RGB(0.5f))));
     s.lights.push_back(uniformDome());
     RenderSettings rs;
     rs.width = rs.height = 40;
     rs.samplesPerPixel = 1;
-    // 30 degrees across from 4 units away: the plane (2 wide) covers about 37 of 40 pixels.
-    const Rendered r = render(s, lookAtCamera(Vec3(0, 0, 4), Vec3(0), 30), rs);
+    return render(s, lookAtCamera(Vec3(0, 0, 4), Vec3(0), 30), rs);
+}
+} // namespace
+
+// The uv AOV is the texture coordinates at the first hit: across a plane with u = x and v = y
+// seen head-on, it runs from 0 to 1; off the plane it is 0.
+TEST(Aovs, UvIsTheFirstHitsTextureCoordinates) {
+    const Rendered r = planeHeadOn(makePlane(2));
     const Image uv = r.renderer->film().resolve(Aov::Uv);
     ASSERT_EQ(uv.channels, 2);
     EXPECT_NEAR(uv.at(20, 20)[0], 0.5f, 0.03f);
@@ -303,18 +310,12 @@ TEST(Aovs, UvIsTheFirstHitsTextureCoordinates) {
 // texture coordinates per vertex equals the uv AOV there; a miss, and a primvar the mesh lacks,
 // are 0.
 TEST(Aovs, PrimvarAovIsThePrimvarAtTheFirstHit) {
-    SceneDesc s;
     MeshDesc plane = makePlane(2, 3);
     MeshPrimvar uvs{4, {}, false};
     for (const Vec2& uv : plane.uvs)
         uvs.values.emplace_back(uv, 1, 0);
     plane.primvars = {uvs};
-    addMesh(s, plane, Mat4(1), addMaterial(s, lambert(RGB(0.5f))));
-    s.lights.push_back(uniformDome());
-    RenderSettings rs;
-    rs.width = rs.height = 40;
-    rs.samplesPerPixel = 1;
-    const Rendered r = render(s, lookAtCamera(Vec3(0, 0, 4), Vec3(0), 30), rs);
+    const Rendered r = planeHeadOn(plane);
     const Image uv = r.renderer->film().resolve(Aov::Uv);
     const Image pv = primvarAov(*r.world, r.renderer->film(), 4);
     ASSERT_EQ(pv.channels, 4);
