@@ -373,18 +373,19 @@ Topology createTopology(const MeshDesc& d, const Polygons& p, const std::string&
     Topology topology;
     std::vector<std::vector<int>> indices(p.primvars.size() + 1);
     std::vector<Far::TopologyDescriptor::FVarChannel> channels;
+    auto addChannel = [&](size_t values, const std::vector<int>& valueIndices) {
+        channels.emplace_back();
+        channels.back().numValues = int(values);
+        channels.back().valueIndices = valueIndices.data();
+    };
     if (!p.uvs.empty()) {
         indexFaceVarying(p.uvs, &indices.back(), &topology.uvValues);
-        channels.emplace_back();
-        channels.back().numValues = int(topology.uvValues.size());
-        channels.back().valueIndices = indices.back().data();
+        addChannel(topology.uvValues.size(), indices.back());
     }
     topology.primvarValues.resize(p.primvars.size());
     for (size_t k = 0; k < p.primvars.size(); ++k) {
         indexFaceVarying(p.primvars[k].corners, &indices[k], &topology.primvarValues[k]);
-        channels.emplace_back();
-        channels.back().numValues = int(topology.primvarValues[k].size());
-        channels.back().valueIndices = indices[k].data();
+        addChannel(topology.primvarValues[k].size(), indices[k]);
     }
     desc.numFVarChannels = int(channels.size());
     desc.fvarChannels = channels.data();
@@ -500,6 +501,7 @@ bool refineUniform(Topology& topology, const Polygons& p, int level, const std::
     out.sourceFace.reserve(triangles);
     std::vector<uint32_t> uvCorner;
     if (!limitUv.empty()) uvCorner.reserve(3 * triangles);
+    std::vector<Far::ConstIndexArray> facePrimvars; // a face's values in each primvar channel
     out.primvars.resize(limitPrimvars.size());
     for (size_t k = 0; k < limitPrimvars.size(); ++k) {
         out.primvars[k].slot = p.primvars[k].slot;
@@ -513,13 +515,15 @@ bool refineUniform(Topology& topology, const Polygons& p, int level, const std::
         const auto fvIdx = last.GetFaceVertices(f);
         Far::ConstIndexArray fuv;
         if (!limitUv.empty()) fuv = last.GetFaceFVarValues(f, 0);
+        facePrimvars.clear();
+        for (size_t j = 0; j < limitPrimvars.size(); ++j)
+            facePrimvars.push_back(last.GetFaceFVarValues(f, topology.primvarChannel(j)));
         for (int k = 1; k + 1 < fvIdx.size(); ++k) {
             for (int ci : {0, k, k + 1}) {
                 out.indices.push_back(uint32_t(fvIdx[ci]));
                 if (!limitUv.empty()) uvCorner.push_back(uint32_t(fuv[ci]));
                 for (size_t j = 0; j < limitPrimvars.size(); ++j) {
-                    const int value = last.GetFaceFVarValues(f, topology.primvarChannel(j))[ci];
-                    const OsdPrimvar<4>& x = limitPrimvars[j][size_t(value)];
+                    const OsdPrimvar<4>& x = limitPrimvars[j][size_t(facePrimvars[j][ci])];
                     out.primvars[j].corners.emplace_back(x.v[0], x.v[1], x.v[2], x.v[3]);
                 }
             }
@@ -541,17 +545,21 @@ struct SurfaceSamples {
     explicit SurfaceSamples(int size) : point(size) {}
     Bfr::Surface<float>::PointDescriptor point;
     std::vector<float> patchPoints, value, du, dv;
+    // Without `derivatives`, only the values (du and dv stay empty).
     void evaluate(const Bfr::Surface<float>& surface, const float* meshValues,
-                  const std::vector<float>& coords) {
+                  const std::vector<float>& coords, bool derivatives = true) {
         const size_t n = coords.size() / 2, size = size_t(point.size);
         value.resize(size * n);
-        du.resize(size * n);
-        dv.resize(size * n);
+        du.resize(derivatives ? size * n : 0);
+        dv.resize(derivatives ? size * n : 0);
         patchPoints.resize(size * size_t(surface.GetNumPatchPoints()));
         surface.PreparePatchPoints(meshValues, point, patchPoints.data(), point);
         for (size_t c = 0; c < n; ++c)
-            surface.Evaluate(&coords[2 * c], patchPoints.data(), point, &value[size * c],
-                             &du[size * c], &dv[size * c]);
+            if (derivatives)
+                surface.Evaluate(&coords[2 * c], patchPoints.data(), point, &value[size * c],
+                                 &du[size * c], &dv[size * c]);
+            else
+                surface.Evaluate(&coords[2 * c], patchPoints.data(), point, &value[size * c]);
     }
     static Vec3 vec3(const std::vector<float>& a, size_t c) {
         return Vec3(a[3 * c], a[3 * c + 1], a[3 * c + 2]);
@@ -733,7 +741,7 @@ bool tessellateLimitSurface(const Topology& topology, const Polygons& p, int lev
             if (withUv) uv.evaluate(fvarSurfaces[0], meshUvs, pattern->coords);
             for (size_t k = 0; k < primvarCount; ++k)
                 primvars[k].evaluate(fvarSurfaces[size_t(topology.primvarChannel(k))],
-                                     topology.primvarValues[k][0].v, pattern->coords);
+                                     topology.primvarValues[k][0].v, pattern->coords, false);
             // The pattern's points in the shared numbering; the owner writes each position.
             const auto verts = base.GetFaceVertices(f);
             const auto edges = base.GetFaceEdges(f);
