@@ -375,7 +375,7 @@ int dermisFuzzOneScene(const uint8_t* data, size_t size) {
             if (verbose)
                 std::fprintf(stderr, "  ray (%g %g %g) -> (%g %g %g) [%g, %g]\n", ray.o.x, ray.o.y,
                              ray.o.z, ray.d.x, ray.d.y, ray.d.z, ray.tMin, ray.tMax);
-            PixelFirstHit first;
+            FirstHit first;
             RGB albedo(0);
             PathCounters counters;
             const RGB L = renderer.tracer().cameraRadiance(ray, rng, counters, &first, &albedo);
@@ -385,7 +385,7 @@ int dermisFuzzOneScene(const uint8_t* data, size_t size) {
             if (L.x < 0 || L.y < 0 || L.z < 0)
                 fuzz::fail("negative radiance at pixel (" + std::to_string(x) + ", " +
                            std::to_string(y) + ")");
-            if (!isFinite(first.normal)) fuzz::fail("non-finite first-hit normal");
+            if (!isFinite(first.aovs.normal)) fuzz::fail("non-finite first-hit normal");
             SurfaceHit hit;
             if (world.intersect(ray, &hit)) {
                 checkHit(hit, "camera ray");

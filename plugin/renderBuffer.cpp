@@ -105,15 +105,30 @@ void HdDermisRenderBuffer::Clear(const VtValue& value) {
         _WritePixel(i, v.values.data(), v.components, 1.0f);
 }
 
-void HdDermisRenderBuffer::WriteImage(const dermis::Image& image, int x0, int y0, float fill) {
+void HdDermisRenderBuffer::WriteImage(const dermis::Image& image, const dermis::PixelWindow& window,
+                                      int block, float fill) {
     if (_data.empty()) return;
+    block = std::max(block, 1);
+    const size_t pixelBytes = HdDataSizeOfFormat(_format);
+    const int x1 = std::min(window.x1, int(_width)), y1 = std::min(window.y1, int(_height));
     for (int y = 0; y < image.height; ++y) {
-        const int row = int(_height) - 1 - (y0 + y); // y-down window -> bottom-up rows
-        if (row < 0 || row >= int(_height)) continue;
+        const int top = window.y0 + y * block;
         for (int x = 0; x < image.width; ++x) {
-            const int col = x0 + x;
-            if (col < 0 || col >= int(_width)) continue;
-            _WritePixel(size_t(row) * _width + size_t(col), image.at(x, y), image.channels, fill);
+            const int left = window.x0 + x * block;
+            // The block's first pixel in the buffer is converted, the others are its copies.
+            const uint8_t* first = nullptr;
+            for (int by = std::max(top, 0); by < std::min(top + block, y1); ++by) {
+                const size_t row = size_t(_height - 1 - unsigned(by)); // y down -> bottom-up rows
+                for (int bx = std::max(left, 0); bx < std::min(left + block, x1); ++bx) {
+                    const size_t i = row * _width + size_t(bx);
+                    if (first) {
+                        std::memcpy(_data.data() + i * pixelBytes, first, pixelBytes);
+                    } else {
+                        _WritePixel(i, image.at(x, y), image.channels, fill);
+                        first = _data.data() + i * pixelBytes;
+                    }
+                }
+            }
         }
     }
 }

@@ -5,6 +5,7 @@
 #pragma once
 
 #include "core/image.h"
+#include "render/film.h"
 
 #include "pxr/imaging/hd/renderBuffer.h"
 #include "pxr/pxr.h"
@@ -42,9 +43,11 @@ class HdDermisRenderBuffer final : public HdRenderBuffer {
     // Fills the buffer with a clear value (float, GfVec3f/4f, int...); an
     // empty value leaves it as it is.
     void Clear(const VtValue& value);
-    // Writes `image` (top row first) with its top-left corner at (x0, y0) of
-    // the y-down data window; channels past the image's are `fill` (alpha 1).
-    void WriteImage(const dermis::Image& image, int x0, int y0, float fill = 1.0f);
+    // Writes `image` (top row first) into `window` (y-down pixels of the buffer), each image
+    // pixel over `block` x `block` pixels from the window's top-left corner (a preview's block),
+    // clipped to the window; channels past the image's are `fill` (alpha 1).
+    void WriteImage(const dermis::Image& image, const dermis::PixelWindow& window, int block = 1,
+                    float fill = 1.0f);
 
   private:
     void _Deallocate() override;

@@ -94,6 +94,8 @@ bool HdDermisRenderer::_UpdateWorld() {
 
 void HdDermisRenderer::_WriteAovs(const dermis::Film& film) const {
     const int x0 = _config.dataWindow.GetMinX(), y0 = _config.dataWindow.GetMinY();
+    const dermis::PixelWindow window{x0, y0, x0 + _config.dataWindow.GetWidth(),
+                                     y0 + _config.dataWindow.GetHeight()};
     for (const HdRenderPassAovBinding& b : _config.bindings) {
         auto* buffer = dynamic_cast<HdDermisRenderBuffer*>(b.renderBuffer);
         if (!buffer) continue;
@@ -104,13 +106,13 @@ void HdDermisRenderer::_WriteAovs(const dermis::Film& film) const {
             if (aov == dermis::Aov::Depth)
                 for (float& d : image.pixels)
                     d = dermis::hydra::hydraDepth(_config.projection, d);
-            buffer->WriteImage(image, x0, y0);
+            buffer->WriteImage(image, window, film.block());
         } else if (HdDermisPrimvarAov(b.aovName, &primvar) && _world) {
             auto slot = _aovPrimvarSlots.find(primvar);
             buffer->WriteImage(
                 dermis::primvarAov(*_world, film,
                                    slot != _aovPrimvarSlots.end() ? slot->second : -1),
-                x0, y0);
+                window, film.block());
         }
     }
 }
@@ -143,6 +145,7 @@ void HdDermisRenderer::Render(HdRenderThread* thread) {
     dermis::RenderSettings settings = _config.settings;
     settings.width = w;
     settings.height = h;
+    settings.keepHitLocations = !_config.scene.aovPrimvars.empty();
     if (_config.imageSize[0] > 0) {
         settings.width = _config.imageSize[0];
         settings.height = _config.imageSize[1];

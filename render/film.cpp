@@ -47,6 +47,10 @@ void Film::resize(int width, int height) {
     color_.assign(pixelCount(), RGB(0));
     albedo_.assign(pixelCount(), RGB(0));
     first_.assign(pixelCount(), PixelFirstHit());
+    if (keepHitLocations_)
+        locations_.assign(pixelCount(), PixelHitLocation());
+    else
+        std::vector<PixelHitLocation>().swap(locations_);
     samples_ = 0;
 }
 

@@ -46,18 +46,34 @@ struct PixelFirstHit {
     Vec3 normal{0};
     Vec2 uv{0};
     int32_t primId = -1, instanceId = -1, elementId = -1;
-    // Where the hit is in the World (instance -1: nothing hit), for the AOVs that the World
-    // resolves (primvarAov).
+};
+
+// Where a pixel's first hit is in the World (instance -1: nothing hit), for the AOVs that the
+// World resolves (primvarAov). A film keeps these only when asked (RenderSettings::
+// keepHitLocations): 16 bytes a pixel that most renders never read.
+struct PixelHitLocation {
     int32_t instance = -1;
     uint32_t triangle = 0;
     float b1 = 0, b2 = 0;
 };
 
+// What the integrator records of a pixel's first hit.
+struct FirstHit {
+    PixelFirstHit aovs;
+    PixelHitLocation location;
+};
+
 class Film {
   public:
     Film() = default;
-    Film(int width, int height) { resize(width, height); }
+    Film(int width, int height, bool keepHitLocations = false)
+        : keepHitLocations_(keepHitLocations) {
+        resize(width, height);
+    }
     void resize(int width, int height);
+    // Whether the film keeps its pixels' hit locations (from the next resize or clear on).
+    void setKeepHitLocations(bool keep) { keepHitLocations_ = keep; }
+    bool keepsHitLocations() const { return keepHitLocations_; }
     // Where the film's first pixel lies in the image (a cropped render's film covers only its
     // window); pixel (x, y) of the film is pixel (originX + x, originY + y) of the image.
     void setOrigin(int x, int y) {
@@ -66,6 +82,11 @@ class Film {
     }
     int originX() const { return originX_; }
     int originY() const { return originY_; }
+    // How many image pixels a film pixel stands for across and down: 1, or a preview's block
+    // (Renderer::renderPreview), whose film pixel (x, y) shows image pixels
+    // [originX + x * block, + block) x [originY + y * block, + block).
+    void setBlock(int block) { block_ = std::max(block, 1); }
+    int block() const { return block_; }
     void clear();
     int width() const { return width_; }
     int height() const { return height_; }
@@ -76,6 +97,11 @@ class Film {
     RGB* albedoSum() { return albedo_.data(); }
     PixelFirstHit* firstHits() { return first_.data(); }
     const PixelFirstHit* firstHits() const { return first_.data(); }
+    // Null unless the film keeps them.
+    PixelHitLocation* hitLocations() { return locations_.empty() ? nullptr : locations_.data(); }
+    const PixelHitLocation* hitLocations() const {
+        return locations_.empty() ? nullptr : locations_.data();
+    }
     int samplesPerPixel() const { return samples_; }
     void setSamplesPerPixel(int s) { samples_ = s; }
 
@@ -83,9 +109,11 @@ class Film {
     Image resolve(Aov aov) const;
 
   private:
-    int width_ = 0, height_ = 0, samples_ = 0, originX_ = 0, originY_ = 0;
+    int width_ = 0, height_ = 0, samples_ = 0, originX_ = 0, originY_ = 0, block_ = 1;
+    bool keepHitLocations_ = false;
     std::vector<RGB> color_, albedo_;
     std::vector<PixelFirstHit> first_;
+    std::vector<PixelHitLocation> locations_;
 };
 
 } // namespace dermis

@@ -76,11 +76,14 @@ void GeometryCache::endBuild() {
 std::shared_ptr<const BuiltMesh> GeometryCache::acquire(const MeshDesc& desc,
                                                         GeometryCounts& counts,
                                                         const DisplacementFn* displacement,
-                                                        bool instanced) {
+                                                        bool instanced, bool needsClosed) {
     Entry& e = entries_[desc.cacheSlot];
     const bool known = e.mesh != nullptr;
     e.used = true;
     if (known && e.version == desc.cacheVersion && e.refineLevel == desc.refineLevel) {
+        if (needsClosed && !e.mesh->closed) e.mesh->closed = isClosedSurface(desc);
+        TriMesh& tri = e.mesh->tri;
+        if (desc.needsTangents && tri.tangents.size() != tri.indices.size()) computeTangents(tri);
         if (instanced && !e.mesh->scene && !e.mesh->tri.indices.empty()) {
             const auto t0 = std::chrono::steady_clock::now();
             buildMeshBvh(device_, *e.mesh);
@@ -92,7 +95,7 @@ std::shared_ptr<const BuiltMesh> GeometryCache::acquire(const MeshDesc& desc,
     }
     auto fresh = std::make_shared<BuiltMesh>();
     fresh->tri = buildTriMesh(desc, nullptr, displacement);
-    fresh->closed = isClosedSurface(desc);
+    if (needsClosed) fresh->closed = isClosedSurface(desc);
     fresh->generation = ++generations_;
     BuiltMesh* old = e.mesh.get();
     const auto t0 = std::chrono::steady_clock::now();

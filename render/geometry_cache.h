@@ -24,6 +24,7 @@
 #include <embree3/rtcore.h>
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -37,8 +38,10 @@ struct BuiltMesh {
     // Which build of its slot this is (a cache numbers them; 0: not from a cache).
     uint64_t generation = 0;
     // Whether every edge of the input polygons (positions welded) has two faces or more, for
-    // the random walk's warning: refinement and displacement keep it (isClosedSurface).
-    bool closed = true;
+    // the random walk's warning: refinement and displacement keep it (isClosedSurface). Found
+    // only for meshes that need it (a skin material), unknown for the others: on a finely
+    // tessellated shape it costs as much as its triangulation.
+    std::optional<bool> closed;
     BuiltMesh() = default;
     BuiltMesh(const BuiltMesh&) = delete;
     BuiltMesh& operator=(const BuiltMesh&) = delete;
@@ -83,10 +86,10 @@ class GeometryCache {
     void endBuild();
     // The built mesh for `desc` (whose refine level is final), reused, refitted or built (with
     // `displacement`, whose identity desc.cacheVersion must carry), with its bottom-level BVH
-    // when `instanced`.
+    // when `instanced` and whether it is closed when `needsClosed`.
     std::shared_ptr<const BuiltMesh> acquire(const MeshDesc& desc, GeometryCounts& counts,
                                              const DisplacementFn* displacement = nullptr,
-                                             bool instanced = false);
+                                             bool instanced = false, bool needsClosed = false);
 
     // The scene of the meshes placed once: beginKept() before placing, endKept() to commit it.
     // `lease` keeps the World's hold on it, so that the next build knows whether it may change

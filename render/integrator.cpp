@@ -81,8 +81,8 @@ RGB PathTracer::nextEvent(const Bsdf& bsdf, const SurfaceHit& at, uint64_t sourc
     return f * ls.radiance * (w / ls.pdf);
 }
 
-RGB PathTracer::cameraRadiance(const Ray& ray, Rng& rng, PathCounters& counters,
-                               PixelFirstHit* first, RGB* albedo, std::string* log) const {
+RGB PathTracer::cameraRadiance(const Ray& ray, Rng& rng, PathCounters& counters, FirstHit* first,
+                               RGB* albedo, std::string* log) const {
     PathState st;
     st.coneSpread = pixelSpread_;
     DeferredShadow shadow;
@@ -93,7 +93,7 @@ RGB PathTracer::cameraRadiance(const Ray& ray, Rng& rng, PathCounters& counters,
 }
 
 RGB PathTracer::cameraRadiance(const Ray& ray, const TracedHit& firstHit, Rng& rng,
-                               PathCounters& counters, PixelFirstHit* first, RGB* albedo,
+                               PathCounters& counters, FirstHit* first, RGB* albedo,
                                DeferredShadow* firstShadow) const {
     PathState st;
     st.coneSpread = pixelSpread_;
@@ -103,7 +103,7 @@ RGB PathTracer::cameraRadiance(const Ray& ray, const TracedHit& firstHit, Rng& r
 }
 
 RGB PathTracer::trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& counters,
-                      PixelFirstHit* first, RGB* albedo, std::string* log) const {
+                      FirstHit* first, RGB* albedo, std::string* log) const {
     RGB L(0);
     const Vec3 cameraDir = ray.d;
     for (;;) {
@@ -154,16 +154,14 @@ RGB PathTracer::trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& c
                         mat.name.c_str(), shadingModeName(mode), str(beta).c_str());
 
         if (first && st.depth == 0 && st.transparentSteps == 0) {
-            first->depth = hit.t * std::abs(glm::dot(cameraDir, cameraForward_));
-            first->normal = ctx.ns;
-            first->uv = hit.hasUv ? hit.uv : Vec2(0);
-            first->primId = int32_t(inst.primId);
-            first->instanceId = int32_t(inst.instanceId);
-            first->elementId = int32_t(inst.mesh >= 0 ? hit.face : 0);
-            first->instance = int32_t(hit.instance);
-            first->triangle = hit.triangle;
-            first->b1 = hit.b1;
-            first->b2 = hit.b2;
+            PixelFirstHit& aovs = first->aovs;
+            aovs.depth = hit.t * std::abs(glm::dot(cameraDir, cameraForward_));
+            aovs.normal = ctx.ns;
+            aovs.uv = hit.hasUv ? hit.uv : Vec2(0);
+            aovs.primId = int32_t(inst.primId);
+            aovs.instanceId = int32_t(inst.instanceId);
+            aovs.elementId = int32_t(inst.mesh >= 0 ? hit.face : 0);
+            first->location = {int32_t(hit.instance), hit.triangle, hit.b1, hit.b2};
         }
         // Cut-outs and partial opacity: continue straight through with probability 1 - opacity.
         if (surf.opacity < 1 && st.transparentSteps < kMaxTransparentSteps &&

@@ -39,7 +39,7 @@ class PathTracer {
     // Radiance along a camera ray, with the pixel's first-hit AOVs and albedo estimate when
     // asked. `log`, when given, receives a line per path event (dermis render
     // --debug-sample).
-    RGB cameraRadiance(const Ray& ray, Rng& rng, PathCounters& counters, PixelFirstHit* first,
+    RGB cameraRadiance(const Ray& ray, Rng& rng, PathCounters& counters, FirstHit* first,
                        RGB* albedo, std::string* log = nullptr) const;
     // The same, with the ray's closest hit already found (World::intersectCoherent), and the
     // shadow ray of the first hit's light sample left to the caller, who traces a pixel's
@@ -57,7 +57,7 @@ class PathTracer {
         bool pending = false;
     };
     RGB cameraRadiance(const Ray& ray, const TracedHit& firstHit, Rng& rng, PathCounters& counters,
-                       PixelFirstHit* first, RGB* albedo, DeferredShadow* firstShadow) const;
+                       FirstHit* first, RGB* albedo, DeferredShadow* firstShadow) const;
 
     // Irradiance entering the medium at a surface point through its specular layer: the
     // integral of L(wi) cos(n, wi) T_in(wi) over the hemisphere of its outward shading normal
@@ -84,8 +84,8 @@ class PathTracer {
         const TracedHit* given = nullptr; // the first ray's hit, when already traced
         DeferredShadow* deferShadow = nullptr; // where the next light sample's shadow ray goes
     };
-    RGB trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& counters,
-              PixelFirstHit* first, RGB* albedo, std::string* log) const;
+    RGB trace(Ray ray, PathState st, RGB beta, Rng& rng, PathCounters& counters, FirstHit* first,
+              RGB* albedo, std::string* log) const;
     // Light emitted towards ray.o along the ray by every emitter in front of the hit (at tHit;
     // the environment when nothing was hit), MIS-weighted against a BSDF sample of
     // solid-angle pdf `bsdfPdf` unless the ray comes from the camera; from the lights that

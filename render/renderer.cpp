@@ -54,8 +54,6 @@ Renderer::Renderer(const World& world, const Camera& camera, const RenderSetting
     : world_(world), camera_(camera), settings_(settings) {
     const auto t0 = std::chrono::steady_clock::now();
     if (settings_.crop.empty()) settings_.crop = {0, 0, settings_.width, settings_.height};
-    film_.resize(settings_.crop.width(), settings_.crop.height());
-    film_.setOrigin(settings_.crop.x0, settings_.crop.y0);
     // The modes the scene's materials render in: only those get a method (and its set-up).
     bool used[kShadingModeCount] = {};
     for (int i = -1; i < world_.materialCount(); ++i)
@@ -173,8 +171,8 @@ Ray Renderer::cameraSample(int x, int y, int s, Rng* rng) const {
     return camera_.generateRay(x + jitter.x, y + jitter.y, lens);
 }
 
-RGB Renderer::pixelSample(int x, int y, int s, PathCounters& counters, PixelFirstHit* first,
-                          RGB* albedo, std::string* log) const {
+RGB Renderer::pixelSample(int x, int y, int s, PathCounters& counters, FirstHit* first, RGB* albedo,
+                          std::string* log) const {
     Rng rng;
     const Ray r = cameraSample(x, y, s, &rng);
     ++counters.cameraRays;
@@ -183,18 +181,19 @@ RGB Renderer::pixelSample(int x, int y, int s, PathCounters& counters, PixelFirs
 
 RGB Renderer::debugSample(int x, int y, int sample, std::string* log) const {
     PathCounters counters;
-    PixelFirstHit first;
+    FirstHit first;
     RGB albedo(0);
     return pixelSample(x, y, sample, counters, sample == 0 ? &first : nullptr, &albedo, log);
 }
 
-void Renderer::renderTile(int x0, int y0, int x1, int y1, int stride, int s0, int s1,
-                          std::vector<RGB>& color, std::vector<RGB>& albedo,
-                          PixelFirstHit* firstHits, PathCounters& counters) const {
-    const int w = film_.width(), ox = film_.originX(), oy = film_.originY();
+void Renderer::renderTile(int x0, int y0, int x1, int y1, int stride, int s0, int s1, RGB* color,
+                          RGB* albedo, Film* target, PathCounters& counters) const {
+    const int w = target->width(), ox = settings_.crop.x0, oy = settings_.crop.y0;
+    PixelFirstHit* aovs = target->firstHits();
+    PixelHitLocation* locations = target->hitLocations();
     for (int y = y0; y < y1; y += stride)
         for (int x = x0; x < x1; x += stride) {
-            const size_t i = size_t(y - oy) * w + size_t(x - ox);
+            const size_t i = size_t((y - oy) / stride) * w + size_t((x - ox) / stride);
             RGB sum(0), asum(0);
             // A pixel's camera rays are traced together (Embree's packets: they are coherent),
             // then each path goes on from its hit.
@@ -209,7 +208,7 @@ void Renderer::renderTile(int x0, int y0, int x1, int y1, int stride, int s0, in
                     rays[k] = cameraSample(x, y, b0 + k, &rngs[k]);
                 counters.cameraRays += uint64_t(n);
                 world_.intersectCoherent(rays, n, hits, found);
-                PixelFirstHit first;
+                FirstHit first;
                 RGB L[kBatch], a[kBatch];
                 PathTracer::DeferredShadow shadows[kBatch];
                 for (int k = 0; k < n; ++k) {
@@ -219,7 +218,10 @@ void Renderer::renderTile(int x0, int y0, int x1, int y1, int stride, int s0, in
                         tracer_->cameraRadiance(rays[k], traced, rngs[k], counters,
                                                 b0 + k == 0 ? &first : nullptr, &a[k], &shadows[k]);
                 }
-                if (b0 == 0) firstHits[i] = first;
+                if (b0 == 0) {
+                    aovs[i] = first.aovs;
+                    if (locations) locations[i] = first.location;
+                }
                 // The first hits' shadow rays, together too: they leave nearby points, mostly
                 // towards the same lights.
                 Ray shadowRays[kBatch];
@@ -247,8 +249,7 @@ void Renderer::renderTile(int x0, int y0, int x1, int y1, int stride, int s0, in
         }
 }
 
-bool Renderer::tracePixels(int stride, int s0, int s1, std::vector<RGB>& color,
-                           std::vector<RGB>& albedo, PixelFirstHit* firstHits,
+bool Renderer::tracePixels(int stride, int s0, int s1, RGB* color, RGB* albedo, Film* target,
                            PathCounters* counters, const std::atomic<bool>* cancel) const {
     const PixelWindow& win = settings_.crop;
     const int rows = (win.height() + stride - 1) / stride,
@@ -262,7 +263,7 @@ bool Renderer::tracePixels(int stride, int s0, int s1, std::vector<RGB>& color,
                                          win.y0 + r.rows().begin() * stride,
                                          std::min(win.x0 + r.cols().end() * stride, win.x1),
                                          std::min(win.y0 + r.rows().end() * stride, win.y1), stride,
-                                         s0, s1, color, albedo, firstHits, perThread.local());
+                                         s0, s1, color, albedo, target, perThread.local());
                           });
     };
     if (settings_.threads > 0) {
@@ -279,14 +280,15 @@ bool Renderer::tracePixels(int stride, int s0, int s1, std::vector<RGB>& color,
 
 Image primvarAov(const World& world, const Film& film, int slot) {
     Image img(film.width(), film.height(), 4);
-    const PixelFirstHit* first = film.firstHits();
+    const PixelHitLocation* at = film.hitLocations();
+    if (!at) return img;
     for (size_t i = 0; i < film.pixelCount(); ++i) {
-        if (first[i].instance < 0 || first[i].instance >= world.instanceCount()) continue;
+        if (at[i].instance < 0 || at[i].instance >= world.instanceCount()) continue;
         SurfaceHit hit;
-        hit.instance = first[i].instance;
-        hit.triangle = first[i].triangle;
-        hit.b1 = first[i].b1;
-        hit.b2 = first[i].b2;
+        hit.instance = at[i].instance;
+        hit.triangle = at[i].triangle;
+        hit.b1 = at[i].b1;
+        hit.b2 = at[i].b2;
         Vec4 v(0);
         world.primvarsAt(hit).read(slot, &v);
         for (int c = 0; c < 4; ++c)
@@ -304,38 +306,37 @@ int previewBlockSize(int width, int height) {
 
 bool Renderer::renderPreview(int block, Film* out, const std::atomic<bool>* cancel) const {
     block = std::max(block, 1);
-    out->resize(film_.width(), film_.height());
-    out->setOrigin(film_.originX(), film_.originY());
-    std::vector<RGB> color(out->pixelCount()), albedo(out->pixelCount());
+    const PixelWindow& win = settings_.crop;
+    out->setKeepHitLocations(settings_.keepHitLocations);
+    out->resize((win.width() + block - 1) / block, (win.height() + block - 1) / block);
+    out->setOrigin(win.x0, win.y0);
+    out->setBlock(block);
     PathCounters counters; // the first pass traces these samples again, and counts them
-    if (!tracePixels(block, 0, 1, color, albedo, out->firstHits(), &counters, cancel)) return false;
-    // Every pixel shows its block's first pixel, whose own entry stays where it is.
-    const int w = out->width();
-    PixelFirstHit* first = out->firstHits();
-    for (int y = 0; y < out->height(); ++y)
-        for (int x = 0; x < w; ++x) {
-            const size_t i = size_t(y) * w + size_t(x);
-            const size_t from = size_t(y - y % block) * w + size_t(x - x % block);
-            out->colorSum()[i] = color[from];
-            out->albedoSum()[i] = albedo[from];
-            first[i] = first[from];
-        }
+    if (!tracePixels(block, 0, 1, out->colorSum(), out->albedoSum(), out, &counters, cancel))
+        return false;
     out->setSamplesPerPixel(1);
     return true;
 }
 
 bool Renderer::renderPass(int samples, const std::atomic<bool>* cancel) {
     if (samples <= 0) return true;
+    if (film_.pixelCount() == 0) {
+        film_.setKeepHitLocations(settings_.keepHitLocations);
+        film_.resize(settings_.crop.width(), settings_.crop.height());
+        film_.setOrigin(settings_.crop.x0, settings_.crop.y0);
+        passColor_.resize(film_.pixelCount());
+        passAlbedo_.resize(film_.pixelCount());
+    }
     const int s0 = film_.samplesPerPixel(), s1 = s0 + samples;
-    std::vector<RGB> color(film_.pixelCount()), albedo(film_.pixelCount());
     PathCounters pass;
-    if (!tracePixels(1, s0, s1, color, albedo, film_.firstHits(), &pass, cancel)) return false;
+    if (!tracePixels(1, s0, s1, passColor_.data(), passAlbedo_.data(), &film_, &pass, cancel))
+        return false;
     counters_ += pass;
     RGB* c = film_.colorSum();
     RGB* a = film_.albedoSum();
     for (size_t i = 0; i < film_.pixelCount(); ++i) {
-        c[i] += color[i];
-        a[i] += albedo[i];
+        c[i] += passColor_[i];
+        a[i] += passAlbedo_[i];
     }
     film_.setSamplesPerPixel(s1);
     if (pass.nonFiniteSamples || pass.negativeSamples)

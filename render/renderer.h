@@ -29,6 +29,8 @@ struct RenderSettings {
     // its pixels are bit for bit those of a whole-image render (tiles of a frame merge exactly;
     // the set-up passes still look at the whole image).
     PixelWindow crop;
+    // Whether the film keeps where each pixel's first hit is (primvarAov reads it).
+    bool keepHitLocations = false;
     ShadingOptions shading;
     DipoleSettings dipole; // the sss-dipole mode's irradiance pass
     HybridSettings hybrid;
@@ -44,7 +46,8 @@ int previewBlockSize(int width, int height);
 
 // A primvar AOV (Hydra's "primvars:NAME" besides st): the value of the primvar of scene slot
 // `slot` (MeshPrimvar::slot) at each pixel's first hit, in four channels; 0 where nothing is hit
-// or the mesh has no such primvar.
+// or the mesh has no such primvar, and everywhere when the film keeps no hit locations
+// (RenderSettings::keepHitLocations).
 Image primvarAov(const World& world, const Film& film, int slot);
 
 class Renderer {
@@ -71,9 +74,12 @@ class Renderer {
     }
     // A quick look before the first pass, for hosts that show progress: one path through the
     // centre of the first pixel of each `block` x `block` block of pixels (that pixel's first
-    // sample, as the first pass traces it), shown over the whole block, in `out` (sized as the
-    // film). The film is not touched. Returns false when cancelled.
+    // sample, as the first pass traces it), in `out`: a film of a pixel per block
+    // (Film::block()), so that the preview touches no more memory than it traces. The film is
+    // not touched. Returns false when cancelled.
     bool renderPreview(int block, Film* out, const std::atomic<bool>* cancel = nullptr) const;
+    // Sized to the crop window by the first pass (empty before it: allocating a film is a
+    // large part of the first image's time, and a preview does not need it).
     const Film& film() const { return film_; }
     Film& film() { return film_; }
     const RenderSettings& settings() const { return settings_; }
@@ -101,17 +107,16 @@ class Renderer {
                                                       const ModeTable& modes);
     int passSize() const;
     // Samples [sampleBegin, sampleEnd) of every `stride`-th pixel of the crop window's rows and
-    // columns (1: every pixel), in parallel: their sums in `color` and `albedo`, their first
-    // hits in `firstHits` (by film pixel), what they counted added to `counters`. False when
-    // cancelled.
-    bool tracePixels(int stride, int sampleBegin, int sampleEnd, std::vector<RGB>& color,
-                     std::vector<RGB>& albedo, PixelFirstHit* firstHits, PathCounters* counters,
-                     const std::atomic<bool>* cancel) const;
+    // columns (1: every pixel), in parallel, into `target`, a film of one pixel per `stride` x
+    // `stride` block of the window: their sums in `color` and `albedo` and their first hits in
+    // the target's first-hit records (by target pixel), what they counted added to `counters`.
+    // False when cancelled.
+    bool tracePixels(int stride, int sampleBegin, int sampleEnd, RGB* color, RGB* albedo,
+                     Film* target, PathCounters* counters, const std::atomic<bool>* cancel) const;
     void renderTile(int x0, int y0, int x1, int y1, int stride, int sampleBegin, int sampleEnd,
-                    std::vector<RGB>& color, std::vector<RGB>& albedo, PixelFirstHit* firstHits,
-                    PathCounters& counters) const;
-    RGB pixelSample(int x, int y, int sample, PathCounters& counters, PixelFirstHit* first,
-                    RGB* albedo, std::string* log) const;
+                    RGB* color, RGB* albedo, Film* target, PathCounters& counters) const;
+    RGB pixelSample(int x, int y, int sample, PathCounters& counters, FirstHit* first, RGB* albedo,
+                    std::string* log) const;
     // A sample's camera ray, and its generator as the path goes on with it.
     Ray cameraSample(int x, int y, int sample, Rng* rng) const;
 
@@ -119,6 +124,7 @@ class Renderer {
     Camera camera_;
     RenderSettings settings_;
     Film film_;
+    std::vector<RGB> passColor_, passAlbedo_; // a pass's sums, kept from pass to pass
     std::vector<std::unique_ptr<SubsurfaceMethod>> methods_;
     const class DipoleMethod* dipole_ = nullptr;
     const HybridMethod* hybrid_ = nullptr;

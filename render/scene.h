@@ -60,6 +60,10 @@ struct MeshDesc {
     // Empty: every face has `material`. The mesh is refined whole, so subsets never crack.
     std::vector<int> faceMaterials;
     bool weldUvSeams = true; // weld vertices that share a position before subdividing
+    // Whether buildTriMesh derives tangents from the uvs where none are authored (a material of
+    // the mesh has a tangent-space normal map); without, the TriMesh has none. Like `material`,
+    // not part of `cacheVersion`: a cache adds them to a built mesh when they become needed.
+    bool needsTangents = true;
 
     // For a GeometryCache (geometry_cache.h), which keeps built meshes between World builds:
     // `cacheSlot` names this mesh across builds (0: not cached) and `cacheVersion` changes

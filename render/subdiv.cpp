@@ -144,6 +144,10 @@ Polygons validate(const MeshDesc& d) {
     int dropped = 0;
     size_t offset = 0;
     std::vector<bool> holeSet;
+    p.counts.reserve(d.faceVertexCounts.size());
+    p.sourceFace.reserve(d.faceVertexCounts.size());
+    p.indices.reserve(d.faceVertexIndices.size());
+    keptCorners.reserve(d.faceVertexIndices.size());
     if (!d.holeFaces.empty()) {
         holeSet.assign(d.faceVertexCounts.size(), false);
         for (int h : d.holeFaces)
@@ -228,33 +232,54 @@ void weldByPosition(Polygons& p) {
     p.positions = std::move(welded);
 }
 
-void triangulate(const Polygons& p, TriMesh& out) {
-    out.positions = p.positions;
-    out.primvars.resize(p.primvars.size());
-    for (size_t j = 0; j < p.primvars.size(); ++j)
-        out.primvars[j].slot = p.primvars[j].slot;
-    size_t corner = 0;
-    std::vector<bool> hole(p.counts.size(), false);
+// The polygons fanned into triangles, every corner attribute with them; the positions are moved
+// out of `p`. Each face's first triangle is known beforehand, so faces are written in parallel
+// (an implicit shape's fine tessellation is tens of thousands of them).
+void triangulate(Polygons& p, TriMesh& out) {
+    const size_t nf = p.counts.size();
+    std::vector<bool> hole(nf, false);
     for (int h : p.holes)
-        hole[h] = true;
-    for (size_t f = 0; f < p.counts.size(); ++f) {
-        const int n = p.counts[f];
-        if (!hole[f]) {
-            for (int k = 1; k + 1 < n; ++k) {
-                const size_t c[3] = {corner, corner + k, corner + k + 1};
-                for (size_t ci : c) {
-                    out.indices.push_back(uint32_t(p.indices[ci]));
-                    if (!p.uvs.empty()) out.uvs.push_back(p.uvs[ci]);
-                    if (!p.normals.empty()) out.normals.push_back(p.normals[ci]);
-                    if (!p.tangents.empty()) out.tangents.push_back(p.tangents[ci]);
-                    for (size_t j = 0; j < p.primvars.size(); ++j)
-                        out.primvars[j].corners.push_back(p.primvars[j].corners[ci]);
-                }
-                out.sourceFace.push_back(uint32_t(p.sourceFace[f]));
-            }
-        }
-        corner += size_t(n);
+        hole[size_t(h)] = true;
+    std::vector<size_t> firstCorner(nf), firstTriangle(nf);
+    size_t corners = 0, triangles = 0;
+    for (size_t f = 0; f < nf; ++f) {
+        firstCorner[f] = corners;
+        firstTriangle[f] = triangles;
+        corners += size_t(p.counts[f]);
+        if (!hole[f]) triangles += size_t(p.counts[f] - 2); // validate keeps n >= 3
     }
+    out.positions = std::move(p.positions);
+    out.indices.resize(3 * triangles);
+    out.sourceFace.resize(triangles);
+    if (!p.uvs.empty()) out.uvs.resize(3 * triangles);
+    if (!p.normals.empty()) out.normals.resize(3 * triangles);
+    if (!p.tangents.empty()) out.tangents.resize(3 * triangles);
+    out.primvars.resize(p.primvars.size());
+    for (size_t j = 0; j < p.primvars.size(); ++j) {
+        out.primvars[j].slot = p.primvars[j].slot;
+        out.primvars[j].corners.resize(3 * triangles);
+    }
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, nf, 2048), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t f = r.begin(); f < r.end(); ++f) {
+                if (hole[f]) continue;
+                const size_t corner = firstCorner[f];
+                size_t t = firstTriangle[f];
+                for (int k = 1; k + 1 < p.counts[f]; ++k, ++t) {
+                    const size_t c[3] = {corner, corner + size_t(k), corner + size_t(k) + 1};
+                    for (int v = 0; v < 3; ++v) {
+                        const size_t to = 3 * t + size_t(v), from = c[v];
+                        out.indices[to] = uint32_t(p.indices[from]);
+                        if (!p.uvs.empty()) out.uvs[to] = p.uvs[from];
+                        if (!p.normals.empty()) out.normals[to] = p.normals[from];
+                        if (!p.tangents.empty()) out.tangents[to] = p.tangents[from];
+                        for (size_t j = 0; j < p.primvars.size(); ++j)
+                            out.primvars[j].corners[to] = p.primvars[j].corners[from];
+                    }
+                    out.sourceFace[t] = uint32_t(p.sourceFace[f]);
+                }
+            }
+        });
 }
 
 // Face normals averaged per vertex by angle, for meshes that carry none and
@@ -955,9 +980,12 @@ TriMesh buildTriMesh(const MeshDesc& desc, RefineStats* stats, const Displacemen
         st.displaced = true;
         out.tangents.clear(); // authored tangents belong to the undisplaced surface
     }
-    if (out.tangents.size() != out.indices.size())
-        computeTangents(out);
-    else if (st.perFace)
+    if (out.tangents.size() != out.indices.size()) {
+        if (desc.needsTangents)
+            computeTangents(out);
+        else
+            out.tangents.clear();
+    } else if (st.perFace)
         fixTangents(out);
     st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (stats) *stats = st;

@@ -14,11 +14,13 @@
 namespace dermis {
 
 struct TriMesh {
-    std::vector<Vec3> positions;          // object space, one per vertex
-    std::vector<uint32_t> indices;        // three per triangle
-    std::vector<Vec3> normals;            // per corner (3 per triangle), unit
-    std::vector<Vec2> uvs;                // per corner; empty when the mesh has none
-    std::vector<Vec4> tangents;           // per corner; xyz unit, w = handedness (+1 / -1)
+    std::vector<Vec3> positions;   // object space, one per vertex
+    std::vector<uint32_t> indices; // three per triangle
+    std::vector<Vec3> normals;     // per corner (3 per triangle), unit
+    std::vector<Vec2> uvs;         // per corner; empty when the mesh has none
+    // Per corner; xyz unit, w = handedness (+1 / -1). Empty when no material of the mesh reads
+    // them (MeshDesc::needsTangents).
+    std::vector<Vec4> tangents;
     std::vector<PrimvarChannel> primvars; // per corner (MeshDesc::primvars)
     std::vector<uint32_t> sourceFace;     // the input face each triangle comes from (elementId)
 

@@ -236,6 +236,21 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
         uses[inst.mesh]++;
         placements.push_back(inst);
     }
+    // Meshes with a skin material somewhere (placement, mesh or face): the random walk warns
+    // where they are open, so only they need to know (BuiltMesh::closed).
+    auto isSkin = [this](int m) {
+        return m >= 0 && size_t(m) < materials_.size() && materials_[m].type == MaterialType::Skin;
+    };
+    // And those with a tangent-space normal map somewhere: only they get tangents.
+    auto readsTangentsOf = [this](int m) {
+        return m >= 0 && size_t(m) < materials_.size() && readsTangents(materials_[m]);
+    };
+    std::vector<bool> skin(scene.meshes.size(), false), tangents(scene.meshes.size(), false);
+    for (const InstanceDesc& inst : placements) {
+        const int m = inst.material >= 0 ? inst.material : scene.meshes[inst.mesh].material;
+        if (isSkin(m)) skin[inst.mesh] = true;
+        if (readsTangentsOf(m)) tangents[inst.mesh] = true;
+    }
 
     const auto tRefine = std::chrono::steady_clock::now();
     meshes_.resize(scene.meshes.size());
@@ -254,16 +269,20 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
     for (size_t i = 0; i < scene.meshes.size(); ++i) {
         if (!uses[i]) continue;
         const auto tMesh = std::chrono::steady_clock::now();
-        const MeshPlan plan = planMesh(scene.meshes[i], material(firstMaterial[i]), firstScale[i],
-                                       options, *textures_, textureHandles_);
-        const MeshDesc& d = plan.desc;
+        MeshPlan plan = planMesh(scene.meshes[i], material(firstMaterial[i]), firstScale[i],
+                                 options, *textures_, textureHandles_);
+        MeshDesc& d = plan.desc;
+        d.needsTangents = tangents[i] || std::any_of(d.faceMaterials.begin(), d.faceMaterials.end(),
+                                                     readsTangentsOf);
         const DisplacementFn* disp = plan.displacement ? &plan.displacement : nullptr;
+        const bool needsClosed =
+            skin[i] || std::any_of(d.faceMaterials.begin(), d.faceMaterials.end(), isSkin);
         if (cache && d.cacheSlot != 0) {
-            meshes_[i].built = cache->acquire(d, stats_.geometry, disp, uses[i] > 1);
+            meshes_[i].built = cache->acquire(d, stats_.geometry, disp, uses[i] > 1, needsClosed);
         } else {
             own[i] = std::make_shared<BuiltMesh>();
             own[i]->tri = buildTriMesh(d, nullptr, disp);
-            own[i]->closed = isClosedSurface(d);
+            if (needsClosed) own[i]->closed = isClosedSurface(d);
             stats_.geometry.built++;
         }
         if (d.refineLevel > 0 || disp) {
@@ -422,7 +441,8 @@ std::vector<std::string> World::openSkinMeshes() const {
         });
         if (checked[inst.mesh] || !skin) continue;
         checked[inst.mesh] = true;
-        if (!meshes_[inst.mesh].built->closed) open.push_back(meshes_[inst.mesh].name);
+        if (!meshes_[inst.mesh].built->closed.value_or(true))
+            open.push_back(meshes_[inst.mesh].name);
     }
     return open;
 }
@@ -615,7 +635,10 @@ void World::surfacePoint(int ii, uint32_t tri, float b1, float b2, SurfaceHit* h
     Vec3 ng = glm::cross(p1 - p0, p2 - p0);
     const size_t c = 3 * size_t(tri);
     Vec3 ns = b0 * m.normals[c] + b1 * m.normals[c + 1] + b2 * m.normals[c + 2];
-    Vec4 tg = b0 * m.tangents[c] + b1 * m.tangents[c + 1] + b2 * m.tangents[c + 2];
+    // A mesh without tangents has no material that reads them (MeshDesc::needsTangents).
+    const bool tangents = !m.tangents.empty();
+    Vec4 tg =
+        tangents ? b0 * m.tangents[c] + b1 * m.tangents[c + 1] + b2 * m.tangents[c + 2] : Vec4(0);
     if (!inst.worldSpace) {
         p = transformPointWithError(inst.xf, p, err, &err);
         ng = inst.normalXf * ng;
@@ -627,7 +650,7 @@ void World::surfacePoint(int ii, uint32_t tri, float b1, float b2, SurfaceHit* h
     hit->pError = err;
     hit->ng = safeNormalize(ng, Vec3(0, 0, 1));
     hit->ns = safeNormalize(ns, hit->ng);
-    hit->tangent = Vec4(safeNormalize(Vec3(tg), Frame(hit->ns).t), m.tangents[c].w);
+    hit->tangent = Vec4(safeNormalize(Vec3(tg), Frame(hit->ns).t), tangents ? m.tangents[c].w : 1);
     hit->hasUv = !m.uvs.empty();
     if (hit->hasUv) {
         const Vec2 &t0 = m.uvs[c], &t1 = m.uvs[c + 1], &t2 = m.uvs[c + 2];

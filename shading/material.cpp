@@ -80,6 +80,13 @@ bool hasDistinctChannelNormals(const MaterialDesc& m) {
     return !(m.diffuseNormal[0] == m.diffuseNormal[1] && m.diffuseNormal[1] == m.diffuseNormal[2]);
 }
 
+bool readsTangents(const MaterialDesc& m) {
+    for (const NormalInput* n : {&m.normal, &m.diffuseNormal[0], &m.diffuseNormal[1],
+                                 &m.diffuseNormal[2], &m.specularNormal})
+        if (n->present() && n->space == NormalSpace::Tangent) return true;
+    return false;
+}
+
 namespace {
 
 float evalFloat(const FloatInput& in, const TextureStore& store,

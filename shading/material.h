@@ -225,4 +225,8 @@ float evalOpacity(const MaterialDesc& m, const TextureStore& store,
 // per-channel path is skipped entirely.
 bool hasDistinctChannelNormals(const MaterialDesc& m);
 
+// Whether shading the material reads the surface's tangent frame: some normal map of it is in
+// tangent space. Meshes whose materials all say no are built without tangents.
+bool readsTangents(const MaterialDesc& m);
+
 } // namespace dermis

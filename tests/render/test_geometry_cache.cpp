@@ -287,3 +287,54 @@ TEST(GeometryCache, RaysMeetTheNearestHitOfTheKeptAndTheWorldsOwnScene) {
     EXPECT_GT(onPlanes, 100);
     EXPECT_GT(overSphere, 10);
 }
+
+// Tangents are built only for meshes with a tangent-space normal map, and closedness found only
+// for meshes with skin (each costs as much as triangulating a finely tessellated shape): a
+// cached mesh built without them gets them, the same as a mesh built with them, when a material
+// edit makes them needed, without a rebuild.
+TEST(GeometryCache, TangentsAndClosednessAreFoundOnlyForMeshesThatNeedThem) {
+    SceneDesc s = twoMeshes(Mat4(1), 0, 1);
+    MaterialDesc plain;
+    s.materials = {plain, plain};
+    s.meshes[0].material = 0;
+    s.meshes[1].material = 1;
+    GeometryCache cache;
+    // What the cache holds for a mesh of the scene (the same slot and version: reused), asking
+    // for nothing more.
+    auto held = [&](MeshDesc d) {
+        d.needsTangents = false;
+        GeometryCounts counts;
+        auto mesh = cache.acquire(d, counts);
+        EXPECT_EQ(counts.reused, 1);
+        return mesh;
+    };
+    {
+        World w;
+        build(w, s, &cache);
+        for (const MeshDesc& d : s.meshes) {
+            const auto mesh = held(d);
+            EXPECT_TRUE(mesh->tri.tangents.empty()) << d.name;
+            EXPECT_FALSE(mesh->closed.has_value()) << d.name;
+        }
+    }
+    // The plane gets a tangent-space normal map (its file is missing: the map is its fallback,
+    // but the material still reads tangents), the sphere skin.
+    s.textures.push_back(TextureRef{"no-such-normal-map.png"});
+    s.materials[1].normal.texture = 0;
+    s.materials[0] = MaterialDesc::defaultSkin();
+    World w;
+    const GeometryCounts c = build(w, s, &cache);
+    EXPECT_EQ(c.reused, 2) << "no mesh is rebuilt for a material edit";
+    const auto plane = held(s.meshes[1]), sphere = held(s.meshes[0]);
+    EXPECT_EQ(plane->tri.tangents, buildTriMesh(s.meshes[1]).tangents);
+    EXPECT_FALSE(plane->closed.has_value());
+    EXPECT_TRUE(sphere->tri.tangents.empty());
+    ASSERT_TRUE(sphere->closed.has_value());
+    EXPECT_TRUE(*sphere->closed);
+    EXPECT_TRUE(w.openSkinMeshes().empty());
+    // A mesh that is skin and open is reported, the first time it is skin too.
+    s.materials[1] = MaterialDesc::defaultSkin();
+    World open;
+    build(open, s, &cache);
+    EXPECT_EQ(open.openSkinMeshes(), std::vector<std::string>{s.meshes[1].name});
+}

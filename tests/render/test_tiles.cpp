@@ -239,9 +239,9 @@ TEST(Tiles, SettingsDescriptionNamesEverySettingThatChangesPixels) {
     EXPECT_EQ(describeSettings(same), text);
 }
 
-// A preview (Renderer::renderPreview) shows over each block of pixels its first pixel's first
-// sample, the one the first pass traces there, in every AOV; the film's passes are those of a
-// render without it (cropped or not: blocks start at the window's corner).
+// A preview (Renderer::renderPreview) holds a pixel per block of pixels: the block's first
+// pixel's first sample, the one the first pass traces there, in every AOV; the film's passes
+// are those of a render without it (cropped or not: blocks start at the window's corner).
 TEST(Preview, BlocksShowTheirFirstPixelsFirstSampleAndTheFilmIsUnchanged) {
     World world;
     std::string error;
@@ -262,13 +262,16 @@ TEST(Preview, BlocksShowTheirFirstPixelsFirstSampleAndTheFilmIsUnchanged) {
             SCOPED_TRACE(aovName(aov));
             const Image shown = preview.resolve(aov), pass = withPreview.film().resolve(aov);
             EXPECT_TRUE(sameBits(pass, without.film().resolve(aov)));
-            ASSERT_EQ(shown.width, pass.width);
-            ASSERT_EQ(shown.height, pass.height);
+            ASSERT_EQ(preview.block(), block);
+            ASSERT_EQ(shown.width, (pass.width + block - 1) / block);
+            ASSERT_EQ(shown.height, (pass.height + block - 1) / block);
+            EXPECT_EQ(preview.originX(), withPreview.film().originX());
+            EXPECT_EQ(preview.originY(), withPreview.film().originY());
             for (int y = 0; y < shown.height; ++y)
                 for (int x = 0; x < shown.width; ++x)
                     for (int c = 0; c < shown.channels; ++c)
-                        ASSERT_EQ(shown.at(x, y)[c], pass.at(x - x % block, y - y % block)[c])
-                            << "pixel " << x << "," << y;
+                        ASSERT_EQ(shown.at(x, y)[c], pass.at(x * block, y * block)[c])
+                            << "block " << x << "," << y;
         }
     }
     EXPECT_EQ(previewBlockSize(200, 150), 1);
@@ -281,13 +284,14 @@ TEST(Preview, BlocksShowTheirFirstPixelsFirstSampleAndTheFilmIsUnchanged) {
 namespace {
 // A plane 2 wide seen head-on at 40 x 40 pixels, one sample each: 30 degrees across from 4
 // units away, it covers about 37 of 40 pixels.
-Rendered planeHeadOn(const MeshDesc& plane) {
+Rendered planeHeadOn(const MeshDesc& plane, bool keepHitLocations = false) {
     SceneDesc s;
     addMesh(s, plane, Mat4(1), addMaterial(s, lambert(RGB(0.5f))));
     s.lights.push_back(uniformDome());
     RenderSettings rs;
     rs.width = rs.height = 40;
     rs.samplesPerPixel = 1;
+    rs.keepHitLocations = keepHitLocations;
     return render(s, lookAtCamera(Vec3(0, 0, 4), Vec3(0), 30), rs);
 }
 } // namespace
@@ -308,14 +312,21 @@ TEST(Aovs, UvIsTheFirstHitsTextureCoordinates) {
 
 // A primvar AOV is the primvar at each pixel's first hit: a primvar that holds the plane's
 // texture coordinates per vertex equals the uv AOV there; a miss, and a primvar the mesh lacks,
-// are 0.
+// are 0. A film that keeps no hit locations (the default: they cost every render 16 bytes a
+// pixel) has none to give, and the AOV is 0.
 TEST(Aovs, PrimvarAovIsThePrimvarAtTheFirstHit) {
     MeshDesc plane = makePlane(2, 3);
     MeshPrimvar uvs{4, {}, false};
     for (const Vec2& uv : plane.uvs)
         uvs.values.emplace_back(uv, 1, 0);
     plane.primvars = {uvs};
-    const Rendered r = planeHeadOn(plane);
+    {
+        const Rendered r = planeHeadOn(plane);
+        EXPECT_EQ(r.renderer->film().hitLocations(), nullptr);
+        const Image pv = primvarAov(*r.world, r.renderer->film(), 4);
+        EXPECT_EQ(*std::max_element(pv.pixels.begin(), pv.pixels.end()), 0.0f);
+    }
+    const Rendered r = planeHeadOn(plane, true);
     const Image uv = r.renderer->film().resolve(Aov::Uv);
     const Image pv = primvarAov(*r.world, r.renderer->film(), 4);
     ASSERT_EQ(pv.channels, 4);
