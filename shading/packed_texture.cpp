@@ -127,6 +127,36 @@ Vec3 decodeOctahedralPair(float u, float v) {
     const float inv = 1.0f / std::sqrt(x * x + y * y + z * z); // |(x, y, z)| >= 1/sqrt(3)
     return Vec3(x * inv, y * inv, z * inv);
 }
+#if defined(__SSE2__)
+// Four octahedral codes decoded at once (as decodeOctahedralPair, without branches), each
+// lane's unit vector times its weight added to (x, y, z); kZeroNormalCode lanes add nothing.
+inline void addDecoded(__m128i code, __m128 weight, __m128* sx, __m128* sy, __m128* sz) {
+    const __m128 toUnit = _mm_set1_ps(2.0f / kOctScale), one = _mm_set1_ps(1.0f);
+    const __m128 signBit = _mm_set1_ps(-0.0f), zero = _mm_setzero_ps();
+    const __m128i low16 = _mm_set1_epi32(0xffff);
+    __m128 x = _mm_sub_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_and_si128(code, low16)), toUnit), one);
+    __m128 y = _mm_sub_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_srli_epi32(code, 16)), toUnit), one);
+    const __m128 z =
+        _mm_sub_ps(_mm_sub_ps(one, _mm_andnot_ps(signBit, x)), _mm_andnot_ps(signBit, y));
+    const __m128 fold = _mm_max_ps(_mm_sub_ps(zero, z), zero);
+    // x and y are never 0 (65535 is odd): the fold goes against their sign.
+    x = _mm_sub_ps(x, _mm_or_ps(fold, _mm_and_ps(signBit, x)));
+    y = _mm_sub_ps(y, _mm_or_ps(fold, _mm_and_ps(signBit, y)));
+    const __m128 len =
+        _mm_sqrt_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), _mm_mul_ps(z, z)));
+    const __m128 isZero = _mm_castsi128_ps(_mm_cmpeq_epi32(code, _mm_setzero_si128()));
+    const __m128 w = _mm_andnot_ps(isZero, _mm_div_ps(weight, len));
+    *sx = _mm_add_ps(*sx, _mm_mul_ps(w, x));
+    *sy = _mm_add_ps(*sy, _mm_mul_ps(w, y));
+    *sz = _mm_add_ps(*sz, _mm_mul_ps(w, z));
+}
+
+inline float horizontalSum(__m128 v) {
+    alignas(16) float f[4];
+    _mm_store_ps(f, v);
+    return (f[0] + f[1]) + (f[2] + f[3]);
+}
+#endif
 } // namespace
 
 uint32_t encodeOctahedral(Vec3 n) {
@@ -227,33 +257,31 @@ void CompactNormalSet::lookup(Vec2 st, float width, int first, int count, Vec3* 
     fetch(levels_[m.level], 1 - m.fraction);
     if (m.fraction > 0) fetch(levels_[m.level + 1], m.fraction);
 #if defined(__SSE2__)
+    __m128 sx = _mm_setzero_ps(), sy = sx, sz = sx;
+    if (count == 1) {
+        // One normal (a single map: the normal-mapping baseline): a SIMD lane per tap, so two
+        // decodes for a trilinear look-up where a lane per normal takes eight.
+        for (int i0 = 0; i0 < taps; i0 += 4) {
+            alignas(16) uint32_t code[4] = {kZeroNormalCode, kZeroNormalCode, kZeroNormalCode,
+                                            kZeroNormalCode};
+            alignas(16) float w[4] = {0, 0, 0, 0};
+            for (int k = 0; k < 4 && i0 + k < taps; ++k) {
+                code[k] = texel[i0 + k][first];
+                w[k] = weight[i0 + k];
+            }
+            addDecoded(_mm_load_si128(reinterpret_cast<const __m128i*>(code)), _mm_load_ps(w), &sx,
+                       &sy, &sz);
+        }
+        out[0] = Vec3(horizontalSum(sx), horizontalSum(sy), horizontalSum(sz));
+        return;
+    }
     // A SIMD lane per normal of the texel (its codes are adjacent: one load), without
     // branches; lanes past the set's normals decode a neighbour's codes and are not stored.
     __m128i codes[8];
     for (int i = 0; i < taps; ++i)
         codes[i] = _mm_loadu_si128(reinterpret_cast<const __m128i*>(texel[i]));
-    const __m128 toUnit = _mm_set1_ps(2.0f / kOctScale), one = _mm_set1_ps(1.0f);
-    const __m128 signBit = _mm_set1_ps(-0.0f), zero = _mm_setzero_ps();
-    const __m128i low16 = _mm_set1_epi32(0xffff);
-    __m128 sx = zero, sy = zero, sz = zero;
-    for (int i = 0; i < taps; ++i) {
-        const __m128i code = codes[i];
-        __m128 x = _mm_sub_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_and_si128(code, low16)), toUnit), one);
-        __m128 y = _mm_sub_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_srli_epi32(code, 16)), toUnit), one);
-        const __m128 z =
-            _mm_sub_ps(_mm_sub_ps(one, _mm_andnot_ps(signBit, x)), _mm_andnot_ps(signBit, y));
-        const __m128 fold = _mm_max_ps(_mm_sub_ps(zero, z), zero);
-        // x and y are never 0 (65535 is odd): the fold goes against their sign.
-        x = _mm_sub_ps(x, _mm_or_ps(fold, _mm_and_ps(signBit, x)));
-        y = _mm_sub_ps(y, _mm_or_ps(fold, _mm_and_ps(signBit, y)));
-        const __m128 len = _mm_sqrt_ps(
-            _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), _mm_mul_ps(z, z)));
-        const __m128 isZero = _mm_castsi128_ps(_mm_cmpeq_epi32(code, _mm_setzero_si128()));
-        const __m128 w = _mm_andnot_ps(isZero, _mm_div_ps(_mm_set1_ps(weight[i]), len));
-        sx = _mm_add_ps(sx, _mm_mul_ps(w, x));
-        sy = _mm_add_ps(sy, _mm_mul_ps(w, y));
-        sz = _mm_add_ps(sz, _mm_mul_ps(w, z));
-    }
+    for (int i = 0; i < taps; ++i)
+        addDecoded(codes[i], _mm_set1_ps(weight[i]), &sx, &sy, &sz);
     alignas(16) float fx[4], fy[4], fz[4];
     _mm_store_ps(fx, sx);
     _mm_store_ps(fy, sy);

@@ -118,6 +118,15 @@ TEST(CompactNormalSet, LookUpsFollowTheFloatPyramid) {
             compact.lookup(p, 0.01f, 1, 2, two);
             EXPECT_EQ(two[0], all[1]);
             EXPECT_EQ(two[1], all[2]);
+            // One normal at a time (a path of its own: a lane per texel), across two levels,
+            // reads the same to rounding.
+            Vec3 blended[4];
+            compact.lookup(p, 0.05f, 0, 4, blended);
+            for (int m = 0; m < 4; ++m) {
+                Vec3 one;
+                compact.lookup(p, 0.05f, m, 1, &one);
+                EXPECT_LT(glm::length(one - blended[m]), 1e-5f) << "normal " << m;
+            }
         }
         // Unit texels at the finest level: only the encoding differs.
         EXPECT_LT(fineWorst, 0.01) << "wrap " << int(wrap);
