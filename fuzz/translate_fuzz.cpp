@@ -9,7 +9,8 @@
 // parameters), the camera (world-to-view, projection, lens), then the mesh's GeomSubsets (each
 // with a material path and face indices, some outside the faces) and invisible faces, then
 // light-linking collection ids and a prim's categories, then whether the mesh is an implicit
-// surface and its parameters.
+// surface and its parameters, then (for an implicit surface) an image size and its placements
+// for a tessellation from the camera.
 #include "fuzz_common.h"
 
 #include "plugin/translate.h"
@@ -269,6 +270,32 @@ void readImplicitSurface(ByteReader& in, MeshInput* m) {
                      s.chordError);
 }
 
+// An implicit surface's tessellation for a view (the input's camera, an image size and up to
+// three placements, read last so that older inputs keep their meaning): a power of two of
+// segments from 16, or the finest, and a coarse one (cheap to fuzz) translates.
+void checkImplicitView(ByteReader& in, const MeshInput& m, const CameraDesc& camera) {
+    if (m.implicitSurface.kind == ImplicitSurfaceInput::Kind::None) return;
+    ImplicitView view;
+    view.camera = camera;
+    view.width = int(in.u8()) * 8;
+    view.height = int(in.u8()) * 8;
+    std::vector<Mat4> transforms;
+    for (int k = 1 + in.u8() % 3; k > 0; --k) {
+        Mat4 xf(in.coord());
+        xf[3] = Vec4(in.coord(), in.coord(), in.coord(), 1);
+        transforms.push_back(xf);
+    }
+    const int finest = implicitSegments(m.implicitSurface, transforms, ImplicitView{});
+    const int n = implicitSegments(m.implicitSurface, transforms, view);
+    if (n != finest && (n < 16 || n > finest || (n & (n - 1)) != 0))
+        fuzz::fail("implicit surface: " + std::to_string(n) + " segments for a view");
+    if (n > 32) return;
+    MeshInput coarse = m;
+    coarse.implicitSurface.segments = n;
+    const MeshResult r = translateMesh(coarse);
+    if (r.renderable) fuzz::checkTriMesh(buildTriMesh(r.mesh), r.mesh.name);
+}
+
 // A face's subset material indexes the subsets' materials; what faceMaterials resolves is a
 // scene index or -1.
 void checkSubsets(const MeshResult& mesh, const MeshInput& in) {
@@ -405,6 +432,7 @@ int dermisFuzzOneTranslate(const uint8_t* data, size_t size) {
     readImplicitSurface(in, &meshInput);
     const MeshResult mesh = translateMesh(meshInput);
     checkSubsets(mesh, meshInput);
+    checkImplicitView(in, meshInput, cd);
     if (mesh.renderable) {
         MeshDesc d = mesh.mesh;
         if (const UvSet* uv = chooseUvSet(mesh, "st")) {

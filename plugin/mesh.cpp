@@ -248,11 +248,18 @@ void HdDermisMesh::Sync(HdSceneDelegate* delegate, HdRenderParam* renderParam,
     const HdDirtyBits bits = *dirtyBits;
     _input.name = id.GetString();
     const bool geometry = _ReadGeometry(delegate, bits);
-    if (geometry || !_mesh) {
-        auto mesh =
-            std::make_shared<dermis::hydra::MeshResult>(dermis::hydra::translateMesh(_input));
-        HdDermis::Warn(mesh->warnings);
-        _mesh = std::move(mesh);
+    if (geometry || (!_mesh && !_implicit)) {
+        if (_input.implicitSurface.kind != dermis::hydra::ImplicitSurfaceInput::Kind::None) {
+            // Tessellated by the render, for its camera (HdDermisImplicitMeshes).
+            _implicit = std::make_shared<HdDermisImplicitMeshes>(_input);
+            _mesh = nullptr;
+        } else {
+            auto mesh =
+                std::make_shared<dermis::hydra::MeshResult>(dermis::hydra::translateMesh(_input));
+            HdDermis::Warn(mesh->warnings);
+            _mesh = std::move(mesh);
+            _implicit = nullptr;
+        }
         ++_cacheVersion;
     }
     if (HdChangeTracker::IsTransformDirty(bits, id)) _transform = delegate->GetTransform(id);
@@ -285,6 +292,7 @@ void HdDermisMesh::Sync(HdSceneDelegate* delegate, HdRenderParam* renderParam,
     if (bits & HdChangeTracker::AllSceneDirtyBits) {
         HdDermisMeshRecord rec;
         rec.mesh = _mesh;
+        rec.implicit = _implicit;
         rec.cacheSlot = _cacheSlot;
         rec.cacheVersion = _cacheVersion;
         rec.primId = uint32_t(std::max(GetPrimId(), 0));

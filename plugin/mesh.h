@@ -18,6 +18,8 @@
 
 PXR_NAMESPACE_OPEN_SCOPE
 
+class HdDermisImplicitMeshes; // renderParam.h
+
 class HdDermisMesh final : public HdMesh {
   public:
     // `implicitSurface`: the Rprim is a sphere, cylinder, cone or capsule (None: a mesh).
@@ -52,7 +54,8 @@ class HdDermisMesh final : public HdMesh {
     dermis::hydra::ImplicitSurfaceInput::Kind _hostTessellated =
         dermis::hydra::ImplicitSurfaceInput::Kind::None;
     dermis::hydra::MeshInput _input;
-    std::shared_ptr<const dermis::hydra::MeshResult> _mesh;
+    std::shared_ptr<const dermis::hydra::MeshResult> _mesh; // a mesh's translation
+    std::shared_ptr<HdDermisImplicitMeshes> _implicit;      // an implicit surface's
     uint64_t _cacheSlot;        // unique per prim object: names its BVH in the renderer's cache
     uint64_t _cacheVersion = 0; // counts translations of _mesh
     GfMatrix4d _transform{1.0};

@@ -14,10 +14,32 @@ PXR_NAMESPACE_OPEN_SCOPE
 
 namespace dh = dermis::hydra;
 
-dermis::SceneDesc
-HdDermisRenderParam::BuildScene(const TfTokenVector& renderTags,
-                                const HdDermisSceneOptions& options,
-                                std::map<std::string, int>* aovPrimvarSlots) const {
+std::shared_ptr<const dh::MeshResult> HdDermisImplicitMeshes::Get(int segments) {
+    std::lock_guard<std::mutex> lock(_mutex);
+    if (_mesh && _segments == segments) return _mesh;
+    dh::MeshInput input = _input;
+    input.implicitSurface.segments = segments;
+    auto mesh = std::make_shared<dh::MeshResult>(dh::translateMesh(input));
+    if (!_warned) HdDermis::Warn(mesh->warnings);
+    _warned = true;
+    _segments = segments;
+    _mesh = std::move(mesh);
+    return _mesh;
+}
+
+std::map<SdfPath, int>
+HdDermisRenderParam::ImplicitSegments(const dermis::hydra::ImplicitView& view) const {
+    std::lock_guard<std::mutex> lock(_mutex);
+    std::map<SdfPath, int> out;
+    for (const auto& [path, rec] : _mirror.meshes)
+        if (rec.implicit)
+            out[path] = dh::implicitSegments(rec.implicit->Shape(), rec.transforms, view);
+    return out;
+}
+
+dermis::SceneDesc HdDermisRenderParam::BuildScene(
+    const TfTokenVector& renderTags, const HdDermisSceneOptions& options,
+    const dermis::hydra::ImplicitView& view, std::map<std::string, int>* aovPrimvarSlots) const {
     std::lock_guard<std::mutex> lock(_mutex);
     dermis::SceneDesc scene;
     // The mirror's maps are ordered by path, so the scene (and with a fixed
@@ -39,13 +61,19 @@ HdDermisRenderParam::BuildScene(const TfTokenVector& renderTags,
     HdDermis::Warn(linkWarnings);
     std::map<std::tuple<float, float, float, float, bool, bool>, int> fallbacks;
     for (const auto& [path, rec] : _mirror.meshes) {
-        if (!rec.visible || !rec.mesh || !rec.mesh->renderable || rec.transforms.empty()) continue;
+        if (!rec.visible || rec.transforms.empty()) continue;
         if (!renderTags.empty() &&
             std::find(renderTags.begin(), renderTags.end(), rec.renderTag) == renderTags.end())
             continue;
-        dermis::MeshDesc desc = rec.mesh->mesh;
+        const int segments =
+            rec.implicit ? dh::implicitSegments(rec.implicit->Shape(), rec.transforms, view) : 0;
+        const std::shared_ptr<const dh::MeshResult> translated =
+            rec.implicit ? rec.implicit->Get(segments) : rec.mesh;
+        if (!translated || !translated->renderable) continue;
+        const dh::MeshResult& result = *translated;
+        dermis::MeshDesc desc = result.mesh;
         // GeomSubsets' materials; a subset whose material is not in the scene has the mesh's.
-        desc.faceMaterials = dh::faceMaterials(*rec.mesh, [&](const std::string& path) {
+        desc.faceMaterials = dh::faceMaterials(result, [&](const std::string& path) {
             auto it = materialIndex.find(SdfPath(path));
             return it != materialIndex.end() ? it->second : -1;
         });
@@ -53,7 +81,7 @@ HdDermisRenderParam::BuildScene(const TfTokenVector& renderTags,
         // uv set is the one its own material reads, else (faces bound only through subsets)
         // the first subset material's; the primvars are those any of them reads.
         std::vector<const dh::MaterialResult*> reads;
-        for (const std::string& subsetMaterial : rec.mesh->subsetMaterials)
+        for (const std::string& subsetMaterial : result.subsetMaterials)
             if (auto it = _mirror.materials.find(SdfPath(subsetMaterial));
                 it != _mirror.materials.end() && it->second.valid)
                 reads.push_back(&it->second);
@@ -63,7 +91,7 @@ HdDermisRenderParam::BuildScene(const TfTokenVector& renderTags,
             desc.material = mi->second;
             reads.insert(reads.begin(), &_mirror.materials.at(rec.material));
         } else {
-            const dh::MeshResult& mesh = *rec.mesh;
+            const dh::MeshResult& mesh = result;
             const dermis::RGB c = mesh.displayColor;
             const auto key = std::make_tuple(c.x, c.y, c.z, mesh.displayOpacity,
                                              mesh.displayColorVaries, mesh.displayOpacityVaries);
@@ -78,7 +106,7 @@ HdDermisRenderParam::BuildScene(const TfTokenVector& renderTags,
             reads.insert(reads.begin(), &fallback);
         }
         const std::string uvSet = reads.empty() ? "st" : reads.front()->uvPrimvar;
-        if (const dh::UvSet* uv = dh::chooseUvSet(*rec.mesh, uvSet)) {
+        if (const dh::UvSet* uv = dh::chooseUvSet(result, uvSet)) {
             desc.uvs = uv->uvs;
             desc.uvsFaceVarying = uv->faceVarying;
         }
@@ -86,7 +114,7 @@ HdDermisRenderParam::BuildScene(const TfTokenVector& renderTags,
         for (const dh::MaterialResult* material : reads)
             primvarNames.insert(material->primvars.begin(), material->primvars.end());
         std::vector<std::string> missing;
-        desc.primvars = dh::meshPrimvars(*rec.mesh, primvarNames, primvarSlots, &missing);
+        desc.primvars = dh::meshPrimvars(result, primvarNames, primvarSlots, &missing);
         for (const std::string& name : missing)
             if (std::any_of(reads.begin(), reads.end(), [&](const dh::MaterialResult* m) {
                     return std::count(m->primvars.begin(), m->primvars.end(), name) > 0;
@@ -102,7 +130,9 @@ HdDermisRenderParam::BuildScene(const TfTokenVector& renderTags,
                 dermis::hashCombine(chosen, dermis::hashCombine(std::hash<std::string>{}(name),
                                                                 size_t(primvarSlots.slot(name))));
         desc.cacheSlot = rec.cacheSlot;
-        desc.cacheVersion = dermis::hashCombine(rec.cacheVersion, chosen);
+        // An implicit surface's tessellation is chosen here too, by the view.
+        desc.cacheVersion =
+            dermis::hashCombine(dermis::hashCombine(rec.cacheVersion, chosen), size_t(segments));
         const int meshIndex = int(scene.meshes.size());
         scene.meshes.push_back(std::move(desc));
         for (size_t i = 0; i < rec.transforms.size(); ++i) {

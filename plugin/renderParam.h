@@ -24,12 +24,30 @@
 
 PXR_NAMESPACE_OPEN_SCOPE
 
+// An implicit surface's meshes, tessellated when a render needs them, for its view
+// (dermis::hydra::implicitSegments): the last one is kept, so that a camera that stays within
+// its tessellation's range reuses it. Its translation's warnings are given once.
+class HdDermisImplicitMeshes {
+  public:
+    explicit HdDermisImplicitMeshes(dermis::hydra::MeshInput input) : _input(std::move(input)) {}
+    const dermis::hydra::ImplicitSurfaceInput& Shape() const { return _input.implicitSurface; }
+    std::shared_ptr<const dermis::hydra::MeshResult> Get(int segments);
+
+  private:
+    std::mutex _mutex;
+    dermis::hydra::MeshInput _input;
+    int _segments = 0;
+    bool _warned = false;
+    std::shared_ptr<const dermis::hydra::MeshResult> _mesh;
+};
+
 struct HdDermisMeshRecord {
     std::shared_ptr<const dermis::hydra::MeshResult>
-        mesh;                             // shared: transform edits copy no geometry
-    std::vector<dermis::Mat4> transforms; // object to world, one per instance
-    uint64_t cacheSlot = 0;               // the prim, for the renderer's GeometryCache
-    uint64_t cacheVersion = 0;            // bumped whenever `mesh` is translated again
+        mesh; // shared: transform edits copy no geometry; null for an implicit surface
+    std::shared_ptr<HdDermisImplicitMeshes> implicit; // an implicit surface's, or null
+    std::vector<dermis::Mat4> transforms;             // object to world, one per instance
+    uint64_t cacheSlot = 0;                           // the prim, for the renderer's GeometryCache
+    uint64_t cacheVersion = 0;                        // bumped whenever `mesh` is translated again
     uint32_t primId = 0;
     SdfPath material;
     TfToken renderTag;
@@ -108,11 +126,15 @@ class HdDermisRenderParam final : public HdRenderParam {
 
     // The engine scene for the current mirror: visible meshes whose render
     // tag is in `renderTags` (all when empty), their materials (or a
-    // displayColor fallback), and the lights. `aovPrimvarSlots`, when given, gets the scene
-    // slot of each of options.aovPrimvars.
+    // displayColor fallback), and the lights; implicit surfaces tessellated for `view`.
+    // `aovPrimvarSlots`, when given, gets the scene slot of each of options.aovPrimvars.
     dermis::SceneDesc BuildScene(const TfTokenVector& renderTags,
                                  const HdDermisSceneOptions& options,
+                                 const dermis::hydra::ImplicitView& view,
                                  std::map<std::string, int>* aovPrimvarSlots = nullptr) const;
+    // The segments around the axis of every implicit surface for `view`, by prim: a World
+    // built for other ones is stale.
+    std::map<SdfPath, int> ImplicitSegments(const dermis::hydra::ImplicitView& view) const;
 
   private:
     HdRenderThread* _thread;

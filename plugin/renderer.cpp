@@ -57,13 +57,20 @@ HdDermisRenderTimes HdDermisRenderer::GetTimes() const {
 
 bool HdDermisRenderer::_UpdateWorld() {
     const int version = _param->GetSceneVersion();
+    // Implicit surfaces are tessellated for the whole frame's view: a camera move that changes
+    // a tessellation's segments makes the World stale.
+    dermis::hydra::ImplicitView view;
+    view.camera = _config.camera;
+    view.width = _config.imageSize[0] > 0 ? _config.imageSize[0] : _config.dataWindow.GetWidth();
+    view.height = _config.imageSize[0] > 0 ? _config.imageSize[1] : _config.dataWindow.GetHeight();
+    std::map<SdfPath, int> implicitSegments = _param->ImplicitSegments(view);
     if (_world && version == _worldVersion && _config.renderTags == _worldTags &&
-        _config.scene == _worldScene)
+        _config.scene == _worldScene && implicitSegments == _worldImplicitSegments)
         return true;
     const auto t0 = std::chrono::steady_clock::now();
     std::map<std::string, int> aovPrimvarSlots;
     dermis::SceneDesc scene =
-        _param->BuildScene(_config.renderTags, _config.scene, &aovPrimvarSlots);
+        _param->BuildScene(_config.renderTags, _config.scene, view, &aovPrimvarSlots);
     dermis::ensureLight(scene);
     const double sceneSeconds = dermis::secondsSince(t0);
     const auto t1 = std::chrono::steady_clock::now();
@@ -89,6 +96,7 @@ bool HdDermisRenderer::_UpdateWorld() {
     _worldVersion = version;
     _worldTags = _config.renderTags;
     _worldScene = _config.scene;
+    _worldImplicitSegments = std::move(implicitSegments);
     return true;
 }
 

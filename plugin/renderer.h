@@ -98,7 +98,8 @@ class HdDermisRenderer {
     int _worldVersion = -1;
     TfTokenVector _worldTags;
     HdDermisSceneOptions _worldScene;
-    std::map<std::string, int> _aovPrimvarSlots; // of _world's scene
+    std::map<SdfPath, int> _worldImplicitSegments; // the World's implicit tessellations
+    std::map<std::string, int> _aovPrimvarSlots;   // of _world's scene
     std::atomic<int> _completedSamples{0};
     std::atomic<bool> _converged{false};
     mutable std::mutex _statsMutex;

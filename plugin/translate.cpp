@@ -1,5 +1,6 @@
 #include "translate.h"
 
+#include "render/camera.h"
 #include "render/primitives.h"
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -760,6 +761,60 @@ void assignSubsets(const MeshInput& in, MeshResult* r) {
 
 constexpr int kMaxImplicitSegments = 1024;
 
+} // namespace
+
+int implicitSegments(const ImplicitSurfaceInput& shape, const std::vector<Mat4>& transforms,
+                     const ImplicitView& view) {
+    using Kind = ImplicitSurfaceInput::Kind;
+    const int finest = revolvedShapeSegments(kImplicitChordError, kMaxImplicitSegments);
+    if (view.width <= 0 || view.height <= 0) return finest;
+    // The schema's fallbacks (implicitSurfaceMesh); what they cannot bound gets the finest.
+    const bool capsule = shape.kind == Kind::Capsule;
+    const double r = shape.radius.value_or(capsule ? 0.5 : 1.0);
+    const double rb = shape.radiusBottom.value_or(r), h = shape.height.value_or(capsule ? 1 : 2);
+    const double rt = shape.kind == Kind::Cone ? 0.0 : shape.radiusTop.value_or(r);
+    double bound = 0; // the bounding sphere's radius about the origin
+    switch (shape.kind) {
+    case Kind::None:
+        return finest;
+    case Kind::Sphere:
+        bound = r;
+        break;
+    case Kind::Cylinder:
+    case Kind::Cone:
+        bound = std::hypot(std::max(rb, rt), h / 2);
+        break;
+    case Kind::Capsule: // caps of radius up to max(rb, rt) sqrt(1 + slope^2) past the ends
+        bound = h / 2 + std::max(rb, rt) * std::hypot(1.0, h > 0 ? (rb - rt) / h : 0.0);
+        break;
+    }
+    if (!std::isfinite(bound) || !(bound > 0) || std::min({r, rb, rt, h}) < 0) return finest;
+    const Camera camera(view.camera, view.width, view.height);
+    const Vec3 eye = camera.position();
+    double needed = 0; // the largest chord error allowed, as a fraction of the bound
+    bool any = false;
+    for (const Mat4& xf : transforms) {
+        if (!isFinite(xf)) return finest;
+        const double scale = std::max(
+            {glm::length(Vec3(xf[0])), glm::length(Vec3(xf[1])), glm::length(Vec3(xf[2]))});
+        const double radius = bound * scale;
+        const double nearest = double(glm::length(Vec3(xf[3]) - eye)) - radius;
+        if (!std::isfinite(radius) || !(radius > 0) || !(nearest > 0)) return finest;
+        const double allowed = kImplicitPixelError * camera.pixelSizeAt(float(nearest)) / radius;
+        if (!std::isfinite(allowed)) return finest;
+        needed = any ? std::min(needed, allowed) : allowed;
+        any = true;
+    }
+    if (!any) return finest;
+    const int segments = revolvedShapeSegments(float(std::min(needed, 1.0)), kMaxImplicitSegments);
+    int pow2 = 16;
+    while (pow2 < segments && pow2 < finest)
+        pow2 *= 2;
+    return std::min(pow2, finest);
+}
+
+namespace {
+
 // An implicit surface as a mesh input: the engine's tessellation of the shape, with its normals
 // and a "st" of its own, and the authored primvars that still apply (constant ones).
 MeshInput implicitSurfaceMesh(const MeshInput& in, std::vector<std::string>* warnings) {
@@ -796,7 +851,10 @@ MeshInput implicitSurfaceMesh(const MeshInput& in, std::vector<std::string>* war
         warn("its radius is 0; not rendered");
         return out;
     }
-    const MeshDesc mesh = makeRevolvedShape(revolved, shape.chordError, kMaxImplicitSegments);
+    const MeshDesc mesh =
+        shape.segments > 0
+            ? makeRevolvedShape(revolved, std::min(shape.segments, kMaxImplicitSegments))
+            : makeRevolvedShape(revolved, shape.chordError, kMaxImplicitSegments);
 
     // The shape's +z becomes the axis, as UsdImaging's implicit basis turns it.
     int spine = 2;

@@ -145,15 +145,38 @@ struct ImplicitSurfaceInput {
     std::optional<double> radius, radiusTop, radiusBottom, height;
     std::string axis; // X | Y | Z ("" = Z)
     // The tessellation's largest distance from the surface, as a fraction of its radius
-    // (kImplicitChordError; 1,024 segments around its axis at most).
+    // (kImplicitChordError; 1,024 segments around its axis at most), unless `segments` (> 0)
+    // gives its segments around the axis (implicitSegments: from the view).
     float chordError = kImplicitChordError;
+    int segments = 0;
     bool operator==(const ImplicitSurfaceInput& o) const {
         return kind == o.kind && radius == o.radius && radiusTop == o.radiusTop &&
                radiusBottom == o.radiusBottom && height == o.height && axis == o.axis &&
-               chordError == o.chordError;
+               chordError == o.chordError && segments == o.segments;
     }
     bool operator!=(const ImplicitSurfaceInput& o) const { return !(*this == o); }
 };
+
+// The largest distance, in pixels on screen, of an implicit surface's tessellation from the
+// surface for the view it is rendered in.
+inline constexpr float kImplicitPixelError = 0.25f;
+
+// Where implicit surfaces are seen from, for their tessellation: the camera and the image's size
+// in pixels (height 0: no view, the finest tessellation).
+struct ImplicitView {
+    CameraDesc camera;
+    int width = 0, height = 0;
+};
+
+// The segments around the axis of `shape` placed by `transforms` (object to world) for `view`
+// (a dicing camera's choice): the fewest that keep the tessellation within kImplicitPixelError
+// pixels of the surface at the placement nearest the camera (measured at the near side of its
+// bounding sphere, on or off screen: shadows and reflections show it too), rounded up to a power
+// of two from 16 so that the camera's small moves keep the tessellation, and at most what
+// kImplicitChordError needs (224 segments). The finest without a view, with the camera inside a
+// bounding sphere, or for parameters or transforms that are not finite.
+int implicitSegments(const ImplicitSurfaceInput& shape, const std::vector<Mat4>& transforms,
+                     const ImplicitView& view);
 
 struct MeshInput {
     std::string name; // prim path, for messages

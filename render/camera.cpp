@@ -38,6 +38,13 @@ Camera::Camera(const CameraDesc& d, int width, int height) : width_(width), heig
         std::atan(2 * tanHalf_ * (screenMax_.y - screenMin_.y) * 0.5f / float(std::max(height, 1)));
 }
 
+float Camera::pixelSizeAt(float distance) const {
+    const float screen = (screenMax_.y - screenMin_.y) / float(std::max(height_, 1));
+    // World units per camera unit (a camera transform may scale).
+    const float scale = glm::length(Vec3(toWorld_[1]));
+    return ortho_ ? screen * scale : screen * tanHalf_ * distance;
+}
+
 Ray Camera::generateRay(float px, float py, Vec2 uLens) const {
     const float sx = screenMin_.x + (screenMax_.x - screenMin_.x) * (px / width_);
     const float sy = screenMax_.y - (screenMax_.y - screenMin_.y) * (py / height_);

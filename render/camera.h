@@ -14,6 +14,10 @@ class Camera {
     Ray generateRay(float px, float py, Vec2 uLens) const;
     // Angle subtended by one pixel, for texture footprints (ray cones).
     float pixelSpreadAngle() const { return spread_; }
+    // The height of a pixel, in world units, on a plane facing the camera `distance` away (any
+    // distance for an orthographic camera): how far apart on screen two points that far are.
+    float pixelSizeAt(float distance) const;
+    Vec3 position() const { return Vec3(toWorld_[3]); }
     bool valid() const { return valid_; }
     // Unit viewing direction (camera -z) in world space, for eye-space depth.
     Vec3 forward() const { return safeNormalize(-Vec3(toWorld_[2]), Vec3(0, 0, -1)); }

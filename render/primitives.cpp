@@ -161,10 +161,18 @@ std::vector<ProfilePiece> profileOf(const RevolvedShape& shape, double step) {
 
 } // namespace
 
+int revolvedShapeSegments(float chordError, int maxSegments) {
+    return circleSegmentsForChordError(usableChordError(chordError) / 2, maxSegments);
+}
+
 MeshDesc makeRevolvedShape(const RevolvedShape& shape, float chordError, int maxSegments) {
+    return makeRevolvedShape(shape, revolvedShapeSegments(chordError, maxSegments));
+}
+
+MeshDesc makeRevolvedShape(const RevolvedShape& shape, int segments) {
     MeshDesc m;
     m.name = "revolved shape";
-    const int segments = circleSegmentsForChordError(usableChordError(chordError) / 2, maxSegments);
+    segments = std::max(8, (segments + 3) / 4 * 4);
     const double step = 4 * kHalfPiD / segments;
     const std::vector<ProfilePiece> pieces = profileOf(shape, step);
     // The seam's two columns get bit-identical positions (welded before refinement).

@@ -32,6 +32,10 @@ struct RevolvedShape {
 // that fraction of its size. Not positive or not finite: 1e-4. At most `maxSegments` segments
 // around the axis.
 MeshDesc makeRevolvedShape(const RevolvedShape& shape, float chordError, int maxSegments = 4096);
+// The same with `segments` segments around the axis (a multiple of 4, at least 8) and arcs in
+// steps of the same angle: revolvedShapeSegments(chordError, maxSegments) gives the above.
+MeshDesc makeRevolvedShape(const RevolvedShape& shape, int segments);
+int revolvedShapeSegments(float chordError, int maxSegments = 4096);
 // The number of segments of a full circle whose sagitta is `chordError` x its radius.
 int circleSegmentsForChordError(float chordError, int maxSegments);
 

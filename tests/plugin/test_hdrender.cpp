@@ -302,7 +302,11 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(EditCase{"edit_move.usda", "0 built, 0 refitted, 3 reused"},
                       EditCase{"edit_material.usda", "0 built, 0 refitted, 3 reused"},
                       EditCase{"edit_points.usda", "0 built, 1 refitted, 2 reused"},
-                      EditCase{"edit_topology.usda", "1 built, 0 refitted, 2 reused"}),
+                      EditCase{"edit_topology.usda", "1 built, 0 refitted, 2 reused"},
+                      // The ball is tessellated for the view: again when the camera comes near;
+                      // when it moves a little, no World is built (the stats stay the first's).
+                      EditCase{"edit_camera_near.usda", "1 built, 0 refitted, 2 reused"},
+                      EditCase{"edit_camera_nudge.usda", "3 built, 0 refitted, 0 reused"}),
     [](const ::testing::TestParamInfo<EditCase>& info) {
         std::string n = info.param.edit;
         n = n.substr(5, n.size() - 10); // edit_NAME.usda -> NAME

@@ -3,8 +3,11 @@
 // silhouettes traced through a World against the analytic outline.
 #include "plugin/translate.h"
 
+#include "render/camera.h"
 #include "render/trimesh.h"
 #include "render/world.h"
+
+#include <glm/gtc/matrix_transform.hpp>
 
 #include <gtest/gtest.h>
 
@@ -143,6 +146,20 @@ MeshResult translate(const ImplicitSurfaceInput& shape, const std::string& name 
     return translateMesh(in);
 }
 
+// The largest distance from the shape of the triangles' centres and edge midpoints (where an
+// inscribed tessellation is furthest from a convex shape).
+float largestDistance(const TriMesh& tri, const Shape& shape) {
+    const int spine = spineOf(shape.input.axis);
+    float worst = 0;
+    for (size_t t = 0; t < tri.triangleCount(); ++t) {
+        const Vec3 a = tri.positions[tri.indices[3 * t]], b = tri.positions[tri.indices[3 * t + 1]],
+                   c = tri.positions[tri.indices[3 * t + 2]];
+        for (const Vec3& q : {(a + b + c) / 3.0f, (a + b) / 2.0f, (b + c) / 2.0f, (c + a) / 2.0f})
+            worst = std::max(worst, shape.profile.distance(profilePoint(q, spine)));
+    }
+    return worst;
+}
+
 } // namespace
 
 TEST(ImplicitSurfaces, TrianglesStayWithinTheChordErrorOfTheAnalyticShape) {
@@ -156,17 +173,14 @@ TEST(ImplicitSurfaces, TrianglesStayWithinTheChordErrorOfTheAnalyticShape) {
         ASSERT_GT(tri.triangleCount(), 100u);
         const int spine = spineOf(shape.input.axis);
         const float bound = kImplicitChordError * shape.profile.largestRadius;
-        float vertexError = 0, triangleError = 0;
+        float vertexError = 0;
         for (const Vec3& p : tri.positions)
             vertexError = std::max(vertexError, shape.profile.distance(profilePoint(p, spine)));
+        const float triangleError = largestDistance(tri, shape);
         for (size_t t = 0; t < tri.triangleCount(); ++t) {
             const Vec3 a = tri.positions[tri.indices[3 * t]],
                        b = tri.positions[tri.indices[3 * t + 1]],
                        c = tri.positions[tri.indices[3 * t + 2]];
-            for (const Vec3& q :
-                 {(a + b + c) / 3.0f, (a + b) / 2.0f, (b + c) / 2.0f, (c + a) / 2.0f})
-                triangleError =
-                    std::max(triangleError, shape.profile.distance(profilePoint(q, spine)));
             // Outward: every shape is convex about the origin.
             ASSERT_GT(glm::dot(glm::cross(b - a, c - a), a + b + c), 0.0f)
                 << "triangle " << t << " faces inwards";
@@ -287,4 +301,67 @@ TEST(ImplicitSurfaces, OnlyConstantPrimvarsApplyAndTheShapeHasItsOwnUvs) {
     ASSERT_NE(st, nullptr);
     EXPECT_EQ(st->uvs.size(), r.mesh.positions.size());
     EXPECT_EQ(r.mesh.normals.size(), r.mesh.positions.size());
+}
+
+// For a view, a shape is tessellated to within a quarter pixel on screen where it is nearest the
+// camera (a dicing camera), with a power of two of segments from 16 so that small camera moves
+// keep it: coarser further away, never finer than without a view; the finest where it cannot
+// tell (no view, the camera inside, a transform that is not finite).
+TEST(ImplicitSurfaces, TessellationForAViewStaysWithinAQuarterPixel) {
+    const int finest = implicitSegments(shapes()[0].input, {Mat4(1)}, ImplicitView{});
+    EXPECT_EQ(finest, 224) << "the segments kImplicitChordError needs";
+    for (const Shape& shape : shapes()) {
+        SCOPED_TRACE(shape.name);
+        ImplicitView view;
+        view.width = 640;
+        view.height = 480;
+        int previous = finest + 1;
+        for (const float distance : {4.0f, 12.0f, 40.0f, 160.0f, 2000.0f}) {
+            const Vec3 eye = glm::normalize(Vec3(1, 0.5f, 2)) * distance;
+            view.camera.cameraToWorld = glm::inverse(glm::lookAt(eye, Vec3(0), Vec3(0, 1, 0)));
+            view.camera.verticalFovDegrees = 30;
+            ImplicitSurfaceInput input = shape.input;
+            input.segments = implicitSegments(input, {Mat4(1)}, view);
+            const int n = input.segments;
+            EXPECT_TRUE(n == finest || (n >= 16 && (n & (n - 1)) == 0)) << n << " segments";
+            EXPECT_LE(n, previous) << "further is never finer";
+            previous = n;
+            const MeshResult r = translate(input);
+            const TriMesh tri = buildTriMesh(r.mesh);
+            float nearest = kInfinity;
+            for (const Vec3& p : tri.positions)
+                nearest = std::min(nearest, glm::length(p - eye));
+            const Camera camera(view.camera, view.width, view.height);
+            const float pixels = largestDistance(tri, shape) / camera.pixelSizeAt(nearest);
+            EXPECT_LE(pixels, kImplicitPixelError)
+                << "at " << distance << " units, " << n << " segments";
+        }
+        EXPECT_LT(previous, finest) << "far away, coarser than the finest";
+    }
+    // The nearest placement decides; scale counts; what cannot be judged gets the finest.
+    const ImplicitSurfaceInput sphere = shapes()[0].input;
+    ImplicitView view;
+    view.width = view.height = 512;
+    view.camera.cameraToWorld = glm::inverse(glm::lookAt(Vec3(0, 0, 100), Vec3(0), Vec3(0, 1, 0)));
+    const Mat4 far = glm::translate(Mat4(1), Vec3(0, 0, -500)),
+               near = glm::translate(Mat4(1), Vec3(0, 0, 80));
+    EXPECT_EQ(implicitSegments(sphere, {far, near}, view), implicitSegments(sphere, {near}, view));
+    EXPECT_EQ(implicitSegments(sphere, {near, far}, view), implicitSegments(sphere, {near}, view));
+    EXPECT_LT(implicitSegments(sphere, {far}, view), implicitSegments(sphere, {near}, view));
+    EXPECT_GT(implicitSegments(sphere, {glm::scale(far, Vec3(8))}, view),
+              implicitSegments(sphere, {far}, view));
+    const Mat4 around = glm::scale(Mat4(1), Vec3(200)); // the camera inside
+    EXPECT_EQ(implicitSegments(sphere, {around}, view), finest);
+    Mat4 broken = far;
+    broken[3].x = std::nanf("");
+    EXPECT_EQ(implicitSegments(sphere, {broken}, view), finest);
+    ImplicitSurfaceInput bad = sphere;
+    bad.radius = -1;
+    EXPECT_EQ(implicitSegments(bad, {far}, view), finest);
+    // Orthographic: the same pixel size at every distance.
+    view.camera.orthographic = true;
+    view.camera.useScreenWindow = true;
+    view.camera.screenMin = Vec2(-10);
+    view.camera.screenMax = Vec2(10);
+    EXPECT_EQ(implicitSegments(sphere, {far}, view), implicitSegments(sphere, {near}, view));
 }
