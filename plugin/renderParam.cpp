@@ -20,8 +20,7 @@ std::shared_ptr<const dh::MeshResult> HdDermisImplicitMeshes::Get(int segments) 
     dh::MeshInput input = _input;
     input.implicitSurface.segments = segments;
     auto mesh = std::make_shared<dh::MeshResult>(dh::translateMesh(input));
-    if (!_warned) HdDermis::Warn(mesh->warnings);
-    _warned = true;
+    if (!_mesh) HdDermis::Warn(mesh->warnings); // the same for every tessellation
     _segments = segments;
     _mesh = std::move(mesh);
     return _mesh;
@@ -37,9 +36,11 @@ HdDermisRenderParam::ImplicitSegments(const dermis::hydra::ImplicitView& view) c
     return out;
 }
 
-dermis::SceneDesc HdDermisRenderParam::BuildScene(
-    const TfTokenVector& renderTags, const HdDermisSceneOptions& options,
-    const dermis::hydra::ImplicitView& view, std::map<std::string, int>* aovPrimvarSlots) const {
+dermis::SceneDesc
+HdDermisRenderParam::BuildScene(const TfTokenVector& renderTags,
+                                const HdDermisSceneOptions& options,
+                                const std::map<SdfPath, int>& implicitSegments,
+                                std::map<std::string, int>* aovPrimvarSlots) const {
     std::lock_guard<std::mutex> lock(_mutex);
     dermis::SceneDesc scene;
     // The mirror's maps are ordered by path, so the scene (and with a fixed
@@ -65,8 +66,14 @@ dermis::SceneDesc HdDermisRenderParam::BuildScene(
         if (!renderTags.empty() &&
             std::find(renderTags.begin(), renderTags.end(), rec.renderTag) == renderTags.end())
             continue;
+        // No edit comes between ImplicitSegments and this (both run on the render thread, which
+        // edits stop); a surface missing from it would get the finest tessellation.
+        const auto dicing = implicitSegments.find(path);
         const int segments =
-            rec.implicit ? dh::implicitSegments(rec.implicit->Shape(), rec.transforms, view) : 0;
+            !rec.implicit ? 0
+            : dicing != implicitSegments.end()
+                ? dicing->second
+                : dh::implicitSegments(rec.implicit->Shape(), rec.transforms, dh::ImplicitView{});
         const std::shared_ptr<const dh::MeshResult> translated =
             rec.implicit ? rec.implicit->Get(segments) : rec.mesh;
         if (!translated || !translated->renderable) continue;

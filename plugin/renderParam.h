@@ -37,7 +37,6 @@ class HdDermisImplicitMeshes {
     std::mutex _mutex;
     dermis::hydra::MeshInput _input;
     int _segments = 0;
-    bool _warned = false;
     std::shared_ptr<const dermis::hydra::MeshResult> _mesh;
 };
 
@@ -126,11 +125,12 @@ class HdDermisRenderParam final : public HdRenderParam {
 
     // The engine scene for the current mirror: visible meshes whose render
     // tag is in `renderTags` (all when empty), their materials (or a
-    // displayColor fallback), and the lights; implicit surfaces tessellated for `view`.
-    // `aovPrimvarSlots`, when given, gets the scene slot of each of options.aovPrimvars.
+    // displayColor fallback), and the lights; implicit surfaces in the segments
+    // ImplicitSegments chose. `aovPrimvarSlots`, when given, gets the scene slot of each of
+    // options.aovPrimvars.
     dermis::SceneDesc BuildScene(const TfTokenVector& renderTags,
                                  const HdDermisSceneOptions& options,
-                                 const dermis::hydra::ImplicitView& view,
+                                 const std::map<SdfPath, int>& implicitSegments,
                                  std::map<std::string, int>* aovPrimvarSlots = nullptr) const;
     // The segments around the axis of every implicit surface for `view`, by prim: a World
     // built for other ones is stale.

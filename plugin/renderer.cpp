@@ -70,7 +70,7 @@ bool HdDermisRenderer::_UpdateWorld() {
     const auto t0 = std::chrono::steady_clock::now();
     std::map<std::string, int> aovPrimvarSlots;
     dermis::SceneDesc scene =
-        _param->BuildScene(_config.renderTags, _config.scene, view, &aovPrimvarSlots);
+        _param->BuildScene(_config.renderTags, _config.scene, implicitSegments, &aovPrimvarSlots);
     dermis::ensureLight(scene);
     const double sceneSeconds = dermis::secondsSince(t0);
     const auto t1 = std::chrono::steady_clock::now();

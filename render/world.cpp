@@ -236,21 +236,21 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
         uses[inst.mesh]++;
         placements.push_back(inst);
     }
-    // Meshes with a skin material somewhere (placement, mesh or face): the random walk warns
-    // where they are open, so only they need to know (BuiltMesh::closed).
-    auto isSkin = [this](int m) {
-        return m >= 0 && size_t(m) < materials_.size() && materials_[m].type == MaterialType::Skin;
-    };
-    // And those with a tangent-space normal map somewhere: only they get tangents.
-    auto readsTangentsOf = [this](int m) {
-        return m >= 0 && size_t(m) < materials_.size() && readsTangents(materials_[m]);
-    };
+    // What each mesh's materials (its placements', its own, its faces') need of it: whether it
+    // is closed where one is skin (the random walk warns where it is open; BuiltMesh::closed),
+    // tangents where one has a tangent-space normal map.
     std::vector<bool> skin(scene.meshes.size(), false), tangents(scene.meshes.size(), false);
-    for (const InstanceDesc& inst : placements) {
-        const int m = inst.material >= 0 ? inst.material : scene.meshes[inst.mesh].material;
-        if (isSkin(m)) skin[inst.mesh] = true;
-        if (readsTangentsOf(m)) tangents[inst.mesh] = true;
-    }
+    auto noteMaterial = [&](size_t mesh, int m) {
+        if (m < 0 || size_t(m) >= materials_.size()) return;
+        if (materials_[m].type == MaterialType::Skin) skin[mesh] = true;
+        if (readsTangents(materials_[m])) tangents[mesh] = true;
+    };
+    for (const InstanceDesc& inst : placements)
+        noteMaterial(size_t(inst.mesh),
+                     inst.material >= 0 ? inst.material : scene.meshes[inst.mesh].material);
+    for (size_t i = 0; i < scene.meshes.size(); ++i)
+        for (int m : scene.meshes[i].faceMaterials)
+            noteMaterial(i, m);
 
     const auto tRefine = std::chrono::steady_clock::now();
     meshes_.resize(scene.meshes.size());
@@ -272,11 +272,9 @@ bool World::build(const SceneDesc& scene, const WorldOptions& options, std::stri
         MeshPlan plan = planMesh(scene.meshes[i], material(firstMaterial[i]), firstScale[i],
                                  options, *textures_, textureHandles_);
         MeshDesc& d = plan.desc;
-        d.needsTangents = tangents[i] || std::any_of(d.faceMaterials.begin(), d.faceMaterials.end(),
-                                                     readsTangentsOf);
+        d.needsTangents = tangents[i];
         const DisplacementFn* disp = plan.displacement ? &plan.displacement : nullptr;
-        const bool needsClosed =
-            skin[i] || std::any_of(d.faceMaterials.begin(), d.faceMaterials.end(), isSkin);
+        const bool needsClosed = skin[i];
         if (cache && d.cacheSlot != 0) {
             meshes_[i].built = cache->acquire(d, stats_.geometry, disp, uses[i] > 1, needsClosed);
         } else {
