@@ -755,7 +755,7 @@ int benchPreprocess(const Options& o) {
 }
 
 // Cost of one normal-map look-up: OIIO TextureSystem (3 channels), the float pyramid of the
-// whole set (the engine's look-up before the compact set) and the compact set (octahedral,
+// whole set (the engine's look-up before the compact set) and the compact set (stereographic,
 // 32 bits a normal) that renders use, on the head's generated maps; and how far the compact
 // set's directions are from the float pyramid's.
 int benchTexture(const Options& o) {
@@ -846,8 +846,7 @@ int benchTexture(const Options& o) {
                     const Vec3 exact(p[0], p[1], p[2]);
                     if (glm::length(exact) > 1e-6f)
                         texelMax = std::max(
-                            texelMax,
-                            double(angleDeg(exact, decodeOctahedral(encodeOctahedral(exact)))));
+                            texelMax, double(angleDeg(exact, decodeNormal(encodeNormal(exact)))));
                 }
     struct AngleSummary {
         double mean = 0, p999 = 0, max = 0;

@@ -116,39 +116,55 @@ void PackedTexture::lookup(Vec2 st, float width, int first, int count, float* ou
 }
 
 namespace {
-constexpr float kOctScale = 65535.0f;
+// The code's fields: a = (u - 2^15) / 2^15 in the low 16 bits, b = (v - 2^14) / 2^14 in the next
+// 15, the lower hemisphere in the top bit. (a, b) is the stereographic projection of the
+// direction from the pole opposite its hemisphere, inside the unit disk.
+constexpr uint32_t kFieldA = 0xffffu, kFieldB = 0x7fffu, kLowerHemisphere = 0x80000000u;
+constexpr double kHalfA = 32768.0, kHalfB = 16384.0;
 
-Vec3 decodeOctahedralPair(float u, float v) {
-    float x = u * (2.0f / kOctScale) - 1.0f, y = v * (2.0f / kOctScale) - 1.0f;
-    const float z = 1.0f - std::abs(x) - std::abs(y);
-    const float fold = std::max(-z, 0.0f); // the lower hemisphere is folded over the diagonals
-    x -= std::copysign(fold, x);           // as CompactNormalSet::bilinear
-    y -= std::copysign(fold, y);
-    const float inv = 1.0f / std::sqrt(x * x + y * y + z * z); // |(x, y, z)| >= 1/sqrt(3)
-    return Vec3(x * inv, y * inv, z * inv);
+// The direction of the projected point (a, b) of a hemisphere: (2a, 2b, +-(1 - q)) / (1 + q)
+// with q = a^2 + b^2, unit length by construction.
+glm::dvec3 unprojected(double a, double b, bool lower) {
+    const double q = a * a + b * b, z = 1 - q;
+    return glm::dvec3(2 * a, 2 * b, lower ? -z : z) / (1 + q);
 }
+
+glm::dvec3 decodedExactly(uint32_t code) {
+    return unprojected((double(code & kFieldA) - kHalfA) / kHalfA,
+                       (double((code >> 16) & kFieldB) - kHalfB) / kHalfB,
+                       (code & kLowerHemisphere) != 0);
+}
+
 #if defined(__SSE2__)
-// Four octahedral codes decoded at once (as decodeOctahedralPair, without branches), each
-// lane's unit vector times its weight added to (x, y, z); kZeroNormalCode lanes add nothing.
-inline void addDecoded(__m128i code, __m128 weight, __m128* sx, __m128* sy, __m128* sz) {
-    const __m128 toUnit = _mm_set1_ps(2.0f / kOctScale), one = _mm_set1_ps(1.0f);
-    const __m128 signBit = _mm_set1_ps(-0.0f), zero = _mm_setzero_ps();
-    const __m128i low16 = _mm_set1_epi32(0xffff);
-    __m128 x = _mm_sub_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_and_si128(code, low16)), toUnit), one);
-    __m128 y = _mm_sub_ps(_mm_mul_ps(_mm_cvtepi32_ps(_mm_srli_epi32(code, 16)), toUnit), one);
-    const __m128 z =
-        _mm_sub_ps(_mm_sub_ps(one, _mm_andnot_ps(signBit, x)), _mm_andnot_ps(signBit, y));
-    const __m128 fold = _mm_max_ps(_mm_sub_ps(zero, z), zero);
-    // x and y are never 0 (65535 is odd): the fold goes against their sign.
-    x = _mm_sub_ps(x, _mm_or_ps(fold, _mm_and_ps(signBit, x)));
-    y = _mm_sub_ps(y, _mm_or_ps(fold, _mm_and_ps(signBit, y)));
-    const __m128 len =
-        _mm_sqrt_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), _mm_mul_ps(z, z)));
+struct Lanes3 {
+    __m128 x, y, z;
+};
+inline Lanes3 operator+(const Lanes3& p, const Lanes3& q) {
+    return {_mm_add_ps(p.x, q.x), _mm_add_ps(p.y, q.y), _mm_add_ps(p.z, q.z)};
+}
+
+// Four codes decoded at once (as decodedExactly, without branches), each lane's unit vector
+// times its weight; kZeroNormalCode lanes give zero. Kept in units of 1/kHalfA: with
+// A = a kHalfA, B = b kHalfA and K = kHalfA the direction is (2K A, 2K B, +-(K^2 - q)) /
+// (K^2 + q), q = A^2 + B^2 (exact integers below 2^31), and the x and y lanes still want the
+// factor 2K, which the caller applies once to their sums (kScaleXY).
+constexpr float kScaleXY = float(2 * kHalfA);
+inline Lanes3 weightedDecoded(__m128i code, __m128 weight) {
+    const __m128i a =
+        _mm_sub_epi32(_mm_and_si128(code, _mm_set1_epi32(kFieldA)), _mm_set1_epi32(int(kHalfA)));
+    const __m128i b = _mm_slli_epi32(
+        _mm_sub_epi32(_mm_and_si128(_mm_srli_epi32(code, 16), _mm_set1_epi32(kFieldB)),
+                      _mm_set1_epi32(int(kHalfB))),
+        1); // into a's units
+    const __m128 sign =
+        _mm_castsi128_ps(_mm_and_si128(code, _mm_set1_epi32(int(kLowerHemisphere))));
+    const __m128 x = _mm_cvtepi32_ps(a), y = _mm_cvtepi32_ps(b);
+    const __m128 kk = _mm_set1_ps(float(kHalfA * kHalfA));
+    const __m128 q = _mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y));
+    const __m128 z = _mm_xor_ps(_mm_sub_ps(kk, q), sign);
     const __m128 isZero = _mm_castsi128_ps(_mm_cmpeq_epi32(code, _mm_setzero_si128()));
-    const __m128 w = _mm_andnot_ps(isZero, _mm_div_ps(weight, len));
-    *sx = _mm_add_ps(*sx, _mm_mul_ps(w, x));
-    *sy = _mm_add_ps(*sy, _mm_mul_ps(w, y));
-    *sz = _mm_add_ps(*sz, _mm_mul_ps(w, z));
+    const __m128 w = _mm_andnot_ps(isZero, _mm_div_ps(weight, _mm_add_ps(kk, q)));
+    return {_mm_mul_ps(w, x), _mm_mul_ps(w, y), _mm_mul_ps(w, z)};
 }
 
 inline float horizontalSum(__m128 v) {
@@ -159,39 +175,37 @@ inline float horizontalSum(__m128 v) {
 #endif
 } // namespace
 
-uint32_t encodeOctahedral(Vec3 n) {
-    const float l1 = std::abs(n.x) + std::abs(n.y) + std::abs(n.z);
-    if (!isFinite(n) || !(l1 > 1e-30f) || !std::isfinite(l1)) return kZeroNormalCode;
-    float x = n.x / l1, y = n.y / l1;
-    if (n.z < 0) {
-        const float fx = (1 - std::abs(y)) * (x >= 0 ? 1.0f : -1.0f);
-        y = (1 - std::abs(x)) * (y >= 0 ? 1.0f : -1.0f);
-        x = fx;
-    }
-    const float u = std::clamp((x * 0.5f + 0.5f) * kOctScale, 0.0f, kOctScale),
-                v = std::clamp((y * 0.5f + 0.5f) * kOctScale, 0.0f, kOctScale);
+uint32_t encodeNormal(Vec3 n) {
+    if (!isFinite(n)) return kZeroNormalCode;
+    const glm::dvec3 d(n);
+    const double length = glm::length(d);
+    if (!(length > 1e-30) || !std::isfinite(length)) return kZeroNormalCode;
+    const glm::dvec3 unit = d / length;
+    const bool lower = unit.z < 0;
+    const double a = unit.x / (1 + std::abs(unit.z)), b = unit.y / (1 + std::abs(unit.z));
+    const double u = std::clamp(a * kHalfA + kHalfA, 0.0, double(kFieldA)),
+                 v = std::clamp(b * kHalfB + kHalfB, 0.0, double(kFieldB));
     // The nearest of the four codes around (u, v) on the sphere, not in the plane: rounding
-    // alone is up to twice as far off where the map stretches. Distances in double: the
-    // cosines of these angles (1 - 1e-9) are all 1 in float.
-    const glm::dvec3 unit = glm::normalize(glm::dvec3(n));
+    // alone is further off where the projection stretches. Distances in double: the cosines
+    // of these angles (1 - 1e-9) are all 1 in float.
     uint32_t best = kZeroNormalCode;
     double bestDistance = 1e30;
-    for (float cu : {std::floor(u), std::ceil(u)})
-        for (float cv : {std::floor(v), std::ceil(v)}) {
-            const uint32_t code = uint32_t(cu) | (uint32_t(cv) << 16);
-            if (code == kZeroNormalCode) continue; // reserved; (1, 1) or (0, 1) is as near
-            const glm::dvec3 d = glm::dvec3(decodeOctahedralPair(cu, cv)) - unit;
-            if (glm::dot(d, d) < bestDistance) {
-                bestDistance = glm::dot(d, d);
+    for (double cu : {std::floor(u), std::ceil(u)})
+        for (double cv : {std::floor(v), std::ceil(v)}) {
+            const uint32_t code =
+                uint32_t(cu) | (uint32_t(cv) << 16) | (lower ? kLowerHemisphere : 0u);
+            if (code == kZeroNormalCode) continue; // (a, b) = (-1, -1): never the nearest
+            const glm::dvec3 e = decodedExactly(code) - unit;
+            if (glm::dot(e, e) < bestDistance) {
+                bestDistance = glm::dot(e, e);
                 best = code;
             }
         }
     return best;
 }
 
-Vec3 decodeOctahedral(uint32_t code) {
-    if (code == kZeroNormalCode) return Vec3(0);
-    return decodeOctahedralPair(float(code & 0xffffu), float(code >> 16));
+Vec3 decodeNormal(uint32_t code) {
+    return code == kZeroNormalCode ? Vec3(0) : Vec3(decodedExactly(code));
 }
 
 CompactNormalSet::CompactNormalSet(int width, int height, int normals, TextureWrap wrapS,
@@ -222,7 +236,7 @@ bool CompactNormalSet::setNormal(int i, const Image& base) {
         Level& dst = levels_[l];
         for (int64_t t = 0; t < int64_t(dst.width) * dst.height; ++t) {
             const float* p = &level.pixels[size_t(t) * 3];
-            dst.codes[size_t(t) * normals_ + i] = encodeOctahedral(Vec3(p[0], p[1], p[2]));
+            dst.codes[size_t(t) * normals_ + i] = encodeNormal(Vec3(p[0], p[1], p[2]));
         }
         if (l + 1 == levels_.size()) break;
         level = halfSize(level); // from the float vectors, as the float pyramid
@@ -257,42 +271,50 @@ void CompactNormalSet::lookup(Vec2 st, float width, int first, int count, Vec3* 
     fetch(levels_[m.level], 1 - m.fraction);
     if (m.fraction > 0) fetch(levels_[m.level + 1], m.fraction);
 #if defined(__SSE2__)
-    __m128 sx = _mm_setzero_ps(), sy = sx, sz = sx;
+    // Taps padded to a group of four (a level) or eight with codes that decode to nothing, so
+    // that the sums below are fixed trees: short dependency chains, the same order every time.
+    alignas(16) static const uint32_t kNoCodes[4] = {kZeroNormalCode, kZeroNormalCode,
+                                                     kZeroNormalCode, kZeroNormalCode};
+    const int groups = taps > 4 ? 2 : 1;
+    for (int i = taps; i < 4 * groups; ++i) {
+        texel[i] = kNoCodes;
+        weight[i] = 0;
+    }
+    Lanes3 sum;
     if (count == 1) {
-        // One normal (a single map: the normal-mapping baseline): a SIMD lane per tap, so two
-        // decodes for a trilinear look-up where a lane per normal takes eight.
-        for (int i0 = 0; i0 < taps; i0 += 4) {
-            alignas(16) uint32_t code[4] = {kZeroNormalCode, kZeroNormalCode, kZeroNormalCode,
-                                            kZeroNormalCode};
-            alignas(16) float w[4] = {0, 0, 0, 0};
-            for (int k = 0; k < 4 && i0 + k < taps; ++k) {
-                code[k] = texel[i0 + k][first];
-                w[k] = weight[i0 + k];
-            }
-            addDecoded(_mm_load_si128(reinterpret_cast<const __m128i*>(code)), _mm_load_ps(w), &sx,
-                       &sy, &sz);
-        }
-        out[0] = Vec3(horizontalSum(sx), horizontalSum(sy), horizontalSum(sz));
+        // One normal (a single map: the normal-mapping baseline): a SIMD lane per tap. The
+        // lanes are set from registers: a vector loaded from four scalars just stored would
+        // wait for the stores.
+        auto group = [&](int i) {
+            return weightedDecoded(
+                _mm_setr_epi32(int(texel[i][first]), int(texel[i + 1][first]),
+                               int(texel[i + 2][first]), int(texel[i + 3][first])),
+                _mm_setr_ps(weight[i], weight[i + 1], weight[i + 2], weight[i + 3]));
+        };
+        sum = groups == 2 ? group(0) + group(4) : group(0);
+        out[0] = Vec3(kScaleXY * horizontalSum(sum.x), kScaleXY * horizontalSum(sum.y),
+                      horizontalSum(sum.z));
         return;
     }
-    // A SIMD lane per normal of the texel (its codes are adjacent: one load), without
-    // branches; lanes past the set's normals decode a neighbour's codes and are not stored.
-    __m128i codes[8];
-    for (int i = 0; i < taps; ++i)
-        codes[i] = _mm_loadu_si128(reinterpret_cast<const __m128i*>(texel[i]));
-    for (int i = 0; i < taps; ++i)
-        addDecoded(codes[i], _mm_set1_ps(weight[i]), &sx, &sy, &sz);
+    // A SIMD lane per normal of the texel (its codes are adjacent: one load); lanes past the
+    // set's normals decode a neighbour's codes and are not stored.
+    auto tap = [&](int i) {
+        return weightedDecoded(_mm_loadu_si128(reinterpret_cast<const __m128i*>(texel[i])),
+                               _mm_set1_ps(weight[i]));
+    };
+    sum = (tap(0) + tap(1)) + (tap(2) + tap(3));
+    if (groups == 2) sum = sum + ((tap(4) + tap(5)) + (tap(6) + tap(7)));
     alignas(16) float fx[4], fy[4], fz[4];
-    _mm_store_ps(fx, sx);
-    _mm_store_ps(fy, sy);
-    _mm_store_ps(fz, sz);
+    _mm_store_ps(fx, sum.x);
+    _mm_store_ps(fy, sum.y);
+    _mm_store_ps(fz, sum.z);
     for (int c = 0; c < count; ++c)
-        out[c] = Vec3(fx[first + c], fy[first + c], fz[first + c]);
+        out[c] = Vec3(kScaleXY * fx[first + c], kScaleXY * fy[first + c], fz[first + c]);
 #else
     for (int c = 0; c < count; ++c) {
         out[c] = Vec3(0);
         for (int i = 0; i < taps; ++i)
-            out[c] += weight[i] * decodeOctahedral(texel[i][first + c]);
+            out[c] += weight[i] * decodeNormal(texel[i][first + c]);
     }
 #endif
 }

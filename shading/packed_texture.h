@@ -5,8 +5,8 @@
 // (3.3 us for 12); `dermis-bench texture` measures it beside these.
 //
 // CompactNormalSet is what renders use: each normal of each texel of each level is a unit
-// vector in 32 bits (octahedral, 16 bits per coordinate), a third of the 12 floats a texel of
-// the float pyramid takes. PackedTexture is that float pyramid: the exact reference the
+// vector in 32 bits (stereographic, below), a third of the 12 floats a texel of the float
+// pyramid takes. PackedTexture is that float pyramid: the exact reference the
 // compact set is measured against (tests, `dermis-bench texture`).
 #pragma once
 
@@ -53,13 +53,17 @@ class PackedTexture {
     TextureWrap wrapS_, wrapT_;
 };
 
-// Octahedral encoding of a direction in 32 bits: the code of the four nearest whose decoded
-// direction is closest (at most about 0.003 degrees off). A zero or non-finite vector encodes
-// as kZeroNormalCode, which decodes to the zero vector (a map's "no normal here", left to the
+// A direction in 32 bits: its stereographic projection from the opposite pole (a point of the
+// unit disk, 16 and 15 bits) and the hemisphere (the top bit); the code of the four nearest whose
+// decoded direction is closest, at most 0.004 degrees off. Chosen over the octahedral map
+// (0.0025 degrees) for the look-up: a projected point decodes with one division, rationally,
+// where an octahedral one needs the fold of the lower hemisphere, a square root and a division,
+// about twice the operations (`dermis-bench texture`). A zero or non-finite vector encodes as
+// kZeroNormalCode, which decodes to the zero vector (a map's "no normal here", left to the
 // shading normal), so a texel of the float set that is zero stays zero.
-constexpr uint32_t kZeroNormalCode = 0;
-uint32_t encodeOctahedral(Vec3 n);
-Vec3 decodeOctahedral(uint32_t code); // unit length, or zero for kZeroNormalCode
+constexpr uint32_t kZeroNormalCode = 0; // a point outside the disk: no direction encodes to it
+uint32_t encodeNormal(Vec3 n);
+Vec3 decodeNormal(uint32_t code); // unit length, or zero for kZeroNormalCode
 
 class CompactNormalSet {
   public:

@@ -1,4 +1,4 @@
-// The compact normal set (octahedral, 32 bits a normal) against the float pyramid it replaces.
+// The compact normal set (32 bits a normal) against the float pyramid it replaces.
 #include "shading/packed_texture.h"
 
 #include <gtest/gtest.h>
@@ -57,7 +57,7 @@ TEST(CompactNormalSet, CodesAreWithinAHundredthOfADegree) {
     std::vector<Vec3> dirs;
     for (int i = 0; i < 1000000; ++i)
         dirs.push_back(randomDirection(rng));
-    // The axes, the fold of the lower hemisphere, the corners that all mean -z.
+    // The axes, the equator (where the hemispheres meet), the poles and near them.
     for (float a : {-1.0f, 0.0f, 1.0f})
         for (float b : {-1.0f, 0.0f, 1.0f})
             for (float c : {-1.0f, -1e-7f, 0.0f, 1e-7f, 1.0f})
@@ -66,14 +66,14 @@ TEST(CompactNormalSet, CodesAreWithinAHundredthOfADegree) {
     dirs.push_back(glm::normalize(Vec3(-1e-6f, -1e-6f, -1.0f)));
     double worst = 0;
     for (const Vec3& d : dirs) {
-        const uint32_t code = encodeOctahedral(d);
+        const uint32_t code = encodeNormal(d);
         ASSERT_NE(code, kZeroNormalCode) << d.x << " " << d.y << " " << d.z;
-        const Vec3 back = decodeOctahedral(code);
+        const Vec3 back = decodeNormal(code);
         ASSERT_NEAR(glm::length(back), 1.0f, 1e-6f);
         worst = std::max(worst, angleDeg(d, back));
         // Any length: a direction is a direction (the code may round the other way).
-        worst = std::max(worst, angleDeg(d, decodeOctahedral(encodeOctahedral(d * 3e-20f))));
-        worst = std::max(worst, angleDeg(d, decodeOctahedral(encodeOctahedral(d * 7e15f))));
+        worst = std::max(worst, angleDeg(d, decodeNormal(encodeNormal(d * 3e-20f))));
+        worst = std::max(worst, angleDeg(d, decodeNormal(encodeNormal(d * 7e15f))));
     }
     EXPECT_LT(worst, 0.01) << "the issue's bound";
     std::printf("largest angle of %zu directions: %.5f degrees\n", dirs.size(), worst);
@@ -81,8 +81,8 @@ TEST(CompactNormalSet, CodesAreWithinAHundredthOfADegree) {
     const float nan = std::numeric_limits<float>::quiet_NaN(),
                 inf = std::numeric_limits<float>::infinity();
     for (const Vec3& bad : {Vec3(0), Vec3(nan, 0, 1), Vec3(0, inf, 0), Vec3(1e-38f, 0, 0)})
-        EXPECT_EQ(encodeOctahedral(bad), kZeroNormalCode);
-    EXPECT_EQ(decodeOctahedral(kZeroNormalCode), Vec3(0));
+        EXPECT_EQ(encodeNormal(bad), kZeroNormalCode);
+    EXPECT_EQ(decodeNormal(kZeroNormalCode), Vec3(0));
 }
 
 TEST(CompactNormalSet, LookUpsFollowTheFloatPyramid) {
@@ -138,6 +138,35 @@ TEST(CompactNormalSet, LookUpsFollowTheFloatPyramid) {
                     "level, %.3f across levels\n",
                     int(wrap), fineWorst, coarseWorst);
     }
+}
+
+TEST(CompactNormalSet, DirectionsAllOverTheSphereReadBackThroughBothLookUps) {
+    // Texels of independent random directions (both hemispheres, the equator between them),
+    // read at their centres: one tap each, through the set's path and the one-normal path.
+    const int w = 32, h = 24;
+    std::mt19937 rng(13);
+    std::vector<Image> fields(4, Image(w, h, 3));
+    for (Image& f : fields)
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                f.setRgb(x, y, randomDirection(rng));
+    const CompactNormalSet compact = compactSet(fields, TextureWrap::Clamp, TextureWrap::Clamp);
+    double worst = 0;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const Vec2 centre((x + 0.5f) / w, (y + 0.5f) / h);
+            Vec3 all[4];
+            compact.lookup(centre, 0, 0, 4, all);
+            for (int m = 0; m < 4; ++m) {
+                Vec3 one;
+                compact.lookup(centre, 0, m, 1, &one);
+                const Vec3 exact = fields[m].rgb(x, y);
+                worst = std::max(
+                    {worst, double(angleDeg(exact, all[m])), double(angleDeg(exact, one))});
+                EXPECT_NEAR(glm::length(all[m]), 1.0f, 1e-5f);
+            }
+        }
+    EXPECT_LT(worst, 0.01);
 }
 
 TEST(CompactNormalSet, TakesAThirdOfTheFloatPyramidsMemory) {
