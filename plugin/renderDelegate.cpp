@@ -268,6 +268,9 @@ VtDictionary HdDermisRenderDelegate::GetRenderStats() const {
     stats["dermis:placedMeshesBuilt"] = world.geometry.placedBuilt;
     stats["dermis:placedMeshesRefit"] = world.geometry.placedRefit;
     stats["dermis:placedMeshesKept"] = world.geometry.placedKept;
+    // Triangles the scene's meshes have, and the ones traced (refined, every placement counted).
+    stats["dermis:inputTriangles"] = int64_t(world.inputTriangles);
+    stats["dermis:triangles"] = int64_t(world.outputTriangles);
     stats["dermis:textureSeconds"] = world.textureSeconds;
     stats["dermis:refineSeconds"] = world.refineSeconds;
     stats["dermis:bvhSeconds"] = world.bvhSeconds;

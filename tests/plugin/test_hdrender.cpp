@@ -360,13 +360,25 @@ TEST(HdRender, CompareExitsNonZeroBeyondTolerance) {
 }
 
 TEST(HdRender, RefineLevelAndCreasesReachSubdivision) {
+    std::string log;
     auto cover = [&](const std::string& name, const std::string& args) {
         const std::string out = outPath(name + ".exr");
-        renderOk(scene("subdiv.usda") + " -o " + out + " --aov primId" + kQuick + args);
+        log = renderOk(scene("subdiv.usda") + " -o " + out + " --aov primId --print-stats" +
+                       kQuick + args);
         return out;
     };
+    // The render stats count the cube's 6 quads as 12 triangles, and 4^3 times as many traced
+    // at level 3.
+    auto stat = [&](const std::string& name) {
+        const size_t at = log.find(": stat " + name + " = ");
+        return at == std::string::npos ? -1 : std::atoll(log.c_str() + at + name.size() + 10);
+    };
     const int flat = coverage(readExr(cover("level0", " --refine 0")));
+    EXPECT_EQ(stat("dermis:inputTriangles"), 12) << log;
+    EXPECT_EQ(stat("dermis:triangles"), 12);
     const std::string smooth = cover("level3", " --refine 3 --edit " + scene("edit_creases.usda"));
+    EXPECT_EQ(stat("dermis:inputTriangles"), 12) << log;
+    EXPECT_EQ(stat("dermis:triangles"), 12 * 64);
     const int rounded = coverage(readExr(smooth));
     const int creased = coverage(readExr(outPath("level3.edited.exr")));
     EXPECT_LT(rounded, flat * 0.97) << "refine level 3 should shrink the Catmull-Clark cube";
