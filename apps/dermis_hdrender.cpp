@@ -14,6 +14,9 @@
 #include "render/output.h"
 #include "render/tile_file.h"
 
+#include "plugin/products.h"
+#include "plugin/translate.h"
+
 #include "pxr/base/gf/frustum.h"
 #include "pxr/base/gf/matrix4d.h"
 #include "pxr/base/gf/vec4f.h"
@@ -77,6 +80,7 @@ struct Options {
     int width = 512, height = 0, refine = 0, stress = 0;
     double tolerance = 0.01, timeout = 600;
     bool sceneIndex = false, printStats = false;
+    bool productsByDelegate = false; // --settings: the delegate renders and writes them
     std::vector<std::string> aovs{"color"};
     std::vector<std::pair<std::string, std::string>> settings;
     std::vector<int> frames; // time codes; empty: the default time
@@ -112,6 +116,12 @@ int parseArgs(int argc, char** argv, Options* o) {
                    "with its camera, resolution, pixel aspect, data window and render vars to "
                    "the product's file (an EXR of a layer per var); its dermis: attributes are "
                    "render settings");
+    app.add_flag("--products-by-delegate", o->productsByDelegate,
+                 "with --settings: bind no AOVs and make the settings prim the active one (the "
+                 "scene-index path), so that the delegate renders and writes each product "
+                 "itself, as a batch host that drives the render through the settings prim "
+                 "sees it")
+        ->needs("--settings");
     dermis::addFramesOption(
         app, o->frames,
         "render these time codes, one image each (1-48,60); #### in -o is the frame");
@@ -251,89 +261,6 @@ class RenderTask final : public HdTask {
     TfTokenVector _tags{HdRenderTagTokens->geometry, HdRenderTagTokens->render};
 };
 
-// A render buffer's contents as a top-row-first float image.
-dermis::Image readBuffer(HdRenderBuffer* rb) {
-    rb->Resolve();
-    const int w = int(rb->GetWidth()), h = int(rb->GetHeight());
-    const HdFormat f = rb->GetFormat();
-    const int n = int(HdGetComponentCount(f));
-    const HdFormat c = HdGetComponentFormat(f);
-    dermis::Image img(w, h, n);
-    const uint8_t* data = static_cast<const uint8_t*>(rb->Map());
-    const size_t pixelSize = HdDataSizeOfFormat(f);
-    for (int y = 0; y < h && data; ++y)
-        for (int x = 0; x < w; ++x) {
-            const uint8_t* px =
-                data + (size_t(h - 1 - y) * w + x) * pixelSize; // row 0 is the bottom
-            for (int k = 0; k < n; ++k) {
-                float v = 0;
-                switch (c) {
-                case HdFormatUNorm8:
-                    v = px[k] / 255.0f;
-                    break;
-                case HdFormatSNorm8:
-                    v = std::max(reinterpret_cast<const int8_t*>(px)[k] / 127.0f, -1.0f);
-                    break;
-                case HdFormatFloat16:
-                    v = float(reinterpret_cast<const GfHalf*>(px)[k]);
-                    break;
-                case HdFormatFloat32:
-                    v = reinterpret_cast<const float*>(px)[k];
-                    break;
-                case HdFormatInt16:
-                    v = reinterpret_cast<const int16_t*>(px)[k];
-                    break;
-                case HdFormatUInt16:
-                    v = reinterpret_cast<const uint16_t*>(px)[k];
-                    break;
-                case HdFormatInt32:
-                    v = float(reinterpret_cast<const int32_t*>(px)[k]);
-                    break;
-                default:
-                    break;
-                }
-                img.at(x, y)[k] = v;
-            }
-        }
-    rb->Unmap();
-    return img;
-}
-
-// The engine's AOV of a Hydra AOV name, for writers that treat AOVs by kind.
-bool engineAov(const std::string& name, dermis::Aov* aov) {
-    if (name == HdAovTokensMakePrimvar(TfToken("st")).GetString()) {
-        *aov = dermis::Aov::Uv;
-        return true;
-    }
-    return dermis::parseAov(name, aov);
-}
-
-// Writes an AOV: EXR as the buffer holds it; PNG and other display formats through the
-// engine's own AOV writer (display transform, id colours).
-
-std::string writeOutput(const dermis::Image& img, const std::string& aovName,
-                        const std::string& path) {
-    dermis::Aov aov;
-    if (!engineAov(aovName, &aov)) return dermis::writeImageAtomic(path, img, 32);
-    return dermis::writeHydraBuffer(img, aov, path);
-}
-
-// The conform policy of a render product as Hydra's camera framing applies it.
-CameraUtilConformWindowPolicy windowPolicyOf(const TfToken& policy) {
-    if (policy == UsdRenderTokens->adjustApertureWidth) return CameraUtilMatchVertically;
-    if (policy == UsdRenderTokens->adjustApertureHeight) return CameraUtilMatchHorizontally;
-    if (policy == UsdRenderTokens->cropAperture) return CameraUtilCrop;
-    if (policy == UsdRenderTokens->adjustPixelAspectRatio) return CameraUtilDontConform;
-    return CameraUtilFit; // expandAperture, UsdRender's fallback
-}
-
-// A product's data window (NDC, y up) as pixels of its image (y down), clamped to the image.
-dermis::PixelWindow pixelsOfDataWindow(const GfRange2f& ndc, int width, int height) {
-    auto px = [](float v, int size) { return std::clamp(int(std::lround(v * size)), 0, size); };
-    return {px(ndc.GetMin()[0], width), px(1 - ndc.GetMax()[1], height), px(ndc.GetMax()[0], width),
-            px(1 - ndc.GetMin()[1], height)};
-}
-
 // Camera framing the stage's bounds from the front, 24 degrees above (the up axis kept up).
 void frameStage(const UsdStageRefPtr& stage, double aspect, GfMatrix4d* view, GfMatrix4d* proj) {
     UsdGeomBBoxCache cache(UsdTimeCode::Default(),
@@ -441,8 +368,9 @@ struct Harness {
             HdSceneIndexBaseRefPtr last = sceneIndices.finalSceneIndex;
             // As usdview does: the stage's renderSettingsPrimPath is the active render settings
             // prim, whose settings a delegate may take (Dermis takes its dermis: attributes).
-            std::string active;
-            if (stage->HasAuthoredMetadata(UsdRenderTokens->renderSettingsPrimPath))
+            std::string active = opt.productsByDelegate ? opt.renderSettings : "";
+            if (active.empty() &&
+                stage->HasAuthoredMetadata(UsdRenderTokens->renderSettingsPrimPath))
                 stage->GetMetadata(UsdRenderTokens->renderSettingsPrimPath, &active);
             if (!active.empty() && SdfPath::IsValidPathString(active)) {
                 auto globals = HdsiSceneGlobalsSceneIndex::New(last);
@@ -463,7 +391,8 @@ struct Harness {
         }
         const TfToken repr = opt.refine > 0 ? HdReprTokens->refined : HdReprTokens->smoothHull;
         task = std::make_shared<RenderTask>(index.get(), SdfPath("/dermis_hdrender/task"), repr);
-        return setUpCamera();
+        // The delegate's products frame themselves: no camera, framing or AOV of the host's.
+        return opt.productsByDelegate ? std::string() : setUpCamera();
     }
 
     std::string setUpCamera() {
@@ -634,9 +563,9 @@ struct Harness {
                     ttfi, total, opt.renderer.c_str(), opt.width, opt.height);
         printWorldStats(label);
         for (size_t i = 0; i < buffers.size(); ++i) {
-            const dermis::Image img = readBuffer(buffers[i]);
+            const dermis::Image img = HdDermisReadBuffer(buffers[i]);
             const std::string path = i == 0 ? out : withSuffix(out, opt.aovs[i]);
-            const std::string err = writeOutput(img, opt.aovs[i], path);
+            const std::string err = HdDermisWriteAov(img, opt.aovs[i], path);
             if (!err.empty()) return err;
             std::printf("wrote %s (%s)\n", path.c_str(), opt.aovs[i].c_str());
             if (i == 0) *first = img;
@@ -663,11 +592,8 @@ struct Harness {
             std::vector<std::string> aovs, vars;
             for (size_t v : product.renderVarIndices) {
                 const UsdRenderSpec::RenderVar& var = spec.renderVars[v];
-                std::string aov = var.sourceName;
-                if (var.sourceType == UsdRenderTokens->primvar &&
-                    !TfStringStartsWith(aov, "primvars:"))
-                    aov = HdAovTokensMakePrimvar(TfToken(aov)).GetString();
-                const bool lpe = var.sourceType == UsdRenderTokens->lpe;
+                const std::string aov = HdDermisRenderVarAov(var.sourceName, var.sourceType);
+                const bool lpe = aov.empty();
                 if (lpe ||
                     delegate->GetDefaultAovDescriptor(TfToken(aov)).format == HdFormatInvalid) {
                     std::fprintf(stderr,
@@ -693,9 +619,9 @@ struct Harness {
             opt.camera = product.cameraPath.GetString();
             opt.width = size[0];
             opt.height = size[1];
-            opt.pixelAspect = product.pixelAspectRatio > 0 ? product.pixelAspectRatio : 1.0f;
-            opt.windowPolicy = windowPolicyOf(product.aspectRatioConformPolicy);
-            opt.productWindow = pixelsOfDataWindow(product.dataWindowNDC, size[0], size[1]);
+            opt.pixelAspect = dermis::hydra::productPixelAspect(product.pixelAspectRatio);
+            opt.windowPolicy = HdDermisConformPolicy(product.aspectRatioConformPolicy);
+            opt.productWindow = HdDermisProductPixels(product.dataWindowNDC, size[0], size[1]);
             if (opt.productWindow.empty()) return where + "': its data window holds no pixel";
             for (const auto& [k, v] : product.namespacedSettings)
                 delegate->SetRenderSetting(TfToken(k), v);
@@ -712,52 +638,46 @@ struct Harness {
         return {};
     }
 
+    // --products-by-delegate: executes the pass, which binds no AOVs, until the delegate has
+    // written every product; then each raster product's file must be there.
+    std::string productsByDelegate() {
+        // A file already there counts only if the render changed it.
+        std::map<std::string, fs::file_time_type> before;
+        for (const UsdRenderSpec::Product& product : spec.products)
+            if (std::error_code e; fs::exists(product.name.GetString(), e))
+                before[product.name.GetString()] = fs::last_write_time(product.name.GetString(), e);
+        double ttfi = 0, total = 0;
+        if (!render(&ttfi, &total))
+            return "render did not converge within " + std::to_string(opt.timeout) + " s";
+        int written = 0;
+        for (const UsdRenderSpec::Product& product : spec.products) {
+            if (product.type != UsdRenderTokens->raster) continue;
+            const std::string file = product.name.GetString();
+            std::error_code e;
+            const bool there =
+                fs::exists(file, e) &&
+                (!before.count(file) || fs::last_write_time(file, e) != before[file]);
+            written += there;
+            std::printf("render product '%s': %s %s\n", product.renderProductPath.GetText(),
+                        product.name.GetText(), there ? "written by the delegate" : "not written");
+        }
+        std::printf("products by the delegate: %d written, total %.3f s (%s)\n", written, total,
+                    opt.renderer.c_str());
+        if (written == 0) return "the delegate wrote no render product";
+        return {};
+    }
+
     // The buffers of a product's vars to `file` (see renderProducts), its data window's pixels.
     std::string writeProduct(const std::string& file, const std::vector<std::string>& vars) {
-        std::vector<dermis::Image> images;
-        for (HdRenderBuffer* b : buffers) {
-            const dermis::Image all = readBuffer(b);
-            dermis::Image part(window.width(), window.height(), all.channels);
-            for (int y = 0; y < part.height; ++y)
-                std::copy_n(all.at(window.x0, window.y0 + y), size_t(part.width) * all.channels,
-                            part.at(0, y));
-            images.push_back(std::move(part));
-        }
+        std::vector<HdDermisProductLayer> layers;
         std::string listed;
-        for (size_t i = 0; i < vars.size(); ++i)
+        for (size_t i = 0; i < vars.size(); ++i) {
+            layers.push_back({vars[i], opt.aovs[i], HdDermisReadBuffer(buffers[i])});
             listed += (i ? ", " : "") + vars[i] + " (" + opt.aovs[i] + ")";
-        if (fs::path(file).extension() != ".exr") {
-            if (vars.size() > 1)
-                std::fprintf(stderr,
-                             "dermis-hdrender: %s holds one image: only render var '%s' is "
-                             "written (an .exr product holds them all)\n",
-                             file.c_str(), vars[0].c_str());
-            if (const std::string e = writeOutput(images[0], opt.aovs[0], file); !e.empty())
-                return e;
-            std::printf("wrote %s (%s)\n", file.c_str(), vars[0].c_str());
-            return {};
         }
-        std::vector<const dermis::Image*> layers;
-        std::vector<std::string> names;
-        bool beauty = false;
-        for (size_t i = 0; i < images.size(); ++i) {
-            layers.push_back(&images[i]);
-            // The first colour var is the image itself: R, G, B, A, as viewers expect.
-            const bool plain = !beauty && opt.aovs[i] == HdAovTokens->color.GetString();
-            beauty = beauty || plain;
-            for (int c = 0; c < images[i].channels; ++c)
-                names.push_back(plain                     ? std::string(1, "RGBA"[c])
-                                : images[i].channels == 1 ? vars[i]
-                                                          : vars[i] + "." + "RGBA"[c]);
-        }
-        dermis::ExrHeader header;
-        header.x = window.x0;
-        header.y = window.y0;
-        header.fullWidth = opt.width;
-        header.fullHeight = opt.height;
-        if (const std::string e = dermis::writeLayeredExr(file, layers, names, header); !e.empty())
-            return e;
-        std::printf("wrote %s (%s)\n", file.c_str(), listed.c_str());
+        if (const std::string e = HdDermisWriteProduct(file, layers, window); !e.empty()) return e;
+        std::printf("wrote %s (%s)\n", file.c_str(),
+                    fs::path(file).extension() == ".exr" ? listed.c_str() : vars[0].c_str());
         return {};
     }
 
@@ -809,9 +729,9 @@ struct Harness {
         std::vector<dermis::Image> images;
         for (size_t i = 0; i < buffers.size(); ++i) {
             dermis::Aov aov;
-            engineAov(opt.aovs[i], &aov); // checked in main
+            HdDermisEngineAov(opt.aovs[i], &aov); // checked in main
             tile.aovs.push_back(aov);
-            const dermis::Image all = readBuffer(buffers[i]);
+            const dermis::Image all = HdDermisReadBuffer(buffers[i]);
             dermis::Image part(window.width(), window.height(), all.channels);
             for (int y = 0; y < part.height; ++y)
                 std::copy_n(all.at(window.x0, window.y0 + y), size_t(part.width) * all.channels,
@@ -962,7 +882,7 @@ int main(int argc, char** argv) {
                         h.opt.out + "'); `dermis merge` makes the images");
         for (const std::string& a : h.opt.aovs) {
             dermis::Aov aov;
-            if (!engineAov(a, &aov))
+            if (!HdDermisEngineAov(a, &aov))
                 return fail("--tile: AOV '" + a + "' is not one a tile holds (" +
                             dermis::aovNameList() + ")");
         }
@@ -975,7 +895,12 @@ int main(int argc, char** argv) {
     } else if (h.opt.out.empty()) {
         return fail("-o OUT is required (or --settings, whose products name their files)");
     }
+    h.opt.sceneIndex |= h.opt.productsByDelegate; // the active settings prim is a scene index's
     if (const std::string e = h.setUp(); !e.empty()) return fail(e);
+    if (h.opt.productsByDelegate) {
+        if (const std::string e = h.productsByDelegate(); !e.empty()) return fail(e);
+        return 0;
+    }
     if (!h.opt.renderSettings.empty()) {
         if (const std::string e = h.renderProducts(); !e.empty()) return fail(e);
         return 0;

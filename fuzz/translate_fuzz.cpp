@@ -296,6 +296,19 @@ void checkImplicitView(ByteReader& in, const MeshInput& m, const CameraDesc& cam
     if (r.renderable) fuzz::checkTriMesh(buildTriMesh(r.mesh), r.mesh.name);
 }
 
+// A render product's framing (read last, so that older inputs keep their meaning): its pixels
+// lie inside the image or are none, and its pixel aspect is a usable number.
+void checkProductFraming(ByteReader& in) {
+    const float x0 = in.coord(), y0 = in.coord(), x1 = in.coord(), y1 = in.coord();
+    const int width = int(in.u8()) * 64 - 128, height = int(in.u8()) * 64 - 128;
+    const PixelWindow w = productPixels(x0, y0, x1, y1, width, height);
+    if (!w.empty() && (w.x0 < 0 || w.y0 < 0 || w.x1 > width || w.y1 > height))
+        fuzz::fail("render product: window outside its " + std::to_string(width) + "x" +
+                   std::to_string(height) + " image");
+    const float aspect = productPixelAspect(in.coord());
+    if (!(aspect >= 1e-3f && aspect <= 1e3f)) fuzz::fail("render product: pixel aspect");
+}
+
 // A face's subset material indexes the subsets' materials; what faceMaterials resolves is a
 // scene index or -1.
 void checkSubsets(const MeshResult& mesh, const MeshInput& in) {
@@ -433,6 +446,7 @@ int dermisFuzzOneTranslate(const uint8_t* data, size_t size) {
     const MeshResult mesh = translateMesh(meshInput);
     checkSubsets(mesh, meshInput);
     checkImplicitView(in, meshInput, cd);
+    checkProductFraming(in);
     if (mesh.renderable) {
         MeshDesc d = mesh.mesh;
         if (const UvSet* uv = chooseUvSet(mesh, "st")) {

@@ -14,11 +14,18 @@ set(DERMIS_PLUGIN_DIR ${CMAKE_BINARY_DIR}/plugin/usd CACHE INTERNAL "build-tree 
 set(_plugin_install_dir plugin/usd)
 set(_pxr_lib_dir ${pxr_DIR}/lib)
 
+# Render products as the delegate's own pass and dermis-hdrender --settings both make them.
+add_library(hdDermisProducts STATIC products.cpp)
+target_link_libraries(hdDermisProducts PUBLIC dermis_translate dermis_render hd cameraUtil tf)
+target_compile_options(hdDermisProducts PRIVATE -Wno-deprecated)
+set_target_properties(hdDermisProducts PROPERTIES CXX_VISIBILITY_PRESET hidden
+  VISIBILITY_INLINES_HIDDEN ON)
+
 add_library(hdDermis SHARED
   assetFile.cpp convert.cpp instancer.cpp light.cpp material.cpp mesh.cpp renderBuffer.cpp renderDelegate.cpp
   renderer.cpp rendererPlugin.cpp renderParam.cpp renderPass.cpp renderSettings.cpp
   sceneIndexPlugins.cpp)
-target_link_libraries(hdDermis PRIVATE dermis_translate dermis_render dermis_shading dermis_core
+target_link_libraries(hdDermis PRIVATE hdDermisProducts dermis_translate dermis_render dermis_shading dermis_core
   hd hdsi hf cameraUtil geomUtil pxOsd ar sdf tf vt gf plug work)
 # TF_REGISTRY_FUNCTION and PLUG_THIS_PLUGIN use these; they must match plugInfo's "Name".
 target_compile_definitions(hdDermis PRIVATE
@@ -57,7 +64,7 @@ install(DIRECTORY ${DERMIS_PLUGIN_DIR}/hdDermis ${DERMIS_PLUGIN_DIR}/dermisSchem
 
 # dermis-hdrender: headless Hydra rendering (no GL, no hdx).
 add_executable(dermis-hdrender ${CMAKE_SOURCE_DIR}/apps/dermis_hdrender.cpp)
-target_link_libraries(dermis-hdrender PRIVATE dermis_cli dermis_render
+target_link_libraries(dermis-hdrender PRIVATE hdDermisProducts dermis_cli dermis_render
   usdImaging usdRender usdGeom usd sdf hd hdsi hf cameraUtil tf vt gf)
 target_compile_options(dermis-hdrender PRIVATE -Wno-deprecated)
 set_target_properties(dermis-hdrender PROPERTIES

@@ -4,10 +4,13 @@
 #include "renderDelegate.h"
 
 #include "convert.h"
+#include "products.h"
 
 #include "pxr/imaging/cameraUtil/conformWindow.h"
 #include "pxr/imaging/hd/camera.h"
+#include "pxr/imaging/hd/renderIndex.h"
 #include "pxr/imaging/hd/renderPassState.h"
+#include "pxr/imaging/hd/tokens.h"
 
 #include <cmath>
 
@@ -68,16 +71,178 @@ HdDermisRenderPass::~HdDermisRenderPass() {
 }
 
 bool HdDermisRenderPass::IsConverged() const {
+    if (!_products.empty()) return _product >= _products.size();
     if (_config.bindings.empty()) return _delegate->GetRenderer()->IsConverged();
     for (const HdRenderPassAovBinding& b : _config.bindings)
         if (b.renderBuffer && !b.renderBuffer->IsConverged()) return false;
     return true;
 }
 
+HdDermisRenderPass::Frame
+HdDermisRenderPass::_FrameOfState(HdRenderPassStateSharedPtr const& state) const {
+    Frame f;
+    f.proj = state->GetProjectionMatrix();
+    f.imageSize = _FrameOf(state, &f.proj);
+    f.view = state->GetWorldToViewMatrix();
+    f.camera = state->GetCamera();
+    f.dataWindow = _DataWindow(state);
+    f.bindings = state->GetAovBindings();
+    return f;
+}
+
+HdRenderSettings::RenderProducts HdDermisRenderPass::_ActiveProducts() const {
+    HdRenderIndex* index = GetRenderIndex();
+    const TfToken& type = HdPrimTypeTokens->renderSettings;
+    if (!index->IsBprimTypeSupported(type)) return {};
+    for (const SdfPath& id : index->GetBprimSubtree(type, SdfPath::AbsoluteRootPath()))
+        if (auto* s = dynamic_cast<HdRenderSettings*>(index->GetBprim(type, id));
+            s && s->IsActive())
+            return s->GetRenderProducts();
+    return {};
+}
+
+bool HdDermisRenderPass::_FrameOfProducts(HdRenderSettings::RenderProducts const& products,
+                                          Frame* frame) {
+    const bool edited = products != _products;
+    if (edited) { // new or edited products: from the first again
+        _products = products;
+        _product = 0;
+    } else if (_product < _products.size() && _delegate->GetRenderer()->IsConverged()) {
+        _WriteProduct();
+        ++_product;
+    } else {
+        *frame = _productFrame;
+        return _product < _products.size();
+    }
+    while (_product < _products.size() && !_SetUpProduct(&_productFrame))
+        ++_product;
+    *frame = _productFrame;
+    return _product < _products.size();
+}
+
+bool HdDermisRenderPass::_SetUpProduct(Frame* frame) {
+    // The render thread may be writing the previous product's buffers.
+    _delegate->GetDermisRenderParam()->StopRender();
+    _productBuffers.clear();
+    _productVars.clear();
+    *frame = Frame();
+    const HdRenderSettings::RenderProduct& p = _products[_product];
+    const char* where = p.productPath.GetText();
+    static const TfToken raster("raster");
+    if (!p.type.IsEmpty() && p.type != raster) {
+        TF_WARN("Dermis: render product '%s': type '%s' is not raster; skipped", where,
+                p.type.GetText());
+        return false;
+    }
+    if (p.name.IsEmpty()) {
+        TF_WARN("Dermis: render product '%s' has no productName; skipped", where);
+        return false;
+    }
+    const GfVec2i size = p.resolution;
+    if (size[0] < 1 || size[1] < 1 || size[0] > 16384 || size[1] > 16384) {
+        TF_WARN("Dermis: render product '%s': resolution %dx%d is not within 1..16384; skipped",
+                where, size[0], size[1]);
+        return false;
+    }
+    const HdCamera* camera = p.cameraPath.IsEmpty()
+                                 ? nullptr
+                                 : dynamic_cast<const HdCamera*>(GetRenderIndex()->GetSprim(
+                                       HdPrimTypeTokens->camera, p.cameraPath));
+    if (!camera) {
+        TF_WARN("Dermis: render product '%s': camera '%s' is not a camera of the scene; skipped",
+                where, p.cameraPath.GetText());
+        return false;
+    }
+    // An unauthored data window reaches Hydra as the empty range: the whole image.
+    const dermis::PixelWindow window =
+        p.dataWindowNDC == GfRange2f() ? dermis::PixelWindow{0, 0, size[0], size[1]}
+                                       : HdDermisProductPixels(p.dataWindowNDC, size[0], size[1]);
+    if (window.empty()) {
+        TF_WARN("Dermis: render product '%s': its data window holds no pixel; skipped", where);
+        return false;
+    }
+    for (const HdRenderSettings::RenderProduct::RenderVar& var : p.renderVars) {
+        const std::string aov = HdDermisRenderVarAov(var.sourceName, var.sourceType);
+        const HdAovDescriptor desc =
+            aov.empty() ? HdAovDescriptor() : _delegate->GetDefaultAovDescriptor(TfToken(aov));
+        if (desc.format == HdFormatInvalid) {
+            TF_WARN("Dermis: render var '%s' names no AOV of Dermis ('%s')%s; skipped",
+                    var.varPath.GetText(), var.sourceName.c_str(),
+                    aov.empty() ? " (light path expressions are not supported)" : "");
+            continue;
+        }
+        auto buffer = std::make_unique<HdDermisRenderBuffer>(var.varPath);
+        buffer->Allocate(GfVec3i(size[0], size[1], 1), desc.format, false);
+        HdRenderPassAovBinding binding;
+        binding.aovName = TfToken(aov);
+        binding.renderBuffer = buffer.get();
+        binding.clearValue = desc.clearValue;
+        binding.aovSettings = desc.aovSettings;
+        frame->bindings.push_back(binding);
+        _productBuffers.push_back(std::move(buffer));
+        _productVars.push_back(var.varPath.GetName());
+    }
+    if (frame->bindings.empty()) {
+        TF_WARN("Dermis: render product '%s': no render var to render; skipped", where);
+        return false;
+    }
+    for (const auto& [name, value] : p.namespacedSettings)
+        _delegate->SetRenderSetting(TfToken(name), value);
+    frame->camera = camera;
+    frame->view = camera->GetTransform().GetInverse();
+    const double pixelAspect = dermis::hydra::productPixelAspect(p.pixelAspectRatio);
+    frame->proj = CameraUtilConformedWindow(camera->ComputeProjectionMatrix(),
+                                            HdDermisConformPolicy(p.aspectRatioConformPolicy),
+                                            pixelAspect * size[0] / size[1]);
+    frame->imageSize = size;
+    frame->dataWindow = GfRect2i(GfVec2i(window.x0, window.y0), window.width(), window.height());
+    return true;
+}
+
+void HdDermisRenderPass::_WriteProduct() {
+    const HdRenderSettings::RenderProduct& p = _products[_product];
+    std::vector<HdDermisProductLayer> layers;
+    std::string vars;
+    for (size_t i = 0; i < _productBuffers.size(); ++i) {
+        layers.push_back({_productVars[i], _productFrame.bindings[i].aovName.GetString(),
+                          HdDermisReadBuffer(_productBuffers[i].get())});
+        vars += (i ? ", " : "") + _productVars[i];
+    }
+    const GfRect2i& d = _productFrame.dataWindow;
+    const dermis::PixelWindow window{d.GetMinX(), d.GetMinY(), d.GetMaxX() + 1, d.GetMaxY() + 1};
+    if (const std::string e = HdDermisWriteProduct(p.name.GetString(), layers, window); !e.empty())
+        TF_WARN("Dermis: render product '%s': %s", p.productPath.GetText(), e.c_str());
+    else
+        TF_STATUS("Dermis: wrote render product '%s' to %s (%s)", p.productPath.GetText(),
+                  p.name.GetText(), vars.c_str());
+}
+
+void HdDermisRenderPass::_LeaveProductMode() {
+    if (_products.empty()) return;
+    _delegate->GetDermisRenderParam()->StopRender(); // before its buffers go
+    _products.clear();
+    _product = 0;
+    _productBuffers.clear();
+    _productVars.clear();
+    _productFrame = Frame();
+}
+
 void HdDermisRenderPass::_Execute(HdRenderPassStateSharedPtr const& state,
                                   TfTokenVector const& renderTags) {
     HdDermisRenderParam* param = _delegate->GetDermisRenderParam();
     bool restart = !_started;
+
+    // The frame: the host's (its bindings), or the active settings prim's products when the
+    // host binds no AOVs.
+    Frame frame;
+    const HdRenderSettings::RenderProducts products =
+        state->GetAovBindings().empty() ? _ActiveProducts() : HdRenderSettings::RenderProducts();
+    if (products.empty()) {
+        _LeaveProductMode();
+        frame = _FrameOfState(state);
+    } else if (!_FrameOfProducts(products, &frame)) {
+        return; // every product is written
+    }
 
     // The scene, or an explicit restart request (render buffers, Restart()).
     const int sceneVersion = param->GetSceneVersion(), restartVersion = param->GetRestartVersion();
@@ -97,15 +262,15 @@ void HdDermisRenderPass::_Execute(HdRenderPassStateSharedPtr const& state,
     }
 
     // Camera: matrices (with framing and window policy applied by the pass
-    // state) plus the lens parameters the matrices do not carry.
-    GfMatrix4d proj = state->GetProjectionMatrix();
-    const GfVec2i imageSize = _FrameOf(state, &proj);
-    const GfMatrix4d view = state->GetWorldToViewMatrix();
+    // state, or the product's) plus the lens parameters the matrices do not carry.
+    const GfMatrix4d& proj = frame.proj;
+    const GfVec2i imageSize = frame.imageSize;
+    const GfMatrix4d& view = frame.view;
     if (imageSize != _config.imageSize) {
         _config.imageSize = imageSize;
         restart = true;
     }
-    const HdCamera* camera = state->GetCamera();
+    const HdCamera* camera = frame.camera;
     const float fStop = camera ? camera->GetFStop() : 0.0f;
     const float focus = camera ? camera->GetFocusDistance() : 0.0f;
     const float focal = camera ? camera->GetFocalLength() : 0.0f;
@@ -121,12 +286,12 @@ void HdDermisRenderPass::_Execute(HdRenderPassStateSharedPtr const& state,
                                                         _config.projection, fStop, focus, focal);
         restart = true;
     }
-    const GfRect2i dataWindow = _DataWindow(state);
+    const GfRect2i dataWindow = frame.dataWindow;
     if (dataWindow != _config.dataWindow) {
         _config.dataWindow = dataWindow;
         restart = true;
     }
-    const HdRenderPassAovBindingVector& bindings = state->GetAovBindings();
+    const HdRenderPassAovBindingVector& bindings = frame.bindings;
     if (bindings != _config.bindings) {
         _config.bindings = bindings;
         // The primvars the AOVs show: the meshes carry them into the World.

@@ -763,6 +763,24 @@ constexpr int kMaxImplicitSegments = 1024;
 
 } // namespace
 
+PixelWindow productPixels(float ndcMinX, float ndcMinY, float ndcMaxX, float ndcMaxY, int width,
+                          int height) {
+    width = std::max(width, 0);
+    height = std::max(height, 0);
+    // A coordinate that is not a number gives the bound that holds no pixel.
+    auto px = [](float v, int size, int fallback) {
+        return std::isfinite(v) ? int(std::lround(std::clamp(v, 0.0f, 1.0f) * float(size)))
+                                : fallback;
+    };
+    return {px(ndcMinX, width, width), px(1 - ndcMaxY, height, height), px(ndcMaxX, width, 0),
+            px(1 - ndcMinY, height, 0)};
+}
+
+float productPixelAspect(float pixelAspect) {
+    return std::isfinite(pixelAspect) && pixelAspect >= 1e-3f && pixelAspect <= 1e3f ? pixelAspect
+                                                                                     : 1.0f;
+}
+
 int implicitSegments(const ImplicitSurfaceInput& shape, const std::vector<Mat4>& transforms,
                      const ImplicitView& view) {
     using Kind = ImplicitSurfaceInput::Kind;

@@ -6,6 +6,7 @@
 // fuzzed without OpenUSD (tests/translate).
 #pragma once
 
+#include "render/film.h"
 #include "render/scene.h"
 
 #include <array>
@@ -177,6 +178,15 @@ struct ImplicitView {
 // bounding sphere, or for parameters or transforms that are not finite.
 int implicitSegments(const ImplicitSurfaceInput& shape, const std::vector<Mat4>& transforms,
                      const ImplicitView& view);
+
+// A render product's data window (NDC, y up: render settings) as pixels of its width x height
+// image (y down), clamped to the image; empty when it holds no pixel or a coordinate is not a
+// number (the product is then skipped).
+PixelWindow productPixels(float ndcMinX, float ndcMinY, float ndcMaxX, float ndcMaxY, int width,
+                          int height);
+// A product's pixel aspect ratio, or 1 (UsdRender's fallback: square pixels) for one that is not
+// a number or outside 1e-3..1e3.
+float productPixelAspect(float pixelAspect);
 
 struct MeshInput {
     std::string name; // prim path, for messages

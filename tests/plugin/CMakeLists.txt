@@ -31,7 +31,7 @@ configure_file(resolver/plugInfo.json.in ${_resolver_dir}/plugInfo.json @ONLY)
 dermis_add_test(test_plugin
   SOURCES test_schema.cpp test_hdrender.cpp test_golden.cpp test_subsets.cpp test_implicit.cpp
   test_render_settings.cpp
-  LIBS dermis_render usdShade usdGeom usd hd sdf plug tf vt gf LABELS plugin FIXTURES demo_asset
+  LIBS hdDermisProducts dermis_render usdShade usdGeom usd hd sdf plug tf vt gf LABELS plugin FIXTURES demo_asset
   # USD's plugin registry may start before a test body runs: the path must be there first.
   # Under the sanitizers, full stacks for allocations, so that OpenUSD's never-freed registry
   # entries (allocated inside libstdc++, whose frames have no frame pointers) match the

@@ -130,6 +130,61 @@ TEST(RenderSettings, ProductsAreRenderedWithTheirCamerasWindowsAndVars) {
     EXPECT_GT(stMax, 0.05f) << "the implicit sphere's st is missing from the primvars:st AOV";
 }
 
+// A batch host that drives the render through the settings prim alone (it makes the prim active
+// and binds no AOVs): the delegate renders each product itself and writes its file, the same
+// file, to the bit, as dermis-hdrender makes binding the products' vars as a host.
+TEST(RenderSettings, TheDelegateWritesTheActivePrimsProductsWhenNoAovIsBound) {
+    const std::string byHost = outPath("by_host"), byDelegate = outPath("by_delegate");
+    fs::remove_all(byDelegate);
+    for (const std::string& d : {byHost, byDelegate})
+        fs::create_directories(d);
+    const RunResult host =
+        hdrender(writeStage(byHost) + " --settings /Render/Settings --scene-index");
+    ASSERT_EQ(host.exitCode, 0) << host.output;
+    const RunResult r =
+        hdrender(writeStage(byDelegate) + " --settings /Render/Settings --products-by-delegate");
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    EXPECT_NE(r.output.find("products by the delegate: 2 written"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("render var '/Render/Vars/lpe' names no AOV of Dermis"),
+              std::string::npos)
+        << r.output;
+    for (const char* product : {"/beauty.exr", "/passes.exr"}) {
+        auto a = OIIO::ImageInput::open(byHost + product),
+             b = OIIO::ImageInput::open(byDelegate + product);
+        ASSERT_TRUE(a && b) << product;
+        const OIIO::ImageSpec &sa = a->spec(), &sb = b->spec();
+        EXPECT_EQ(sb.channelnames, sa.channelnames) << product;
+        EXPECT_EQ(
+            std::vector<int>({sb.x, sb.y, sb.width, sb.height, sb.full_width, sb.full_height}),
+            std::vector<int>({sa.x, sa.y, sa.width, sa.height, sa.full_width, sa.full_height}))
+            << product << ": not the product's data window in its image";
+        std::vector<float> pa(size_t(sa.image_pixels()) * sa.nchannels),
+            pb(size_t(sb.image_pixels()) * sb.nchannels);
+        ASSERT_TRUE(a->read_image(0, 0, 0, sa.nchannels, OIIO::TypeDesc::FLOAT, pa.data()));
+        ASSERT_TRUE(b->read_image(0, 0, 0, sb.nchannels, OIIO::TypeDesc::FLOAT, pb.data()));
+        EXPECT_TRUE(pa == pb) << product << ": not the same render";
+    }
+
+    // A product the delegate cannot render is skipped, named; with nothing written the run fails.
+    const std::string bad = byDelegate + "/bad.usda";
+    std::ofstream(bad) << "#usda 1.0\n(\n    subLayers = [@" << scene("light_dome.usda")
+                       << "@]\n)\n\ndef Scope \"Render\"\n{\n"
+                       << "    def RenderSettings \"Settings\"\n    {\n"
+                       << "        rel camera = </World/Cam>\n        int2 resolution = (0, 0)\n"
+                       << "        rel products = </Render/Lost>\n    }\n"
+                       << "    def RenderProduct \"Lost\"\n    {\n        token productName = \""
+                       << byDelegate << "/lost.exr\"\n        rel orderedVars = </Render/Color>\n"
+                       << "    }\n    def RenderVar \"Color\"\n    {\n"
+                       << "        string sourceName = \"color\"\n    }\n}\n";
+    const RunResult lost = hdrender(bad + " --settings /Render/Settings --products-by-delegate");
+    EXPECT_EQ(lost.exitCode, 2) << lost.output;
+    EXPECT_NE(lost.output.find("render product '/Render/Lost': resolution 0x0 is not within "
+                               "1..16384; skipped"),
+              std::string::npos)
+        << lost.output;
+    EXPECT_FALSE(fs::exists(byDelegate + "/lost.exr"));
+}
+
 TEST(RenderSettings, AMissingSettingsPrimIsReported) {
     const RunResult r = hdrender(scene("light_dome.usda") + " --settings /Render/Nope");
     EXPECT_EQ(r.exitCode, 2) << r.output;

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <limits>
 #include <regex>
 #include <sstream>
 
@@ -830,4 +831,25 @@ TEST(TranslateSchema, DocumentedDefaultsAreTheEngines) {
     for (int i = 0; i < kShadingModeCount; ++i)
         expected += std::string(i ? ", " : "") + "\"" + shadingModeName(ShadingMode(i)) + "\"";
     EXPECT_EQ(listed, expected);
+}
+
+// A render product's framing from absurd values: clamped to the image, or no pixel at all (the
+// product is then skipped), never a window outside the buffers; square pixels for an absurd
+// aspect.
+TEST(RenderProducts, AbsurdFramingGivesAWindowInsideTheImageOrNone) {
+    const float nan = std::numeric_limits<float>::quiet_NaN(),
+                inf = std::numeric_limits<float>::infinity();
+    auto pixels = [](float x0, float y0, float x1, float y1) {
+        return productPixels(x0, y0, x1, y1, 64, 48);
+    };
+    EXPECT_EQ(pixels(0, 0, 1, 1), (PixelWindow{0, 0, 64, 48}));
+    EXPECT_EQ(pixels(0.5f, 0, 1, 0.5f), (PixelWindow{32, 24, 64, 48})) << "NDC is y up";
+    EXPECT_EQ(pixels(-3, -1, 7, 2), (PixelWindow{0, 0, 64, 48}));
+    for (const PixelWindow& w : {pixels(nan, 0, 1, 1), pixels(0, 0, 1, nan),
+                                 pixels(0.8f, 0, 0.2f, 1), pixels(-inf, 0, inf, 1),
+                                 pixels(0.5f, 0.5f, 0.5f, 0.5f), productPixels(0, 0, 1, 1, -5, 48)})
+        EXPECT_TRUE(w.empty()) << w.x0 << " " << w.y0 << " " << w.x1 << " " << w.y1;
+    for (float bad : {nan, inf, -inf, 0.0f, -2.0f, 1e9f})
+        EXPECT_EQ(productPixelAspect(bad), 1.0f) << bad;
+    EXPECT_EQ(productPixelAspect(2.0f), 2.0f);
 }
